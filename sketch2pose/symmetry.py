@@ -1,0 +1,85 @@
+"""Declared symmetries of a part: none, n-fold about an axis, or continuous about an axis."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from sketch2pose.errors import ProblemError, choices_message
+
+KINDS = ("none", "nfold", "continuous")
+
+
+@dataclass(frozen=True)
+class Symmetry:
+    """A rotational symmetry of a part, in the part's own (mesh-file) frame.
+
+    Attributes:
+        kind: "none", "nfold" or "continuous".
+        axis: unit axis direction in the part frame (ignored for "none").
+        origin: a point on the axis in the part frame [part units].
+        n: the order of an n-fold symmetry (rotations by 360/n deg map the part onto itself).
+    """
+
+    kind: str = "none"
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    n: int = 1
+    _axis_unit: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ProblemError(choices_message("symmetry kind", self.kind, KINDS))
+        axis = np.asarray(self.axis, dtype=float)
+        if axis.shape != (3,) or not np.isfinite(axis).all() or np.linalg.norm(axis) < 1e-9:
+            raise ProblemError(f"symmetry axis must be a non-zero 3-vector, got {self.axis!r}")
+        if np.asarray(self.origin, dtype=float).shape != (3,):
+            raise ProblemError(f"symmetry origin must be a 3-vector, got {self.origin!r}")
+        if self.kind == "nfold" and (int(self.n) != self.n or self.n < 2):
+            raise ProblemError(f"an n-fold symmetry needs an integer n >= 2, got n={self.n!r}")
+        object.__setattr__(self, "_axis_unit", axis / np.linalg.norm(axis))
+
+    @classmethod
+    def from_dict(cls, spec: dict | str | None) -> Symmetry:
+        """Read `{"kind": "nfold", "axis": [0,0,1], "n": 4, "origin": [0,0,0]}` or "none"."""
+        if spec is None or spec == "none":
+            return cls()
+        if not isinstance(spec, dict):
+            raise ProblemError(f"a symmetry must be 'none' or a mapping with 'kind', got {spec!r}")
+        unknown = set(spec) - {"kind", "axis", "origin", "n"}
+        if unknown:
+            raise ProblemError(
+                f"unknown symmetry keys {sorted(unknown)}; valid keys: kind, axis, origin, n"
+            )
+        return cls(
+            kind=spec.get("kind", "none"),
+            axis=tuple(spec.get("axis", (0.0, 0.0, 1.0))),
+            origin=tuple(spec.get("origin", (0.0, 0.0, 0.0))),
+            n=int(spec.get("n", 1)),
+        )
+
+    def to_dict(self) -> dict:
+        if self.kind == "none":
+            return {"kind": "none"}
+        out: dict = {"kind": self.kind, "axis": list(self.axis), "origin": list(self.origin)}
+        if self.kind == "nfold":
+            out["n"] = int(self.n)
+        return out
+
+    def transforms(self, continuous_steps: int = 360) -> np.ndarray:
+        """All symmetry transforms S (K, 4, 4) with part(S p) == part(p); S[0] is the identity.
+
+        A continuous symmetry is sampled every 360/continuous_steps degrees.
+        """
+        if self.kind == "none":
+            return np.eye(4)[None]
+        k = self.n if self.kind == "nfold" else continuous_steps
+        angles = np.arange(k) * (2.0 * np.pi / k)
+        rots = Rotation.from_rotvec(angles[:, None] * self._axis_unit[None]).as_matrix()
+        o = np.asarray(self.origin, dtype=float)
+        out = np.tile(np.eye(4), (k, 1, 1))
+        out[:, :3, :3] = rots
+        out[:, :3, 3] = o - rots @ o
+        return out
