@@ -1,0 +1,151 @@
+"""The `sketch2pose` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sketch2pose.errors import Sketch2PoseError
+
+log = logging.getLogger("sketch2pose")
+
+
+def _write_rgb(path: Path, rgb: np.ndarray) -> None:
+    cv2.imwrite(str(path), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+
+
+def _is_problem(target: str) -> bool:
+    p = Path(target)
+    if p.suffix.lower() not in (".json", ".yaml", ".yml") or not p.is_file():
+        return False
+    if p.name == "assembly.yaml":
+        return False
+    try:
+        import yaml
+
+        data = json.loads(p.read_text()) if p.suffix.lower() == ".json" else yaml.safe_load(p.read_text())
+    except Exception:
+        return True  # let the problem reader report what is wrong with it
+    return isinstance(data, dict) and "steps" in data
+
+
+def _overlay_with(path: str, drawing_lines: np.ndarray, out: Path, name: str) -> Path:
+    from sketch2pose.sketch import load_sketch
+    from sketch2pose.viz import overlay
+
+    h, w = drawing_lines.shape
+    other = load_sketch(path)
+    if other.size != (w, h):
+        raise Sketch2PoseError(f"--overlay image {path} is {other.size[0]}x{other.size[1]} px, the drawing is {w}x{h}")
+    target = out / name
+    _write_rgb(target, overlay(other.lines, drawing_lines))
+    return target
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from sketch2pose.render import LineRenderer
+    from sketch2pose.scene import Scene
+    from sketch2pose.sketch import load_sketch
+    from sketch2pose.viz import overlay
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    if _is_problem(args.target):
+        from sketch2pose.problem import load_poses, load_problem
+
+        problem = load_problem(args.target)
+        poses = dict(problem.known)
+        if args.poses:
+            given = load_poses(args.poses)
+            unknown = sorted(set(given) - {p.name for p in problem.parts})
+            if unknown:
+                raise Sketch2PoseError(f"{args.poses} gives poses of parts not in the problem: {unknown}")
+            poses.update(given)
+        missing = [s.adds for s in problem.steps if s.adds not in poses]
+        if missing:
+            raise Sketch2PoseError(f"no pose for {missing}: give them with --poses POSES.json ({{\"poses\": {{name: 4x4}}}})")
+        camera = problem.camera if not args.size else problem.camera.resized(args.size)
+        with Scene(list(problem.parts), camera) as scene:
+            scene.set_poses(poses)
+            renderer = LineRenderer(scene)
+            shown = list(problem.known)
+            last = None
+            for k, step in enumerate(problem.steps):
+                shown.append(step.adds)
+                d = renderer.draw(parts=shown, hidden=not args.no_hidden)
+                path = out / f"step_{k:02d}.png"
+                cv2.imwrite(str(path), d.image)
+                written.append(path)
+                ref = load_sketch(step.sketch, problem.camera)
+                if args.size:
+                    ref = ref.resized(args.size)
+                ov = out / f"step_{k:02d}_overlay.png"
+                _write_rgb(ov, overlay(ref.lines, d.lines))
+                written.append(ov)
+                last = d
+    else:
+        from sketch2pose.library import load_assembly
+        from sketch2pose.manual import write_manual
+
+        assembly = load_assembly(args.target)
+        camera = assembly.camera(args.size or 224)
+        paths = write_manual(assembly, out, camera)
+        written.extend(paths.values())
+        last = None
+        if args.overlay:
+            from sketch2pose.manual import draw_manual
+
+            last = draw_manual(assembly, camera, hidden=not args.no_hidden)[-1]
+    if args.overlay and last is not None:
+        written.append(_overlay_with(args.overlay, last.lines, out, "overlay.png"))
+    for p in written:
+        print(p)
+    print(f"wrote {len(written)} files to {out.resolve()}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="sketch2pose", description="Read ISO assembly drawings into part poses.")
+    ap.add_argument("-v", "--verbose", action="store_true")
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("render", help="draw a problem's steps with given poses, or a bundled assembly's manual")
+    r.add_argument("target", help="PROBLEM.json, or an assembly name (see `sketch2pose list`) or assembly.yaml")
+    r.add_argument("--poses", help="POSES.json: {\"poses\": {name: 4x4}} for the parts to find")
+    r.add_argument("--out", required=True, help="output folder")
+    r.add_argument("--overlay", help="another drawing (PNG/JPEG/BMP/SVG) to draw over the last step in two colours")
+    r.add_argument("--size", type=int, help="image size [px] (default: the problem's / 224)")
+    r.add_argument("--no-hidden", action="store_true", help="leave hidden lines out")
+    r.set_defaults(func=cmd_render)
+    ls = sub.add_parser("list", help="list the bundled assemblies")
+    ls.set_defaults(func=cmd_list)
+    return ap
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from sketch2pose.library import load_assembly, list_assemblies
+
+    for name in list_assemblies():
+        a = load_assembly(name)
+        print(f"{name:16s} {a.split:7s} {len(a.parts)} parts  {a.description}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s")
+    try:
+        return args.func(args)
+    except Sketch2PoseError as exc:
+        print(f"sketch2pose: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
