@@ -89,16 +89,59 @@ def _chain_edges(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(out, dtype=np.int64), np.asarray(start, bool)
 
 
+def _open_edges_to_draw(mesh: trimesh.Trimesh, feature_angle_deg: float) -> np.ndarray:
+    """Open (one-face) edges worth drawing.
+
+    Exported meshes often have T-junctions: an edge of one triangle meets two shorter edges of
+    its neighbours, so all three look open although the surface is closed there. Such an edge is
+    covered by collinear open edges; it is drawn only when the faces meeting along it form a
+    crease. Truly open boundaries are always drawn.
+    """
+    groups = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
+    if len(groups) == 0:
+        return np.zeros((0, 2), np.int64)
+    edges = mesh.edges_sorted[groups]
+    normals = mesh.face_normals[mesh.edges_face[groups]]
+    v = np.asarray(mesh.vertices, float)
+    a, b = v[edges[:, 0]], v[edges[:, 1]]
+    d = b - a
+    length = np.linalg.norm(d, axis=1)
+    u = d / np.maximum(length, 1e-300)[:, None]
+    tol = 1e-6 * float(np.linalg.norm(mesh.extents))
+    keep = np.ones(len(edges), bool)
+    cos_crease = np.cos(np.radians(feature_angle_deg))
+    for start in range(0, len(edges), 512):
+        i = np.arange(start, min(start + 512, len(edges)))
+        # Distance of the other edges' endpoints from edge i's line, and their extent along it.
+        ra, rb = a[None] - a[i, None], b[None] - a[i, None]
+        ta, tb = (ra * u[i, None]).sum(-1), (rb * u[i, None]).sum(-1)
+        off_a = np.linalg.norm(ra - ta[..., None] * u[i, None], axis=-1)
+        off_b = np.linalg.norm(rb - tb[..., None] * u[i, None], axis=-1)
+        lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
+        overlap = np.minimum(hi, length[i, None]) - np.maximum(lo, 0.0)
+        partner = (off_a < tol) & (off_b < tol) & (overlap > tol)
+        partner[np.arange(len(i)), i] = False
+        covered = (np.where(partner, overlap, 0.0).sum(1) >= length[i] - 10 * tol)
+        flat = np.where(partner, normals[i] @ normals.T >= cos_crease, True).all(1)
+        keep[i[covered & flat]] = False
+    return edges[keep]
+
+
 def extract_edges(mesh: trimesh.Trimesh, feature_angle_deg: float = 30.0) -> EdgeSet:
     """Feature edges (dihedral angle above the threshold, plus open boundaries) and the smooth
     edges that may become silhouettes. Edges between coplanar triangles are never drawn."""
     angles = np.degrees(mesh.face_adjacency_angles)
     adj_edges = mesh.face_adjacency_edges
-    is_feature = angles > feature_angle_deg
-    boundary = mesh.edges_sorted[trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)]
+    # A 180 deg "crease" is two coplanar faces folded onto each other (a degenerate sliver or
+    # doubled face in an exported mesh), never a visible edge of a solid.
+    folded = angles > 179.0
+    is_feature = (angles > feature_angle_deg) & ~folded
+    boundary = _open_edges_to_draw(mesh, feature_angle_deg)
     feature = np.concatenate([adj_edges[is_feature], boundary.reshape(-1, 2)]).astype(np.int64)
     feature, chain_start = _chain_edges(feature)
-    smooth = (~is_feature) & (angles > 0.5)
+    # Coplanar triangles (subdivided flat faces) never make a silhouette; the finest real curved
+    # tessellations (a million-triangle sphere) still bend by a few hundredths of a degree.
+    smooth = (~is_feature) & (angles > 1e-3) & ~folded
     normals = mesh.face_normals[mesh.face_adjacency[smooth]]
     return EdgeSet(
         vertices=np.asarray(mesh.vertices, float),
