@@ -127,3 +127,13 @@ def line_iou(a: np.ndarray, b: np.ndarray, tolerance_px: float = 2.0) -> float:
         return 0.0
     m = 0.5 * ((directed_chamfer(a, b) <= tolerance_px).sum() + (directed_chamfer(b, a) <= tolerance_px).sum())
     return float(m / (a.sum() + b.sum() - m))
+
+
+def skeleton_chamfer(a: np.ndarray, b: np.ndarray) -> float:
+    """Symmetric chamfer distance between the one-pixel skeletons of two line masks [px]:
+    chamfer(skel(A), skel(B)). Insensitive to line width, so drawings from different renderers
+    compare alike."""
+    from skimage.morphology import skeletonize
+
+    a, b = _check(a, b)
+    return chamfer_distance(skeletonize(a), skeletonize(b))
