@@ -1,0 +1,78 @@
+import json
+import shutil
+
+import cv2
+import numpy as np
+import pytest
+
+from sketch2pose.errors import CameraError, MeshError, ProblemError, SketchError, UnitsError
+from sketch2pose.problem import load_poses, load_problem
+
+from .conftest import FREECAD, need
+
+
+@pytest.fixture
+def problem_dir(tmp_path):
+    src = need(FREECAD)
+    for sub in ("parts", "sketches", "problems"):
+        shutil.copytree(src / sub, tmp_path / sub)
+    return tmp_path
+
+
+def _write(problem_dir, change):
+    data = json.loads((problem_dir / "problems" / "goal_00.json").read_text())
+    change(data)
+    path = problem_dir / "problems" / "edited.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_reads_the_freecad_problems():
+    for k in range(5):
+        p = load_problem(need(FREECAD) / "problems" / f"goal_{k:02d}.json")
+        assert [s.adds for s in p.steps] == ["peg"] and list(p.known) == ["plate"]
+        assert p.load_sketch(0).lines.any()
+        assert set(load_poses(FREECAD / "problems" / f"goal_{k:02d}.truth.json")) == {"peg"}
+
+
+@pytest.mark.parametrize(
+    ("change", "error", "message"),
+    [
+        (lambda d: d.pop("units"), ProblemError, "lacks units"),
+        (lambda d: d.update(units="cm"), UnitsError, "valid choices"),
+        (lambda d: d.pop("steps"), ProblemError, "lacks steps"),
+        (lambda d: d["steps"].append({"sketch": "../sketches/goal_01.png", "adds": "bolt"}), ProblemError,
+         "not listed in 'parts'"),
+        (lambda d: d["steps"][0].update(sketch="../sketches/nope.png"), SketchError, "not found"),
+        (lambda d: d["camera"].update(image_size=[200, 200]), SketchError, "image_size"),
+        (lambda d: d["camera"].pop("view_dir"), CameraError, "view_dir"),
+        (lambda d: d["parts"][1].update(mesh="../parts/missing.stl"), MeshError, "part 'peg'.*not found"),
+        (lambda d: d["parts"][0].pop("pose"), ProblemError, "base part must be placed"),
+        (lambda d: d["parts"][1].pop("mesh"), ProblemError, "needs 'name' and 'mesh'"),
+    ],
+)
+def test_bad_problem_files(problem_dir, change, error, message):
+    with pytest.raises(error, match=message):
+        load_problem(_write(problem_dir, change))
+
+
+def test_not_json(problem_dir):
+    bad = problem_dir / "problems" / "bad.json"
+    bad.write_text("{units: mm")
+    with pytest.raises(ProblemError, match="not valid JSON"):
+        load_problem(bad)
+
+
+def test_yaml_problem(problem_dir):
+    import yaml
+
+    data = json.loads((problem_dir / "problems" / "goal_00.json").read_text())
+    path = problem_dir / "problems" / "goal_00.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert load_problem(path).steps[0].adds == "peg"
+
+
+def test_wrong_size_sketch_is_reported(problem_dir):
+    cv2.imwrite(str(problem_dir / "sketches" / "goal_00.png"), np.full((100, 100), 0, np.uint8))
+    with pytest.raises(SketchError):
+        load_problem(problem_dir / "problems" / "goal_00.json")
