@@ -4,4 +4,53 @@ from sketch2pose.gl import ensure_backend
 
 ensure_backend()
 
+from sketch2pose.camera import CameraSpec  # noqa: E402
+from sketch2pose.distance import chamfer_distance, line_iou, skeleton_chamfer, thesis_distance  # noqa: E402
+from sketch2pose.errors import (  # noqa: E402
+    CameraError,
+    MeshError,
+    ProblemError,
+    Sketch2PoseError,
+    SketchError,
+    UnitsError,
+)
+from sketch2pose.library import Assembly, list_assemblies, load_assembly  # noqa: E402
+from sketch2pose.parts import Part, load_part, make_part  # noqa: E402
+from sketch2pose.poses import pose_errors, pose_from_euler  # noqa: E402
+from sketch2pose.problem import Problem, load_problem  # noqa: E402
+from sketch2pose.render import Drawing, LineRenderer, LineStyle  # noqa: E402
+from sketch2pose.scene import Scene  # noqa: E402
+from sketch2pose.sketch import Sketch, load_sketch  # noqa: E402
+from sketch2pose.symmetry import Symmetry  # noqa: E402
+
 __version__ = "0.1.0"
+__all__ = [
+    "Assembly",
+    "CameraError",
+    "CameraSpec",
+    "Drawing",
+    "LineRenderer",
+    "LineStyle",
+    "MeshError",
+    "Part",
+    "Problem",
+    "ProblemError",
+    "Scene",
+    "Sketch",
+    "Sketch2PoseError",
+    "SketchError",
+    "Symmetry",
+    "UnitsError",
+    "chamfer_distance",
+    "line_iou",
+    "list_assemblies",
+    "load_assembly",
+    "load_part",
+    "load_problem",
+    "load_sketch",
+    "make_part",
+    "pose_errors",
+    "pose_from_euler",
+    "skeleton_chamfer",
+    "thesis_distance",
+]

@@ -169,9 +169,4 @@ class CameraSpec:
         """Whether each point is drawn inside the image (with a border [px])."""
         p = self.project(points)
         w, h = self.image_size
-        return (
-            (p[..., 0] >= border_px)
-            & (p[..., 0] <= w - border_px)
-            & (p[..., 1] >= border_px)
-            & (p[..., 1] <= h - border_px)
-        )
+        return (p[..., 0] >= border_px) & (p[..., 0] <= w - border_px) & (p[..., 1] >= border_px) & (p[..., 1] <= h - border_px)

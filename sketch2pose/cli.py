@@ -70,7 +70,7 @@ def cmd_render(args: argparse.Namespace) -> int:
             poses.update(given)
         missing = [s.adds for s in problem.steps if s.adds not in poses]
         if missing:
-            raise Sketch2PoseError(f"no pose for {missing}: give them with --poses POSES.json ({{\"poses\": {{name: 4x4}}}})")
+            raise Sketch2PoseError(f'no pose for {missing}: give them with --poses POSES.json ({{"poses": {{name: 4x4}}}})')
         camera = problem.camera if not args.size else problem.camera.resized(args.size)
         with Scene(list(problem.parts), camera) as scene:
             scene.set_poses(poses)
@@ -117,7 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="draw a problem's steps with given poses, or a bundled assembly's manual")
     r.add_argument("target", help="PROBLEM.json, or an assembly name (see `sketch2pose list`) or assembly.yaml")
-    r.add_argument("--poses", help="POSES.json: {\"poses\": {name: 4x4}} for the parts to find")
+    r.add_argument("--poses", help='POSES.json: {"poses": {name: 4x4}} for the parts to find')
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--overlay", help="another drawing (PNG/JPEG/BMP/SVG) to draw over the last step in two colours")
     r.add_argument("--size", type=int, help="image size [px] (default: the problem's / 224)")
@@ -129,7 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from sketch2pose.library import load_assembly, list_assemblies
+    from sketch2pose.library import list_assemblies, load_assembly
 
     for name in list_assemblies():
         a = load_assembly(name)

@@ -102,9 +102,7 @@ def chamfer_distance(a: np.ndarray, b: np.ndarray, percentile: float | None = No
     return 0.5 * (float(ab.mean()) + float(ba.mean()))
 
 
-def layered_chamfer(
-    a_visible: np.ndarray, a_hidden: np.ndarray, b_visible: np.ndarray, b_hidden: np.ndarray
-) -> dict[str, float]:
+def layered_chamfer(a_visible: np.ndarray, a_hidden: np.ndarray, b_visible: np.ndarray, b_hidden: np.ndarray) -> dict[str, float]:
     """Chamfer distances of visible lines, hidden lines and all lines apart [px]."""
     return {
         "visible": chamfer_distance(a_visible, b_visible),

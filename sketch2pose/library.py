@@ -59,8 +59,9 @@ class Assembly:
 
     def assembled_points(self) -> np.ndarray:
         """Every vertex at the assembled poses [units]."""
-        return np.concatenate([p.mesh.vertices @ self.assembled[p.name][:3, :3].T + self.assembled[p.name][:3, 3]
-                               for p in self.parts])
+        return np.concatenate(
+            [p.mesh.vertices @ self.assembled[p.name][:3, :3].T + self.assembled[p.name][:3, 3] for p in self.parts]
+        )
 
     def camera(self, image_size: int | tuple[int, int] = 224, motion_range: float = 0.3) -> CameraSpec:
         """The fixed view box of this assembly: the assembled parts plus `motion_range` times the
@@ -100,7 +101,9 @@ def load_assembly_file(path: str | Path) -> Assembly:
         part = load_part(path.parent / spec["mesh"], units, spec["name"], Symmetry.from_dict(spec.get("symmetry")))
         parts.append(part)
         assembled[part.name] = as_pose(spec.get("pose", np.eye(4).tolist()), f"pose of part '{part.name}' in {path}")
-    return Assembly(data.get("name", path.parent.name), split, data.get("description", ""), units, tuple(parts), assembled, path.parent)
+    return Assembly(
+        data.get("name", path.parent.name), split, data.get("description", ""), units, tuple(parts), assembled, path.parent
+    )
 
 
 def list_assemblies(split: str | None = None) -> list[str]:

@@ -49,9 +49,18 @@ def _plate(rng: np.random.Generator) -> _Solid:
         holes.append((x, y, t, r))
     if rng.random() < 0.4:  # a slot along x
         w = _u(rng, 3, 6)
-        cuts.append(union(box((lx / 3, w, t + 2), (0, -ly / 2 + w + 3, t / 2)),
-                          cylinder(w / 2, t + 2, (-lx / 6, -ly / 2 + w + 3, -1)), cylinder(w / 2, t + 2, (lx / 6, -ly / 2 + w + 3, -1))))
-    sym = {"kind": "nfold", "n": 2, "axis": [0, 0, 1], "origin": [0, 0, 0]} if pattern in ("centre", "pair", "four") and len(cuts) == len(pts) else {"kind": "none"}
+        cuts.append(
+            union(
+                box((lx / 3, w, t + 2), (0, -ly / 2 + w + 3, t / 2)),
+                cylinder(w / 2, t + 2, (-lx / 6, -ly / 2 + w + 3, -1)),
+                cylinder(w / 2, t + 2, (lx / 6, -ly / 2 + w + 3, -1)),
+            )
+        )
+    sym = (
+        {"kind": "nfold", "n": 2, "axis": [0, 0, 1], "origin": [0, 0, 0]}
+        if pattern in ("centre", "pair", "four") and len(cuts) == len(pts)
+        else {"kind": "none"}
+    )
     return _Solid(difference(body, *cuts), sym, tuple(holes))
 
 
@@ -61,8 +70,13 @@ def _bracket(rng: np.random.Generator) -> _Solid:
     r = _u(rng, 2.5, 5)
     cuts = [cylinder(r, t + 4, (-lx / 2 - 1, 0, hz * 0.65), "x"), cylinder(r, t + 2, (lx / 5, 0, -1))]
     if rng.random() < 0.5:  # a gusset
-        gusset = Manifold.hull(union(box((0.1, t, t), (-lx / 2 + t, 0, t)), box((0.1, t, t), (-lx / 2 + t, 0, hz * 0.4)),
-                                     box((0.1, t, t), (-lx / 2 + lx * 0.35, 0, t))))
+        gusset = Manifold.hull(
+            union(
+                box((0.1, t, t), (-lx / 2 + t, 0, t)),
+                box((0.1, t, t), (-lx / 2 + t, 0, hz * 0.4)),
+                box((0.1, t, t), (-lx / 2 + lx * 0.35, 0, t)),
+            )
+        )
         body = union(body, gusset.translate([0, ly / 2 - t / 2, 0]))
     return _Solid(difference(body, *cuts), {"kind": "none"}, ((lx / 5, 0.0, t, r),))
 
@@ -92,14 +106,21 @@ def _flange(rng: np.random.Generator) -> _Solid:
     hole_r, pitch = _u(rng, 2, 4), (R + hub_r) / 2
     body = union(cylinder(R, t), cylinder(hub_r, hub_h, (0, 0, t)))
     angles = np.arange(n) * 2 * np.pi / n
-    cuts = [cylinder(bore, t + hub_h + 2, (0, 0, -1))] + [cylinder(hole_r, t + 2, (pitch * np.cos(a), pitch * np.sin(a), -1)) for a in angles]
-    return _Solid(difference(body, *cuts), {"kind": "nfold", "n": n, "axis": [0, 0, 1], "origin": [0, 0, 0]},
-                  ((0.0, 0.0, t + hub_h, bore),))
+    cuts = [cylinder(bore, t + hub_h + 2, (0, 0, -1))] + [
+        cylinder(hole_r, t + 2, (pitch * np.cos(a), pitch * np.sin(a), -1)) for a in angles
+    ]
+    return _Solid(
+        difference(body, *cuts), {"kind": "nfold", "n": n, "axis": [0, 0, 1], "origin": [0, 0, 0]}, ((0.0, 0.0, t + hub_h, bore),)
+    )
 
 
 def _block(rng: np.random.Generator) -> _Solid:
     lx, ly, lz = _u(rng, 25, 50), _u(rng, 20, 40), _u(rng, 15, 35)
-    body = chamfered_box((lx, ly, lz), _u(rng, 0.5, 2.5), (0, 0, lz / 2)) if rng.random() < 0.6 else box((lx, ly, lz), (0, 0, lz / 2))
+    body = (
+        chamfered_box((lx, ly, lz), _u(rng, 0.5, 2.5), (0, 0, lz / 2))
+        if rng.random() < 0.6
+        else box((lx, ly, lz), (0, 0, lz / 2))
+    )
     cuts, holes = [], []
     if rng.random() < 0.6:  # a step cut off one end
         sx, sz = _u(rng, 0.2, 0.45) * lx, _u(rng, 0.3, 0.6) * lz
@@ -150,12 +171,9 @@ def random_pair(rng: np.random.Generator) -> tuple[Part, Part, np.ndarray, np.nd
     if base_solid.holes and rng.random() < 0.6:
         x, y, z_top, r = base_solid.holes[int(rng.integers(len(base_solid.holes)))]
         moved_solid = _shaft(rng, radius=r - 0.2)
-        # The shaft's first step (wider) rests on the hole's rim: drop it so the step sits at z_top.
-        prof_z = moved_solid.solid.bounding_box()
         depth = min(z_top, _u(rng, 0.5, 1.0) * z_top)
         placed = moved_solid.solid.translate([x, y, z_top - depth])
         moved, T_moved = _to_part("moved", _Solid(placed, {**moved_solid.symmetry, "origin": [x, y, 0]}))
-        del prof_z
     else:
         family = str(rng.choice(["block", "plate", "shaft"]))
         s = _BUILDERS[family](rng)
@@ -165,6 +183,13 @@ def random_pair(rng: np.random.Generator) -> tuple[Part, Part, np.ndarray, np.nd
         yaw = float(rng.choice([0.0, 90.0])) if family != "shaft" else 0.0
         placed = s.solid.rotate([0.0, 0.0, yaw]).translate([x, y, top - bb[2]])
         origin = [x, y, 0.0]
-        moved, T_moved = _to_part("moved", _Solid(placed, {**s.symmetry, "axis": s.symmetry.get("axis", [0, 0, 1]), "origin": origin}
-                                                  if s.symmetry["kind"] != "none" else s.symmetry))
+        moved, T_moved = _to_part(
+            "moved",
+            _Solid(
+                placed,
+                {**s.symmetry, "axis": s.symmetry.get("axis", [0, 0, 1]), "origin": origin}
+                if s.symmetry["kind"] != "none"
+                else s.symmetry,
+            ),
+        )
     return base, moved, T_base, T_moved

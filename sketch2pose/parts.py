@@ -121,7 +121,7 @@ def _open_edges_to_draw(mesh: trimesh.Trimesh, feature_angle_deg: float) -> np.n
         overlap = np.minimum(hi, length[i, None]) - np.maximum(lo, 0.0)
         partner = (off_a < tol) & (off_b < tol) & (overlap > tol)
         partner[np.arange(len(i)), i] = False
-        covered = (np.where(partner, overlap, 0.0).sum(1) >= length[i] - 10 * tol)
+        covered = np.where(partner, overlap, 0.0).sum(1) >= length[i] - 10 * tol
         flat = np.where(partner, normals[i] @ normals.T >= cos_crease, True).all(1)
         keep[i[covered & flat]] = False
     return edges[keep]
@@ -210,9 +210,7 @@ class Part:
         import fast_simplification
 
         ratio = 1.0 - max_faces / len(self.mesh.faces)
-        v, f = fast_simplification.simplify(
-            np.asarray(self.mesh.vertices, np.float32), np.asarray(self.mesh.faces), ratio
-        )
+        v, f = fast_simplification.simplify(np.asarray(self.mesh.vertices, np.float32), np.asarray(self.mesh.faces), ratio)
         return trimesh.Trimesh(v, f, process=True)
 
 
@@ -263,8 +261,7 @@ def make_part(
     if not lo <= size_m <= hi:
         other = "m" if units == "mm" else "mm"
         warnings.warn(
-            f"{label} is {size_m:.3g} m across with units='{units}', implausible for a part; "
-            f"are its units '{other}'?",
+            f"{label} is {size_m:.3g} m across with units='{units}', implausible for a part; are its units '{other}'?",
             MeshWarning,
             stacklevel=3,
         )

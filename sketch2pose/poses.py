@@ -143,7 +143,7 @@ def pose_errors(
     points: np.ndarray,
     *,
     symmetry: Symmetry | None = None,
-    view_dir: np.ndarray = np.ones(3) / np.sqrt(3.0),
+    view_dir: np.ndarray | None = None,
     screen_right: np.ndarray | None = None,
     screen_up: np.ndarray | None = None,
     units_per_px: float = 1.0,
@@ -156,6 +156,8 @@ def pose_errors(
     screen_right, screen_up); ADD = min_k mean_x |T_est x - T_gt S_k x|;
     ADD-S = mean_x min_y |T_est x - T_gt y|; rotation = min_k angle(R_est, R_gt R_Sk).
     """
+    if view_dir is None:
+        view_dir = np.ones(3) / np.sqrt(3.0)
     pts = np.asarray(points, float)
     if len(pts) > max_points:
         pts = pts[np.linspace(0, len(pts) - 1, max_points).astype(int)]

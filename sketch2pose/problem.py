@@ -100,7 +100,9 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
         if not isinstance(st, dict) or "sketch" not in st or "adds" not in st:
             raise ProblemError(f"step {k} of {path} needs 'sketch' and 'adds', got {st!r}")
         if st["adds"] not in names:
-            raise ProblemError(f"step {k} of {path} adds part '{st['adds']}', which is not listed in 'parts' ({', '.join(names)})")
+            raise ProblemError(
+                f"step {k} of {path} adds part '{st['adds']}', which is not listed in 'parts' ({', '.join(names)})"
+            )
         if st["adds"] in known:
             raise ProblemError(f"step {k} of {path} adds part '{st['adds']}', which already has a pose")
         sketch = path.parent / st["sketch"]
@@ -117,5 +119,5 @@ def load_poses(path: str | Path) -> dict[str, np.ndarray]:
     path = Path(path)
     data = _read(path)
     if "poses" not in data or not isinstance(data["poses"], dict):
-        raise ProblemError(f"poses file {path} must hold {{\"poses\": {{name: 4x4}}}}")
+        raise ProblemError(f'poses file {path} must hold {{"poses": {{name: 4x4}}}}')
     return {str(k): as_pose(v, f"pose of '{k}' in {path}") for k, v in data["poses"].items()}

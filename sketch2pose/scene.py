@@ -8,6 +8,7 @@ about 180 units misbehave; poses and depths going in and out are in the parts' o
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -136,10 +137,8 @@ class Scene:
         self.close()
 
     def __del__(self) -> None:
-        try:
+        with contextlib.suppress(Exception):  # interpreter shutdown: the GL library may be gone
             self.close()
-        except Exception:  # interpreter shutdown: the GL library may already be gone
-            pass
 
     # -- poses --------------------------------------------------------------------------------
     def _id(self, name: str) -> int:

@@ -50,9 +50,7 @@ class Symmetry:
             raise ProblemError(f"a symmetry must be 'none' or a mapping with 'kind', got {spec!r}")
         unknown = set(spec) - {"kind", "axis", "origin", "n"}
         if unknown:
-            raise ProblemError(
-                f"unknown symmetry keys {sorted(unknown)}; valid keys: kind, axis, origin, n"
-            )
+            raise ProblemError(f"unknown symmetry keys {sorted(unknown)}; valid keys: kind, axis, origin, n")
         return cls(
             kind=spec.get("kind", "none"),
             axis=tuple(spec.get("axis", (0.0, 0.0, 1.0))),

@@ -12,8 +12,18 @@ from .conftest import FREECAD, need
 def test_render_problem_with_poses_and_overlay(tmp_path):
     problem = need(FREECAD) / "problems" / "goal_02.json"
     truth = FREECAD / "problems" / "goal_02.truth.json"
-    rc = main(["render", str(problem), "--poses", str(truth), "--out", str(tmp_path),
-               "--overlay", str(FREECAD / "sketches" / "goal_02.png")])
+    rc = main(
+        [
+            "render",
+            str(problem),
+            "--poses",
+            str(truth),
+            "--out",
+            str(tmp_path),
+            "--overlay",
+            str(FREECAD / "sketches" / "goal_02.png"),
+        ]
+    )
     assert rc == 0
     img = cv2.imread(str(tmp_path / "step_00.png"), cv2.IMREAD_GRAYSCALE)
     assert img.shape == (224, 224) and (img == 0).any()
@@ -31,18 +41,33 @@ def test_render_assembly_manual(tmp_path):
     assert (tmp_path / "problem.json").is_file() and (tmp_path / "problem.truth.json").is_file()
     # the written manual is itself a valid problem, drawn back identically from its truth
     out2 = tmp_path / "again"
-    assert main(["render", str(tmp_path / "problem.json"), "--poses", str(tmp_path / "problem.truth.json"),
-                 "--out", str(out2)]) == 0
+    assert (
+        main(["render", str(tmp_path / "problem.json"), "--poses", str(tmp_path / "problem.truth.json"), "--out", str(out2)]) == 0
+    )
     a = cv2.imread(str(out2 / "step_03.png"), cv2.IMREAD_GRAYSCALE)
     b = cv2.imread(str(steps[4]), cv2.IMREAD_GRAYSCALE)
     assert (a == b).all()
 
 
 def test_errors_are_messages_not_tracebacks(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "sketch2pose.cli", "render", "nonexistent_assembly", "--out", str(tmp_path)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "sketch2pose.cli", "render", "nonexistent_assembly", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2
     assert "valid choices" in r.stderr and "Traceback" not in r.stderr
-    r = subprocess.run([sys.executable, "-m", "sketch2pose.cli", "render", str(need(FREECAD) / "problems" / "goal_00.json"),
-                        "--out", str(tmp_path)], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sketch2pose.cli",
+            "render",
+            str(need(FREECAD) / "problems" / "goal_00.json"),
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "--poses" in r.stderr

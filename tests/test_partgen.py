@@ -13,7 +13,8 @@ def test_seeded_and_deterministic():
     np.testing.assert_array_equal(a[3], b[3])
     c = random_pair(np.random.default_rng(8))
     assert not np.array_equal(a[1].mesh.vertices.shape, c[1].mesh.vertices.shape) or not np.allclose(
-        a[1].mesh.vertices, c[1].mesh.vertices)
+        a[1].mesh.vertices, c[1].mesh.vertices
+    )
 
 
 @pytest.mark.parametrize("family", FAMILIES)

@@ -73,8 +73,10 @@ def test_subdivided_flat_faces_draw_no_triangle_edges():
     assert len(p.edges.silhouette_candidates) == 0
 
 
-@pytest.mark.parametrize("name", ["insertion/round_hole_16mm.obj", "insertion/round_peg_12mm_loose.obj",
-                                  "nut_bolt/nut_m12_loose.obj", "gears/gear_small.obj"])
+@pytest.mark.parametrize(
+    "name",
+    ["insertion/round_hole_16mm.obj", "insertion/round_peg_12mm_loose.obj", "nut_bolt/nut_m12_loose.obj", "gears/gear_small.obj"],
+)
 def test_nist_meshes_load_without_lines_inside_flat_faces(name):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MeshWarning)

@@ -41,8 +41,11 @@ def test_reads_the_freecad_problems():
         (lambda d: d.pop("units"), ProblemError, "lacks units"),
         (lambda d: d.update(units="cm"), UnitsError, "valid choices"),
         (lambda d: d.pop("steps"), ProblemError, "lacks steps"),
-        (lambda d: d["steps"].append({"sketch": "../sketches/goal_01.png", "adds": "bolt"}), ProblemError,
-         "not listed in 'parts'"),
+        (
+            lambda d: d["steps"].append({"sketch": "../sketches/goal_01.png", "adds": "bolt"}),
+            ProblemError,
+            "not listed in 'parts'",
+        ),
         (lambda d: d["steps"][0].update(sketch="../sketches/nope.png"), SketchError, "not found"),
         (lambda d: d["camera"].update(image_size=[200, 200]), SketchError, "image_size"),
         (lambda d: d["camera"].pop("view_dir"), CameraError, "view_dir"),
