@@ -8,7 +8,9 @@ about 180 units misbehave; poses and depths going in and out are in the parts' o
 
 from __future__ import annotations
 
+import atexit
 import contextlib
+import weakref
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -22,6 +24,18 @@ from sketch2pose.poses import as_pose
 
 ensure_backend()
 import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
+
+_OPEN_SCENES: weakref.WeakSet = weakref.WeakSet()
+
+
+@atexit.register
+def _close_open_scenes() -> None:
+    # GL contexts must go before the interpreter tears down the GL bindings, or their
+    # finalisers print errors at exit.
+    for scene in list(_OPEN_SCENES):
+        with contextlib.suppress(Exception):
+            scene.close()
+
 
 _CAMERA_DISTANCE = 50.0  # camera offset from the view centre along view_dir [view heights]
 _ZFAR = 100.0  # far clipping distance [view heights]
@@ -120,6 +134,7 @@ class Scene:
         for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_FOG", "mjRND_HAZE"):
             scn.flags[getattr(mujoco.mjtRndFlag, flag)] = 0
         self._gl = (ctx, mjr, scn)
+        _OPEN_SCENES.add(self)
 
     def close(self) -> None:
         """Free the GL context (safe to call twice)."""
