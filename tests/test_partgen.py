@@ -12,9 +12,8 @@ def test_seeded_and_deterministic():
     np.testing.assert_array_equal(a[1].mesh.vertices, b[1].mesh.vertices)
     np.testing.assert_array_equal(a[3], b[3])
     c = random_pair(np.random.default_rng(8))
-    assert not np.array_equal(a[1].mesh.vertices.shape, c[1].mesh.vertices.shape) or not np.allclose(
-        a[1].mesh.vertices, c[1].mesh.vertices
-    )
+    same = a[1].mesh.vertices.shape == c[1].mesh.vertices.shape and np.allclose(a[1].mesh.vertices, c[1].mesh.vertices)
+    assert not same  # another seed, another part
 
 
 @pytest.mark.parametrize("family", FAMILIES)
