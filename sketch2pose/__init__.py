@@ -4,6 +4,8 @@ from sketch2pose.gl import ensure_backend
 
 ensure_backend()
 
+import gymnasium as _gym  # noqa: E402
+
 from sketch2pose.camera import CameraSpec  # noqa: E402
 from sketch2pose.distance import chamfer_distance, line_iou, skeleton_chamfer, thesis_distance  # noqa: E402
 from sketch2pose.errors import (  # noqa: E402
@@ -22,6 +24,13 @@ from sketch2pose.render import Drawing, LineRenderer, LineStyle  # noqa: E402
 from sketch2pose.scene import Scene  # noqa: E402
 from sketch2pose.sketch import Sketch, load_sketch  # noqa: E402
 from sketch2pose.symmetry import Symmetry  # noqa: E402
+
+for _id, _kwargs in (
+    ("sketch2pose/MatchSketch-v0", {}),
+    ("sketch2pose/MatchSketchDiscrete-v0", {"action_type": "discrete"}),
+):
+    if _id not in _gym.registry:
+        _gym.register(_id, entry_point="sketch2pose.env:MatchSketchEnv", kwargs=_kwargs)
 
 __version__ = "0.1.0"
 __all__ = [

@@ -125,7 +125,25 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_render)
     ls = sub.add_parser("list", help="list the bundled assemblies")
     ls.set_defaults(func=cmd_list)
+    t = sub.add_parser("train", help="train an agent from a YAML config (see sketch2pose/configs/)")
+    t.add_argument("config", help="CONFIG.yaml, or a bundled config name: ppo_lstm, ppo, ppo_discrete, dqn")
+    t.add_argument("--run", help="run folder (default runs/<name>)")
+    t.add_argument("--resume", action="store_true", help="continue from the run folder's last checkpoint")
+    t.add_argument("--timesteps", type=int, help="total reinforcement-learning steps (overrides the config)")
+    t.add_argument("--ship", help="copy the finished model, config and logs into this folder (e.g. assets/models/ppo_lstm)")
+    t.set_defaults(func=cmd_train)
     return ap
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from sketch2pose.train import TrainConfig, ship, train
+
+    cfg = TrainConfig.load(args.config)
+    model = train(cfg, run=args.run, resume=args.resume, timesteps=args.timesteps)
+    print(f"model: {model}")
+    if args.ship:
+        print(f"shipped to {ship(model.parent, args.ship)}")
+    return 0
 
 
 def cmd_list(args: argparse.Namespace) -> int:

@@ -67,6 +67,8 @@ class Drawing:
         depth: (H, W) float64, view_dir . (P - center_world) of the nearest surface
             [scene units], -inf on paper.
         masks: (H, W) int, index of the part drawn at each pixel, -1 on paper (when asked for).
+        owners: (H, W) int8, index of the part whose line covers each pixel (the part listed
+            last wins where lines cross), -1 off the lines (when asked for).
         part_names: part names in the order of `masks` indices.
         timings: seconds spent in "render" (MuJoCo), "edges" (extraction), "raster".
     """
@@ -77,6 +79,7 @@ class Drawing:
     depth: np.ndarray
     masks: np.ndarray | None
     part_names: tuple[str, ...]
+    owners: np.ndarray | None = None
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -145,9 +148,13 @@ class LineRenderer:
 
     def __init__(self, scene: Scene, style: LineStyle | None = None) -> None:
         self.scene = scene
-        self.camera = scene.camera
         self.style = style or LineStyle.for_image(scene.camera.image_size[1])
-        self._view_dir = np.asarray(self.camera.view_dir, float)
+        self._view_dir = np.asarray(scene.camera.view_dir, float)
+
+    @property
+    def camera(self):
+        """The scene's camera (it may be re-centred between drawings)."""
+        return self.scene.camera
 
     def draw(
         self,
@@ -156,6 +163,7 @@ class LineRenderer:
         parts: list[str] | None = None,
         hidden: bool | None = None,
         masks: bool = False,
+        owners: bool = False,
     ) -> Drawing:
         """Draw the scene.
 
@@ -164,6 +172,7 @@ class LineRenderer:
             parts: draw only these parts (default: all).
             hidden: override the style's hidden-line switch.
             masks: also return per-part masks (one more MuJoCo pass).
+            owners: also return which part drew each line pixel (no extra render).
         """
         scene, cam, style = self.scene, self.camera, self.style
         draw_hidden = style.hidden if hidden is None else hidden
@@ -175,11 +184,9 @@ class LineRenderer:
         depth = scene.render_depth()
         seg = scene.render_segmentation() if masks else None
         t1 = time.perf_counter()
-        segs = [
-            _part_segments(p, scene.pose(p.name), cam.project, self._view_dir)
-            for p in scene.parts
-            if p.name in set(scene.visible_parts)
-        ]
+        shown = set(scene.visible_parts)
+        drawn = [i for i, p in enumerate(scene.parts) if p.name in shown]
+        segs = [_part_segments(scene.parts[i], scene.pose(scene.parts[i].name), cam.project, self._view_dir) for i in drawn]
         a = np.concatenate([s.a for s in segs])
         b = np.concatenate([s.b for s in segs])
         phase0 = np.concatenate([s.phase0 for s in segs])
@@ -209,6 +216,16 @@ class LineRenderer:
         else:
             hidden_px = np.zeros((h, w), bool)
         image = np.where(visible | hidden_px, 0, 255).astype(np.uint8)
+        owner = None
+        if owners:
+            owner = np.full((h, w), -1, np.int8)
+            part_of_sample = np.repeat(np.repeat(drawn, [len(s.a) for s in segs]), n)
+            for i in drawn:
+                mine = part_of_sample == i
+                own = _stamp((h, w), col[vis & mine], row[vis & mine], style.visible_width_px)
+                if draw_hidden:
+                    own |= _stamp((h, w), col[hid & mine], row[hid & mine], style.hidden_width_px) & ~visible
+                owner[own] = i
         t3 = time.perf_counter()
         return Drawing(
             image=image,
@@ -217,5 +234,6 @@ class LineRenderer:
             depth=depth,
             masks=seg,
             part_names=tuple(p.name for p in scene.parts),
+            owners=owner,
             timings={"render": t1 - t0, "edges": t2 - t1, "raster": t3 - t2},
         )

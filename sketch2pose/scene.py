@@ -12,12 +12,13 @@ import atexit
 import contextlib
 import weakref
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from sketch2pose.camera import CameraSpec
-from sketch2pose.errors import ProblemError, UnitsError, choices_message
+from sketch2pose.errors import CameraError, ProblemError, UnitsError, choices_message
 from sketch2pose.gl import ensure_backend, make_context
 from sketch2pose.parts import Part
 from sketch2pose.poses import as_pose
@@ -179,6 +180,15 @@ class Scene:
     @property
     def poses(self) -> dict[str, np.ndarray]:
         return {k: v.copy() for k, v in self._poses.items()}
+
+    def set_camera_center(self, center_world: np.ndarray) -> None:
+        """Move the view box (same size and direction) to a new centre [units]."""
+        c = np.asarray(center_world, float)
+        if c.shape != (3,) or not np.isfinite(c).all():
+            raise CameraError(f"camera centre must be 3 finite numbers, got {center_world!r}")
+        self.camera = replace(self.camera, center_world=tuple(float(x) for x in c))
+        cam = self.model.camera("iso").id
+        self.model.cam_pos[cam] = c * self.scale + self.camera.axes[2] * _CAMERA_DISTANCE
 
     def set_visible(self, names: Sequence[str] | None) -> None:
         """Draw only the named parts (None: all)."""

@@ -1,0 +1,202 @@
+"""Warm start: behaviour cloning and DAgger from the simulator's expert.
+
+The simulator knows the true pose, so the expert action (the pose difference clipped to the
+action bounds, symmetry-aware; `sketch2pose.actions.expert_action`) exists in every state.
+Round 0 follows the expert with action noise (states near its path); later rounds follow the
+policy being trained (DAgger: the states the policy visits, labelled by the expert). The policy's
+mean action regresses the expert's (MSE); the value head regresses the discounted return of the
+rollouts. Recurrent policies train on chunks of the rollout stream, the LSTM reset at episode
+starts as in PPO-LSTM's own updates.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from sketch2pose.env import MatchSketchEnv
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class BCConfig:
+    """Settings of the warm start.
+
+    Attributes:
+        steps_per_round: environment steps collected per round.
+        rounds: collection rounds (round 0 expert, then DAgger).
+        epochs: passes over all data after each round.
+        batch_size: samples per gradient step.
+        chunk: sequence length for recurrent policies [steps].
+        lr: Adam learning rate.
+        noise: std of the Gaussian noise added to executed actions.
+        max_episode_steps: cut rollouts after this many steps.
+        value_coef: weight of the value loss.
+        log_std: the policy's log std set after cloning (exploration of the fine-tuning).
+    """
+
+    steps_per_round: int = 20000
+    rounds: int = 3
+    epochs: int = 4
+    batch_size: int = 128
+    chunk: int = 8
+    lr: float = 3e-4
+    noise: float = 0.3
+    max_episode_steps: int = 10
+    value_coef: float = 0.5
+    log_std: float = -1.6
+
+    @classmethod
+    def from_dict(cls, spec: dict | None) -> BCConfig:
+        return cls(**(spec or {}))
+
+
+@dataclass
+class _Data:
+    obs: dict[str, np.ndarray]
+    actions: np.ndarray
+    starts: np.ndarray
+    returns: np.ndarray
+
+
+def _policy_actor(model):
+    from sketch2pose.rollout import model_actor
+
+    return model_actor(model, deterministic=True)
+
+
+def collect(env: MatchSketchEnv, model, n_steps: int, cfg: BCConfig, gamma: float, rng: np.random.Generator, seed: int) -> _Data:
+    """Roll out (the expert when model is None, else the model) with noise; label with the expert."""
+    act = None if model is None else _policy_actor(model)
+    keys = list(env.observation_space.spaces)
+    obs_buf = {k: [] for k in keys}
+    acts, starts, rewards, ends = [], [], [], []
+    obs, _ = env.reset(seed=seed)
+    state, start, t = None, True, 0
+    for _ in tqdm(range(n_steps), desc="collect", leave=False, mininterval=2.0):
+        expert = np.asarray(env.expert_action(), np.float32)
+        for k in keys:
+            obs_buf[k].append(obs[k])
+        acts.append(expert)
+        starts.append(start)
+        if act is None:
+            a = expert
+        else:
+            a, state = act(obs, state, np.array([start]))
+        a = np.clip(np.asarray(a, np.float32) + rng.normal(0.0, cfg.noise, 6).astype(np.float32), -1.0, 1.0)
+        obs, r, term, trunc, _ = env.step(a)
+        rewards.append(r)
+        t += 1
+        start = False
+        done = term or trunc or t >= cfg.max_episode_steps
+        ends.append(done)
+        if done:
+            obs, _ = env.reset()
+            state, start, t = None, True, 0
+    rewards_a, ends_a = np.asarray(rewards, np.float32), np.asarray(ends, bool)
+    returns = np.zeros_like(rewards_a)
+    g = 0.0
+    for i in range(len(rewards_a) - 1, -1, -1):
+        g = rewards_a[i] + (0.0 if ends_a[i] else gamma * g)
+        returns[i] = g
+    return _Data({k: np.stack(v) for k, v in obs_buf.items()}, np.stack(acts), np.asarray(starts, bool), returns)
+
+
+def _concat(a: _Data | None, b: _Data) -> _Data:
+    if a is None:
+        return b
+    return _Data(
+        {k: np.concatenate([a.obs[k], b.obs[k]]) for k in a.obs},
+        np.concatenate([a.actions, b.actions]),
+        np.concatenate([a.starts, b.starts]),
+        np.concatenate([a.returns, b.returns]),
+    )
+
+
+def _mean_and_value(policy, obs: dict[str, torch.Tensor], starts: torch.Tensor, n_seq: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Mean action and value of a batch (recurrent: n_seq chunks laid end to end)."""
+    if hasattr(policy, "lstm_actor"):
+        from sb3_contrib.common.recurrent.type_aliases import RNNStates
+
+        def zeros(lstm):
+            shape = (lstm.num_layers, n_seq, lstm.hidden_size)
+            return (torch.zeros(shape), torch.zeros(shape))
+
+        states = RNNStates(zeros(policy.lstm_actor), zeros(policy.lstm_critic or policy.lstm_actor))
+        features = policy.extract_features(obs)
+        pi_f, vf_f = (features, features) if policy.share_features_extractor else features
+        latent_pi, _ = policy._process_sequence(pi_f, states.pi, starts, policy.lstm_actor)
+        if policy.lstm_critic is not None:
+            latent_vf, _ = policy._process_sequence(vf_f, states.vf, starts, policy.lstm_critic)
+        elif policy.shared_lstm:
+            latent_vf = latent_pi.detach()
+        else:
+            latent_vf = policy.critic(vf_f)
+        latent_pi = policy.mlp_extractor.forward_actor(latent_pi)
+        latent_vf = policy.mlp_extractor.forward_critic(latent_vf)
+        return policy.action_net(latent_pi), policy.value_net(latent_vf).flatten()
+    dist = policy.get_distribution(obs)
+    return dist.distribution.mean, policy.predict_values(obs).flatten()
+
+
+def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str, float]:
+    """Gradient steps of behaviour cloning on all data; returns the last epoch's mean losses."""
+    policy = model.policy
+    policy.set_training_mode(True)
+    opt = torch.optim.Adam(policy.parameters(), lr=cfg.lr)
+    recurrent = hasattr(policy, "lstm_actor")
+    L = cfg.chunk if recurrent else 1
+    n_chunks = len(data.actions) // L
+    per_batch = max(1, cfg.batch_size // L)
+    stats: dict[str, float] = {}
+    for epoch in range(cfg.epochs):
+        order = rng.permutation(n_chunks)
+        losses = []
+        for b in tqdm(range(0, n_chunks, per_batch), desc=f"bc epoch {epoch + 1}/{cfg.epochs}", leave=False, mininterval=2.0):
+            idx = (order[b : b + per_batch, None] * L + np.arange(L)[None]).ravel()
+            obs = {k: torch.as_tensor(v[idx]).float() / 255.0 for k, v in data.obs.items()}
+            starts = torch.as_tensor(data.starts[idx], dtype=torch.float32)
+            if recurrent:
+                starts = starts.reshape(-1, L)
+                starts[:, 0] = 1.0  # each chunk starts from a zero LSTM state
+                starts = starts.reshape(-1)
+            mean, value = _mean_and_value(policy, obs, starts, len(idx) // L)
+            a_loss = torch.nn.functional.mse_loss(mean, torch.as_tensor(data.actions[idx]))
+            v_loss = torch.nn.functional.mse_loss(value, torch.as_tensor(data.returns[idx]))
+            loss = a_loss + cfg.value_coef * v_loss
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
+            opt.step()
+            losses.append((float(a_loss), float(v_loss)))
+        a, v = np.mean(losses, axis=0)
+        stats = {"bc/action_mse": float(a), "bc/value_mse": float(v)}
+        log.info("bc epoch %d: action mse %.4f value mse %.3f", epoch + 1, a, v)
+    policy.set_training_mode(False)
+    return stats
+
+
+def warm_start(model, env: MatchSketchEnv, cfg: BCConfig, seed: int, logger=None) -> list[dict[str, float]]:
+    """Behaviour cloning, then DAgger rounds; sets the policy's log std afterwards (continuous)."""
+    rng = np.random.default_rng(seed)
+    data, history = None, []
+    for k in range(cfg.rounds):
+        new = collect(env, None if k == 0 else model, cfg.steps_per_round, cfg, model.gamma, rng, seed + 1000 * k)
+        data = _concat(data, new)
+        stats = fit(model, data, cfg, rng)
+        stats["bc/samples"] = float(len(data.actions))
+        history.append(stats)
+        if logger is not None:
+            for key, v in stats.items():
+                logger.record(key, v)
+            logger.dump(k)
+        print(f"warm start round {k + 1}/{cfg.rounds}: {len(data.actions)} samples, action mse {stats['bc/action_mse']:.4f}")
+    if hasattr(model.policy, "log_std"):
+        with torch.no_grad():
+            model.policy.log_std.fill_(cfg.log_std)
+    return history

@@ -1,0 +1,409 @@
+"""MatchSketchEnv: move one part until its drawing matches the goal sketch (thesis section 3.3).
+
+Observation (Dict of uint8, channel first, 255 = line, 0 = paper):
+    goal    (2, H, W): the goal sketch; the goal's lines no placed part explains
+    current (2, H, W): the current drawing; the same split
+    diff    (2, H, W): |goal - current| (only with `EnvConfig.diff`)
+The second channel weighs the moved part: a whole-drawing comparison is dominated by the parts
+that do not move. "Explained" means within `residual_px` of the drawing of the placed parts alone,
+which the solver knows as well as the environment (those parts are fixed), so the observation is
+the same at solve time, where only the manual's sketch is given.
+
+Action: see `sketch2pose.actions` (camera axes; continuous Box(-1, 1, (6,)) or Discrete(12)).
+
+Reward: r_n = d(G, C_{n-1}) - d(G, C_n) - time_penalty (+ success_bonus on success, - fail_penalty
+when the part leaves the view), with d the configured distance of the second channels [px].
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import cv2
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from scipy.spatial.transform import Rotation
+
+from sketch2pose.actions import ActionScale, apply_action, discrete_to_continuous, expert_action, nearest_symmetric_goal
+from sketch2pose.distance import thesis_distance
+from sketch2pose.errors import Sketch2PoseError, choices_message
+from sketch2pose.render import LineRenderer, LineStyle
+from sketch2pose.scene import Scene
+from sketch2pose.tasks import PROCEDURAL, Task, assembly_tasks, procedural_task
+
+DISTANCES = ("chamfer", "thesis")
+ACTION_TYPES = ("continuous", "discrete")
+GOAL_MODES = ("assembled", "sampled")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Settings of MatchSketchEnv.
+
+    Attributes:
+        sources: task sources: assembly names, splits ("seen", "unseen", "multi") or "procedural".
+        procedural_pool: number of procedural pairs drawn from [0, pool).
+        procedural_seed: seed of the procedural pool.
+        image_size: drawing side [px]. 64 by default: the CNN's cost grows with the pixel count and
+            PPO-LSTM on 2 CPU cores needs thousands of steps per minute; 224 works.
+        action_type: "continuous" (Box(-1, 1, (6,))) or "discrete" (Discrete(12)).
+        max_translation_frac: translation of a unit action [fraction of the moved part's size].
+        max_rotation_deg: rotation of a unit action [deg].
+        start_translation_frac: (lo, hi) per-axis start offset magnitude [fraction of size].
+        start_rotation_deg: (lo, hi) per-axis start rotation magnitude [deg].
+        depth_offset: also offset the start along view_dir (else only in the drawing plane).
+        goal_mode: "assembled" (the assembled pose) or "sampled" (around it within the ranges).
+        goal_translation_frac: per-axis goal offset from the assembled pose [fraction of size].
+        goal_rotation_deg: per-axis goal rotation from the assembled pose [deg].
+        distance: "chamfer" or "thesis" (the thesis's d), on the moved part's lines.
+        success_px: success when the distance falls under this [px at 64 px; scales with size].
+        time_penalty: subtracted every step.
+        success_bonus: added on success.
+        fail_penalty: subtracted when the part leaves the view.
+        max_steps: truncation.
+        diff: add the difference image to the observation.
+        residual_px: a line within this of a placed part's line is that part's [px at 64 px].
+        motion_range: view box margin around the moved part at its goal [fraction of its size].
+        view_jitter_frac: per-axis random shift of the view box centre from the goal's centre in
+            the drawing plane [fraction of size] (at solve time the box is centred on an estimate).
+        scene_cache: scenes kept open (each holds a GL context).
+    """
+
+    sources: tuple[str, ...] = ("procedural",)
+    procedural_pool: int = 2000
+    procedural_seed: int = 0
+    image_size: int = 64
+    action_type: str = "continuous"
+    max_translation_frac: float = 0.15
+    max_rotation_deg: float = 15.0
+    start_translation_frac: tuple[float, float] = (0.0, 0.3)
+    start_rotation_deg: tuple[float, float] = (0.0, 30.0)
+    depth_offset: bool = True
+    goal_mode: str = "assembled"
+    goal_translation_frac: float = 0.2
+    goal_rotation_deg: float = 30.0
+    distance: str = "chamfer"
+    success_px: float = 0.25
+    time_penalty: float = 0.05
+    success_bonus: float = 5.0
+    fail_penalty: float = 5.0
+    max_steps: int = 200
+    diff: bool = False
+    residual_px: float = 1.5
+    motion_range: float = 0.6
+    view_jitter_frac: float = 0.15
+    scene_cache: int = 24
+
+    def __post_init__(self) -> None:
+        for name, value, valid in (
+            ("action_type", self.action_type, ACTION_TYPES),
+            ("distance", self.distance, DISTANCES),
+            ("goal_mode", self.goal_mode, GOAL_MODES),
+        ):
+            if value not in valid:
+                raise Sketch2PoseError(choices_message(name, value, valid))
+        if not self.sources:
+            raise Sketch2PoseError("EnvConfig.sources is empty; give assembly names, splits or 'procedural'")
+        if self.image_size < 32:
+            raise Sketch2PoseError(f"image_size must be at least 32 px, got {self.image_size}")
+
+    @classmethod
+    def from_dict(cls, spec: dict | None) -> EnvConfig:
+        spec = dict(spec or {})
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(spec) - names)
+        if unknown:
+            raise Sketch2PoseError(f"unknown env settings {unknown}; valid settings: {', '.join(sorted(names))}")
+        for key in ("sources", "start_translation_frac", "start_rotation_deg"):
+            if key in spec:
+                spec[key] = tuple(spec[key]) if not isinstance(spec[key], str) else (spec[key],)
+        return cls(**spec)
+
+    def to_dict(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @property
+    def px_scale(self) -> float:
+        """Pixel thresholds are set for 64 px; this scales them to image_size."""
+        return self.image_size / 64.0
+
+
+def _lines_u8(mask: np.ndarray) -> np.ndarray:
+    return mask.astype(np.uint8) * 255
+
+
+@dataclass(frozen=True, eq=False)
+class _View:
+    obs: np.ndarray  # (2, H, W) uint8 channels
+    lines: np.ndarray  # (H, W) bool, every line
+    moved: np.ndarray  # (H, W) bool, the moved part's lines (the goal's: those no placed part explains)
+
+
+@dataclass
+class _SceneEntry:
+    scene: Scene
+    renderer: LineRenderer
+
+
+class MatchSketchEnv(gym.Env):
+    """Goal-conditioned sketch matching for one part (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, config: EnvConfig | dict | None = None, render_mode: str | None = None, **overrides: Any) -> None:
+        cfg = config if isinstance(config, EnvConfig) else EnvConfig.from_dict(config)
+        if overrides:
+            cfg = EnvConfig.from_dict({**cfg.to_dict(), **overrides})
+        self.config = cfg
+        self.render_mode = render_mode
+        n = cfg.image_size
+        img = spaces.Box(0, 255, (2, n, n), np.uint8)
+        obs = {"goal": img, "current": img}
+        if cfg.diff:
+            obs["diff"] = img
+        self.observation_space = spaces.Dict(obs)
+        if cfg.action_type == "continuous":
+            self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        else:
+            self.action_space = spaces.Discrete(12)
+        self._fixed_tasks = assembly_tasks([s for s in cfg.sources if s != PROCEDURAL])
+        self._procedural = PROCEDURAL in cfg.sources
+        self._scenes: OrderedDict[str, _SceneEntry] = OrderedDict()
+        self._style = LineStyle.for_image(n)
+        self.task: Task | None = None
+        self._entry: _SceneEntry | None = None
+        self.T_current = np.eye(4)
+        self.T_goal = np.eye(4)
+        self._steps = 0
+        self._last_distance = 0.0
+        self._goal: _View | None = None
+        self._goal_dt: np.ndarray | None = None
+        self._placed_dt: np.ndarray | None = None
+        self._current: _View | None = None
+
+    # -- tasks and scenes -----------------------------------------------------------------------
+    def _pick_task(self) -> Task:
+        n_fixed = len(self._fixed_tasks)
+        n = n_fixed + (1 if self._procedural else 0)
+        k = int(self.np_random.integers(n))
+        if k < n_fixed:
+            return self._fixed_tasks[k]
+        return procedural_task(self.config.procedural_seed, int(self.np_random.integers(self.config.procedural_pool)))
+
+    def set_task(self, task: Task) -> None:
+        """Use this task from the next reset on (the solver and the evaluation pick tasks)."""
+        self._forced_task = task
+
+    def _scene_for(self, task: Task) -> _SceneEntry:
+        entry = self._scenes.pop(task.key, None)
+        if entry is None:
+            cam = task.camera(self.config.image_size, self.config.motion_range)
+            scene = Scene(task.parts, cam, task.units)
+            entry = _SceneEntry(scene, LineRenderer(scene, self._style))
+            while len(self._scenes) >= self.config.scene_cache:
+                _, old = self._scenes.popitem(last=False)
+                old.scene.close()
+        self._scenes[task.key] = entry
+        return entry
+
+    # -- drawing --------------------------------------------------------------------------------
+    def _draw(self, T_moved: np.ndarray) -> _View:
+        """The current drawing: observation channels, its lines and the moved part's lines."""
+        entry, task = self._entry, self.task
+        d = entry.renderer.draw({**task.placed_poses, task.moved.name: T_moved}, owners=True)
+        lines = d.lines
+        moved = d.owners == len(task.placed)
+        return _View(np.stack([_lines_u8(lines), _lines_u8(moved)]), lines, moved)
+
+    def _goal_view(self, lines: np.ndarray) -> _View:
+        """A goal sketch: its lines and the lines no placed part explains (the moved part's)."""
+        res = lines & (self._placed_dt > self.config.residual_px * self.config.px_scale)
+        return _View(np.stack([_lines_u8(lines), _lines_u8(res)]), lines, res)
+
+    def _distance(self, current: _View) -> float:
+        """d(G, C) [px]. "chamfer": the mean of the pooled distances from the current drawing's
+        moved-part lines to the goal's lines and from the goal's unexplained lines to the current
+        drawing's lines (the moved part's lines weigh, the placed parts' cancel); "thesis": the
+        thesis's d on the whole drawings. The image diagonal when the moved part draws no line."""
+        goal = self._goal
+        if not current.moved.any():
+            return float(np.hypot(*current.lines.shape))
+        if self.config.distance == "thesis":
+            return thesis_distance(goal.lines, current.lines)
+        dt_cur = cv2.distanceTransform((~current.lines).astype(np.uint8), cv2.DIST_L2, 3)
+        pooled = np.concatenate([self._goal_dt[current.moved], dt_cur[goal.moved]])
+        return float(pooled.mean())
+
+    def _get_obs(self) -> dict[str, np.ndarray]:
+        obs = {"goal": self._goal.obs.copy(), "current": self._current.obs.copy()}
+        if self.config.diff:
+            obs["diff"] = cv2.absdiff(self._goal.obs, self._current.obs)
+        return obs
+
+    # -- sampling -------------------------------------------------------------------------------
+    def _offset(self, T: np.ndarray, trans: tuple[float, float], rot: tuple[float, float], depth: bool) -> np.ndarray:
+        """T moved by random per-axis offsets along the camera axes, magnitudes in the ranges."""
+        rng = self.np_random
+        size = self.task.moved.size
+        signs = rng.choice([-1.0, 1.0], size=6)
+        mags = np.concatenate([rng.uniform(trans[0], trans[1], 3) * size, np.radians(rng.uniform(rot[0], rot[1], 3))])
+        d = signs * mags
+        if not depth:
+            d[2] = 0.0
+        cam = self._entry.scene.camera
+        axes = np.stack([cam.screen_right, cam.screen_up, cam.view_dir])
+        centre = self.task.moved.centre
+        R = Rotation.from_rotvec(d[3:] @ axes).as_matrix() @ T[:3, :3]
+        c = T[:3, :3] @ centre + T[:3, 3] + d[:3] @ axes
+        out = np.eye(4)
+        out[:3, :3] = R
+        out[:3, 3] = c - R @ centre
+        return out
+
+    def _centre_view(self, center: np.ndarray | None) -> None:
+        """Centre the view box (jittered around the goal unless given) and draw the placed parts."""
+        scene, cfg = self._entry.scene, self.config
+        if center is None:
+            cam = scene.camera
+            jitter = self.np_random.uniform(-1.0, 1.0, 2) * cfg.view_jitter_frac * self.task.moved.size
+            centre_goal = self.T_goal[:3, :3] @ self.task.moved.centre + self.T_goal[:3, 3]
+            center = centre_goal + jitter[0] * np.asarray(cam.screen_right) + jitter[1] * np.asarray(cam.screen_up)
+        scene.set_camera_center(center)
+        placed = self._entry.renderer.draw(self.task.placed_poses, parts=[p.name for p in self.task.placed]).lines
+        self._placed_dt = cv2.distanceTransform((~placed).astype(np.uint8), cv2.DIST_L2, 3)
+        scene.set_visible(None)
+
+    def _sample_goal(self) -> np.ndarray:
+        cfg = self.config
+        if cfg.goal_mode == "assembled":
+            return self.task.T_goal.copy()
+        return self._offset(self.task.T_goal, (0.0, cfg.goal_translation_frac), (0.0, cfg.goal_rotation_deg), depth=False)
+
+    # -- gym API --------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        super().reset(seed=seed)
+        options = options or {}
+        forced = options.get("task") or getattr(self, "_forced_task", None)
+        self.task = forced if forced is not None else self._pick_task()
+        self._entry = self._scene_for(self.task)
+        cfg = self.config
+        self.T_goal = options["T_goal"] if "T_goal" in options else self._sample_goal()
+        self._centre_view(options.get("view_center"))
+        if "goal_sketch" in options:  # a given drawing (robustness tests, the solver)
+            self._goal = self._goal_view(self._check_sketch(options["goal_sketch"]))
+        else:
+            self._goal = self._goal_view(self._draw(self.T_goal).lines)
+        self._goal_dt = cv2.distanceTransform((~self._goal.lines).astype(np.uint8), cv2.DIST_L2, 3)
+        if "T_start" in options:
+            self.T_current = np.asarray(options["T_start"], float).copy()
+        else:
+            self.T_current = self._offset(self.T_goal, cfg.start_translation_frac, cfg.start_rotation_deg, cfg.depth_offset)
+        self._steps = 0
+        self._current = self._draw(self.T_current)
+        self._last_distance = self._distance(self._current)
+        return self._get_obs(), self._info(self._last_distance)
+
+    def _check_sketch(self, lines: np.ndarray) -> np.ndarray:
+        lines = np.asarray(lines, bool)
+        n = self.config.image_size
+        if lines.shape != (n, n):
+            raise Sketch2PoseError(f"goal sketch must be {n}x{n} px (the env's image_size), got {lines.shape}")
+        if not lines.any():
+            raise Sketch2PoseError("goal sketch is blank: it has no line pixels")
+        return lines
+
+    def step(self, action: np.ndarray | int) -> tuple[dict, float, bool, bool, dict]:
+        cfg = self.config
+        a = discrete_to_continuous(int(action)) if cfg.action_type == "discrete" else np.asarray(action, np.float32)
+        self.T_current = apply_action(self.T_current, self.task.moved.centre, a, self._entry.scene.camera, self.action_scale)
+        self._steps += 1
+        self._current = self._draw(self.T_current)
+        d = self._distance(self._current)
+        reward, terms = self._get_reward(d)
+        terminated = terms["success"] or terms["left_view"]
+        truncated = not terminated and self._steps >= cfg.max_steps
+        info = self._info(d)
+        info.update(terms)
+        return self._get_obs(), reward, terminated, truncated, info
+
+    def _get_reward(self, d: float) -> tuple[float, dict]:
+        cfg = self.config
+        improvement = self._last_distance - d
+        self._last_distance = d
+        success = bool(d <= cfg.success_px * cfg.px_scale)
+        left = not self._in_view()
+        terminal = cfg.success_bonus if success else (-cfg.fail_penalty if left else 0.0)
+        reward = improvement - cfg.time_penalty + terminal
+        terms = {
+            "reward_improvement": float(improvement),
+            "reward_time": -cfg.time_penalty,
+            "reward_terminal": float(terminal),
+            "success": success,
+            "left_view": left,
+        }
+        return float(reward), terms
+
+    def _in_view(self) -> bool:
+        c = self.T_current[:3, :3] @ self.task.moved.centre + self.T_current[:3, 3]
+        return bool(self._entry.scene.camera.in_view(c[None])[0])
+
+    @property
+    def action_scale(self) -> ActionScale:
+        return ActionScale(self.config.max_translation_frac * self.task.moved.size, self.config.max_rotation_deg)
+
+    def pose_error(self) -> dict[str, float]:
+        """True errors of the current pose (symmetry-aware): rotation [deg], centre translation in
+        the drawing plane and along view_dir [units and fraction of the part size]."""
+        part = self.task.moved
+        goal = nearest_symmetric_goal(self.T_current, self.T_goal, part.symmetry)
+        R = goal[:3, :3] @ self.T_current[:3, :3].T
+        rot = float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0))))
+        delta = (goal[:3, :3] - self.T_current[:3, :3]) @ part.centre + goal[:3, 3] - self.T_current[:3, 3]
+        v = np.asarray(self._entry.scene.camera.view_dir)
+        along = float(delta @ v)
+        plane = float(np.linalg.norm(delta - along * v))
+        return {
+            "rotation_error_deg": rot,
+            "translation_error_plane": plane,
+            "translation_error_view": abs(along),
+            "translation_error_plane_frac": plane / part.size,
+        }
+
+    def _info(self, d: float) -> dict:
+        return {"distance": float(d), "steps": self._steps, "task": self.task.key, **self.pose_error()}
+
+    def expert_action(self) -> np.ndarray | int:
+        """The expert's action now (continuous, or the nearest discrete one)."""
+        from sketch2pose.actions import expert_discrete
+
+        a = expert_action(
+            self.T_current,
+            self.T_goal,
+            self.task.moved.centre,
+            self.task.moved.symmetry,
+            self._entry.scene.camera,
+            self.action_scale,
+        )
+        return expert_discrete(a) if self.config.action_type == "discrete" else a
+
+    def render(self) -> np.ndarray | None:
+        """RGB overlay: goal-only lines blue, current-only red, shared black."""
+        if self.render_mode != "rgb_array":
+            return None
+        from sketch2pose.viz import overlay
+
+        return overlay(self._goal.lines, self._current.lines)
+
+    def close(self) -> None:
+        for entry in self._scenes.values():
+            entry.scene.close()
+        self._scenes.clear()
+        super().close()
+
+
+def make_config(**overrides: Any) -> EnvConfig:
+    """EnvConfig with overrides (a shorthand for scripts)."""
+    return replace(EnvConfig(), **overrides)

@@ -1,0 +1,97 @@
+"""Running a trained agent (or the expert) for episodes and summarising them."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from sketch2pose.env import MatchSketchEnv
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One episode.
+
+    Attributes:
+        task: the task key.
+        success: the drawing distance fell under the threshold.
+        steps: agent steps taken.
+        distance: final drawing distance [px].
+        rotation_error_deg: final rotation error (symmetry-aware) [deg].
+        translation_error_plane_frac: final centre error in the drawing plane [fraction of size].
+        translation_error_view: final centre error along view_dir [units].
+        return_: sum of rewards.
+    """
+
+    task: str
+    success: bool
+    steps: int
+    distance: float
+    rotation_error_deg: float
+    translation_error_plane_frac: float
+    translation_error_view: float
+    return_: float
+
+
+def is_recurrent(model: object) -> bool:
+    return type(model).__name__ == "RecurrentPPO"
+
+
+def run_episode(env: MatchSketchEnv, act: Callable, seed: int | None, options: dict | None = None) -> EpisodeResult:
+    """One episode with act(obs, state, episode_start) -> (action, state)."""
+    obs, info = env.reset(seed=seed, options=options)
+    state, start, total = None, np.ones((1,), bool), 0.0
+    while True:
+        action, state = act(obs, state, start)
+        obs, r, term, trunc, info = env.step(action)
+        total += r
+        start = np.zeros((1,), bool)
+        if term or trunc:
+            break
+    return EpisodeResult(
+        info["task"],
+        bool(info["success"]),
+        int(info["steps"]),
+        float(info["distance"]),
+        float(info["rotation_error_deg"]),
+        float(info["translation_error_plane_frac"]),
+        float(info["translation_error_view"]),
+        float(total),
+    )
+
+
+def model_actor(model: object, deterministic: bool = True) -> Callable:
+    """act() for an SB3 / sb3-contrib model (LSTM state carried for RecurrentPPO)."""
+    recurrent = is_recurrent(model)
+
+    def act(obs, state, start):
+        if recurrent:
+            a, state = model.predict(obs, state=state, episode_start=start, deterministic=deterministic)
+        else:
+            a, _ = model.predict(obs, deterministic=deterministic)
+        return (int(a) if np.ndim(a) == 0 else a), state
+
+    return act
+
+
+def expert_actor(env: MatchSketchEnv) -> Callable:
+    return lambda obs, state, start: (env.expert_action(), None)
+
+
+def summarise(results: list[EpisodeResult]) -> dict[str, float]:
+    """Success rate, mean steps (all episodes and successful ones) and median errors."""
+    if not results:
+        return {"episodes": 0}
+    ok = [r for r in results if r.success]
+    return {
+        "episodes": len(results),
+        "success_rate": len(ok) / len(results),
+        "mean_steps": float(np.mean([r.steps for r in results])),
+        "mean_steps_success": float(np.mean([r.steps for r in ok])) if ok else float("nan"),
+        "median_rotation_error_deg": float(np.median([r.rotation_error_deg for r in results])),
+        "median_translation_error_plane_frac": float(np.median([r.translation_error_plane_frac for r in results])),
+        "median_translation_error_view": float(np.median([r.translation_error_view for r in results])),
+        "mean_return": float(np.mean([r.return_ for r in results])),
+    }

@@ -1,0 +1,319 @@
+"""`sketch2pose train CONFIG`: one readable training entry for every agent.
+
+The YAML config names the algorithm ("recurrent_ppo", "ppo", "dqn"), the environment settings
+(`EnvConfig`), the network, the algorithm's hyperparameters, an optional warm start (`BCConfig`),
+checkpoints and evaluation. The run folder holds the config, TensorBoard scalars (SB3's rollout/
+and train/, plus charts/ and eval/), checkpoints, `log.jsonl` (one line per evaluation) and the
+final `model.zip`. A run stopped midway resumes from its last checkpoint with --resume.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import re
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from sketch2pose.bc import BCConfig, warm_start
+from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.errors import Sketch2PoseError, choices_message
+from sketch2pose.rollout import model_actor, run_episode, summarise
+
+log = logging.getLogger(__name__)
+ALGOS = ("recurrent_ppo", "ppo", "dqn")
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+ENV_ID = "sketch2pose/MatchSketch-v0"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A training run.
+
+    Attributes:
+        name: run name (the run folder's default name).
+        algo: "recurrent_ppo", "ppo" or "dqn".
+        seed: seed of everything (environments, network initialisation, warm start).
+        total_timesteps: reinforcement-learning steps (after the warm start).
+        n_envs: environments collecting in parallel.
+        vec_env: "subproc" (one process each) or "dummy" (in this process).
+        env: EnvConfig settings of the training environments.
+        policy: network settings (features_width, features_dim, net_arch, lstm_hidden_size).
+        hyperparams: keyword arguments of the SB3 algorithm.
+        warm_start: BCConfig settings, or None for none.
+        checkpoint_every: steps between checkpoints.
+        eval_every: steps between evaluations.
+        eval_episodes: episodes per evaluation.
+        eval_env: EnvConfig settings of the evaluation environment (over `env`).
+    """
+
+    name: str
+    algo: str
+    seed: int = 0
+    total_timesteps: int = 100_000
+    n_envs: int = 2
+    vec_env: str = "subproc"
+    env: dict = field(default_factory=dict)
+    policy: dict = field(default_factory=dict)
+    hyperparams: dict = field(default_factory=dict)
+    warm_start: dict | None = None
+    checkpoint_every: int = 10_000
+    eval_every: int = 10_000
+    eval_episodes: int = 20
+    eval_env: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.algo not in ALGOS:
+            raise Sketch2PoseError(choices_message("algo", self.algo, ALGOS))
+        if self.vec_env not in ("subproc", "dummy"):
+            raise Sketch2PoseError(choices_message("vec_env", self.vec_env, ("subproc", "dummy")))
+        EnvConfig.from_dict(self.env)  # fail early on bad env settings
+        EnvConfig.from_dict({**self.env, **self.eval_env})
+
+    @classmethod
+    def load(cls, path: str | Path) -> TrainConfig:
+        p = Path(path)
+        if not p.is_file():
+            alt = CONFIG_DIR / f"{path}.yaml"
+            if not alt.is_file():
+                known = sorted(f.stem for f in CONFIG_DIR.glob("*.yaml"))
+                raise Sketch2PoseError(f"config {path} not found; bundled configs: {', '.join(known)}")
+            p = alt
+        try:
+            data = yaml.safe_load(p.read_text())
+        except yaml.YAMLError as exc:
+            raise Sketch2PoseError(f"config {p} is not valid YAML: {exc}") from None
+        if not isinstance(data, dict) or "algo" not in data:
+            raise Sketch2PoseError(f"config {p} must be a mapping with at least 'algo'; valid algos: {', '.join(ALGOS)}")
+        names = set(cls.__dataclass_fields__)
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise Sketch2PoseError(f"unknown config keys {unknown} in {p}; valid keys: {', '.join(sorted(names))}")
+        data.setdefault("name", p.stem)
+        return cls(**data)
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+    @property
+    def env_config(self) -> EnvConfig:
+        env = dict(self.env)
+        if self.algo == "dqn":
+            env["action_type"] = "discrete"
+        return EnvConfig.from_dict(env)
+
+    @property
+    def eval_config(self) -> EnvConfig:
+        return EnvConfig.from_dict({**self.env_config.to_dict(), **self.eval_env})
+
+
+def _policy_kwargs(cfg: TrainConfig) -> dict:
+    import torch
+
+    from sketch2pose.policies import SiameseCnn
+
+    p = dict(cfg.policy)
+    kwargs = {
+        "features_extractor_class": SiameseCnn,
+        "features_extractor_kwargs": {"width": p.pop("features_width", 32), "features_dim": p.pop("features_dim", 256)},
+        "activation_fn": torch.nn.Tanh,
+        "net_arch": p.pop("net_arch", [256]),
+        "normalize_images": True,
+    }
+    if cfg.algo == "recurrent_ppo":
+        kwargs["lstm_hidden_size"] = p.pop("lstm_hidden_size", 256)
+        kwargs["enable_critic_lstm"] = p.pop("enable_critic_lstm", True)
+    if cfg.algo != "dqn":
+        kwargs["log_std_init"] = p.pop("log_std_init", 0.0) if cfg.env_config.action_type == "continuous" else None
+        if kwargs["log_std_init"] is None:
+            del kwargs["log_std_init"]
+    if p:
+        raise Sketch2PoseError(
+            f"unknown policy settings {sorted(p)}; valid: features_width, features_dim, net_arch, lstm_hidden_size, "
+            "enable_critic_lstm, log_std_init"
+        )
+    return kwargs
+
+
+def make_vec_env(cfg: TrainConfig, seed: int):
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    cls = SubprocVecEnv if cfg.vec_env == "subproc" and cfg.n_envs > 1 else DummyVecEnv
+    return sb3_make_vec_env(ENV_ID, n_envs=cfg.n_envs, seed=seed, vec_env_cls=cls, env_kwargs={"config": cfg.env_config})
+
+
+def _algo_class(algo: str):
+    if algo == "recurrent_ppo":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO, "MultiInputLstmPolicy"
+    if algo == "ppo":
+        from stable_baselines3 import PPO
+
+        return PPO, "MultiInputPolicy"
+    from stable_baselines3 import DQN
+
+    return DQN, "MultiInputPolicy"
+
+
+def load_model(path: str | Path, env=None):
+    """Load a saved agent (any of ALGOS) from its zip; the algorithm is read from the config beside it."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / "model.zip"
+    if not p.is_file():
+        raise Sketch2PoseError(f"model not found: {p}")
+    cfg_file = p.parent / "config.yaml"
+    algo = yaml.safe_load(cfg_file.read_text())["algo"] if cfg_file.is_file() else "recurrent_ppo"
+    cls, _ = _algo_class(algo)
+    return cls.load(p, env=env, device="cpu")
+
+
+def _latest_checkpoint(folder: Path) -> Path | None:
+    ckpts = sorted(folder.glob("model_*_steps.zip"), key=lambda f: int(re.findall(r"_(\d+)_steps", f.name)[0]))
+    return ckpts[-1] if ckpts else None
+
+
+def evaluate_model(model, env_cfg: EnvConfig, episodes: int, seed: int) -> dict[str, float]:
+    """Deterministic episodes on their own environment (seeds seed .. seed + episodes - 1)."""
+    env = MatchSketchEnv(env_cfg)
+    try:
+        results = [run_episode(env, model_actor(model), seed + i) for i in range(episodes)]
+    finally:
+        env.close()
+    return summarise(results)
+
+
+def _callbacks(cfg: TrainConfig, run: Path, log_file: Path):
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
+
+    class Charts(BaseCallback):
+        """charts/: episode length, success and final errors of the training episodes."""
+
+        def _on_step(self) -> bool:
+            for info, done in zip(self.locals["infos"], self.locals["dones"]):
+                if done:
+                    self.logger.record_mean("charts/episode_length", info["steps"])
+                    self.logger.record_mean("charts/success", float(info.get("success", False)))
+                    self.logger.record_mean("charts/rotation_error_deg", info["rotation_error_deg"])
+            return True
+
+    class Evaluate(BaseCallback):
+        """eval/: deterministic episodes every cfg.eval_every steps, a line each in log.jsonl."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.next = 0
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next:
+                self.next = self.num_timesteps + cfg.eval_every
+                stats = evaluate_model(self.model, cfg.eval_config, cfg.eval_episodes, seed=10_000)
+                for k, v in stats.items():
+                    self.logger.record(f"eval/{k}", v)
+                with log_file.open("a") as f:
+                    f.write(json.dumps({"timesteps": int(self.num_timesteps), "time": time.time(), **stats}) + "\n")
+            return True
+
+    class Progress(BaseCallback):
+        """A tqdm bar over the run's steps (SB3's own bar needs `rich`)."""
+
+        def _on_training_start(self) -> None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=self.locals["total_timesteps"], initial=self.model.num_timesteps, desc=cfg.name, unit="step", mininterval=5
+            )
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.num_timesteps - self.bar.n)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    ckpt = CheckpointCallback(max(1, cfg.checkpoint_every // cfg.n_envs), str(run / "checkpoints"), name_prefix="model")
+    return CallbackList([Progress(), Charts(), Evaluate(), ckpt])
+
+
+def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False, timesteps: int | None = None) -> Path:
+    """Train (or resume) a run; returns the path of the final model."""
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+
+    run = Path(run or Path("runs") / cfg.name)
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    log_file = run / "log.jsonl"
+    set_random_seed(cfg.seed)
+    torch.set_num_threads(max(1, torch.get_num_threads()))
+    env = make_vec_env(cfg, cfg.seed)
+    cls, policy = _algo_class(cfg.algo)
+    total = timesteps if timesteps is not None else cfg.total_timesteps
+    ckpt = _latest_checkpoint(run / "checkpoints") if resume else None
+    t0 = time.time()
+    if ckpt is not None:
+        print(f"resuming from {ckpt}")
+        model = cls.load(ckpt, env=env, device="cpu", tensorboard_log=str(run / "tb"))
+        remaining = max(0, total - model.num_timesteps)
+    else:
+        model = cls(
+            policy, env, seed=cfg.seed, device="cpu", tensorboard_log=str(run / "tb"), policy_kwargs=_policy_kwargs(cfg),
+            **cfg.hyperparams,
+        )  # fmt: skip
+        remaining = total
+        warm = run / "warm_start.zip"
+        if cfg.warm_start is not None:
+            if resume and warm.is_file():
+                print(f"warm start found: {warm}")
+                model.set_parameters(str(warm), device="cpu")
+            else:
+                bc_env = MatchSketchEnv(cfg.env_config)
+                history = warm_start(model, bc_env, BCConfig.from_dict(cfg.warm_start), cfg.seed)
+                bc_env.close()
+                model.save(warm)
+                stats = evaluate_model(model, cfg.eval_config, cfg.eval_episodes, seed=10_000)
+                (run / "warm_start.json").write_text(
+                    json.dumps({"history": history, "eval": stats, "seconds": time.time() - t0}, indent=1)
+                )
+                with log_file.open("a") as f:
+                    f.write(json.dumps({"timesteps": 0, "phase": "warm_start", "time": time.time(), **stats}) + "\n")
+                print(f"warm start: eval {stats}")
+    if remaining > 0:
+        model.learn(remaining, callback=_callbacks(cfg, run, log_file), reset_num_timesteps=ckpt is None, tb_log_name="tb")
+    model.save(run / "model.zip")
+    env.close()
+    _write_summary(cfg, run, time.time() - t0, model.num_timesteps)
+    return run / "model.zip"
+
+
+def _write_summary(cfg: TrainConfig, run: Path, seconds: float, steps: int) -> None:
+    evals = [json.loads(line) for line in (run / "log.jsonl").read_text().splitlines()] if (run / "log.jsonl").is_file() else []
+    prev = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else {}
+    summary = {
+        "name": cfg.name,
+        "algo": cfg.algo,
+        "timesteps": int(steps),
+        "wall_seconds_total": prev.get("wall_seconds_total", 0.0) + seconds,
+        "sessions": prev.get("sessions", 0) + 1,
+        "evaluations": evals,
+    }
+    (run / "summary.json").write_text(json.dumps(summary, indent=1))
+
+
+def ship(run: str | Path, dest: str | Path) -> Path:
+    """Copy a run's model, config, summary and log into an assets/models folder."""
+    run, dest = Path(run), Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in ("model.zip", "config.yaml", "summary.json", "log.jsonl", "warm_start.json"):
+        if (run / name).is_file():
+            shutil.copy2(run / name, dest / name)
+    size = (dest / "model.zip").stat().st_size / 2**20
+    if size > 30:
+        raise Sketch2PoseError(f"model is {size:.1f} MB; shipped models must stay under 30 MB")
+    return dest
