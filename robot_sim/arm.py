@@ -1,0 +1,334 @@
+"""The work cell in MuJoCo: scene.xml (arm, gripper, table, cameras) plus one free body per part.
+
+Parts arrive as sketch2pose Parts in mm or m; the cell works in metres. Each part becomes a body
+with a free joint whose frame is the part's mesh file frame, so the joint's qpos is T_world_part
+of that frame. MuJoCo moves a mesh's vertices to the mesh's own inertial frame when it compiles
+and gives the geom the opposite offset, so the drawn and colliding mesh stays where the file's
+coordinates say (Cell.world_vertices checks it; tests/test_robot_arm.py tests it). The body's
+mass and inertia come from trimesh (PART_DENSITY), given explicitly, so the body frame is never
+moved to the centre of mass.
+
+Collision: MuJoCo collides a mesh geom through its convex hull. A part's holes, sockets and
+slots therefore do not exist for contacts: parts collide with the table, floor and arm (the hull
+is fine for resting on a flat table) but not with each other (contype/conaffinity bits: table 1,
+parts 2, arm 4), so a peg can enter its hole. Placed parts are welded where they were put, so
+they need no contacts to stay there.
+
+Grasping: each part has two weld equalities, off at the start: `grasp_<part>` (gripper body ->
+part) and `fix_<part>` (world -> part). attach() turns the grasp weld on at the current relative
+pose; the fingers close for show, the weld holds. fix() welds the part to the world where it is
+and drops the grasp weld, so released parts stay put.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from robot_sim.assets import (
+    ARM_ACTUATORS,
+    ARM_JOINTS,
+    ARM_ROOT_BODY,
+    FINGER_ACTUATORS,
+    FINGER_JOINTS,
+    GRIPPER_BODY,
+    SCENE_XML,
+    TCP_SITE,
+)
+from robot_sim.errors import RobotModelError
+from sketch2pose.errors import choices_message
+from sketch2pose.gl import ensure_backend
+from sketch2pose.parts import Part, unit_scale
+
+ensure_backend()
+import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
+
+PART_DENSITY = 1200.0  # of a plastic part [kg/m^3]
+PART_RGBA = (0.85, 0.55, 0.20, 1.0)
+PART_CONTYPE, PART_CONAFFINITY = 2, 5  # touch the table (1) and the arm (4), not other parts (2)
+WELD_SOLREF = (0.004, 1.0)  # stiff welds: time constant [s] (>= 2 timesteps), damping ratio [-]
+WELD_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+
+
+def body_name(part: str) -> str:
+    return f"part_{part}"
+
+
+def geom_name(part: str) -> str:
+    return f"part_{part}_geom"
+
+
+@dataclass(frozen=True, eq=False)
+class CellPart:
+    """A part in the cell.
+
+    Attributes:
+        name: the part's name.
+        mesh: its mesh in its file frame [m].
+        units: the units it came in ("mm" or "m").
+        to_m: factor from its units to metres.
+        mass: [kg].
+    """
+
+    name: str
+    mesh: trimesh.Trimesh
+    units: str
+    to_m: float
+    mass: float
+
+
+def _quat_wxyz(R: np.ndarray) -> np.ndarray:
+    return Rotation.from_matrix(R).as_quat(scalar_first=True)
+
+
+def _pose(pos: np.ndarray, quat_wxyz: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(np.asarray(quat_wxyz, float), scalar_first=True).as_matrix()
+    T[:3, 3] = pos
+    return T
+
+
+def metric_part(part: Part, density: float = PART_DENSITY) -> CellPart:
+    """The part's mesh in metres (scaled about the file origin) and its mass."""
+    s = unit_scale(part.units, "m")
+    mesh = part.mesh.copy()
+    mesh.apply_scale(s)
+    volume = float(mesh.volume) if mesh.is_watertight else 0.0
+    if volume <= 0.0:
+        volume = float(np.prod(np.maximum(mesh.extents, 1e-4)))
+    return CellPart(part.name, mesh, part.units, s, density * volume)
+
+
+def _inertia(mesh: trimesh.Trimesh, mass: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centre of mass [m] and full inertia (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) about it [kg m^2] in the file frame."""
+    if mesh.is_watertight and mesh.volume > 0:
+        m = mesh.copy()
+        m.density = mass / float(m.volume)
+        com, I = np.asarray(m.center_mass, float), np.asarray(m.moment_inertia, float)
+    else:  # a solid box of the bounding box: good enough for a part that is carried and welded
+        com = mesh.bounds.mean(axis=0)
+        e = np.maximum(mesh.extents, 1e-4)
+        I = np.diag(mass / 12.0 * np.array([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2]))
+    return com, np.array([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
+
+
+def build_spec(
+    parts: Sequence[CellPart], T_world_start: Mapping[str, np.ndarray], scene_xml: Path = SCENE_XML
+) -> mujoco.MjSpec:
+    """scene.xml plus, per part, a free body at T_world_start [m] with its mesh and two inactive welds."""
+    scene_xml = Path(scene_xml)
+    if not scene_xml.is_file():
+        raise RobotModelError(f"scene file not found: {scene_xml}")
+    spec = mujoco.MjSpec.from_file(str(scene_xml))
+    for p in parts:
+        if p.name not in T_world_start:
+            raise RobotModelError(f"no start pose for part '{p.name}'")
+        T = np.asarray(T_world_start[p.name], float)
+        mesh_name = f"part_{p.name}_mesh"
+        spec.add_mesh(
+            name=mesh_name,
+            uservert=np.asarray(p.mesh.vertices, float).ravel().tolist(),
+            userface=np.asarray(p.mesh.faces).ravel().tolist(),
+        )
+        body = spec.worldbody.add_body(name=body_name(p.name), pos=T[:3, 3].tolist(), quat=_quat_wxyz(T[:3, :3]).tolist())
+        com, I = _inertia(p.mesh, p.mass)
+        body.explicitinertial = True
+        body.mass = p.mass
+        body.ipos = com.tolist()
+        body.fullinertia = I.tolist()
+        body.add_freejoint(name=f"part_{p.name}_free")
+        body.add_geom(
+            name=geom_name(p.name),
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=mesh_name,
+            contype=PART_CONTYPE,
+            conaffinity=PART_CONAFFINITY,
+            condim=4,  # torsional friction too, so a part standing on the table does not spin
+            friction=[1.0, 0.01, 0.0001],
+            rgba=list(PART_RGBA),
+            group=1,
+        )
+        for eq_name, b1 in ((f"grasp_{p.name}", GRIPPER_BODY), (f"fix_{p.name}", "world")):
+            spec.add_equality(
+                name=eq_name,
+                type=mujoco.mjtEq.mjEQ_WELD,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                name1=b1,
+                name2=body_name(p.name),
+                active=False,
+                solref=list(WELD_SOLREF),
+                solimp=list(WELD_SOLIMP),
+            )
+    return spec
+
+
+class Cell:
+    """The compiled cell: model, data, and named access to the arm, gripper and parts.
+
+    Poses are 4x4 in the world [m]; joint positions [rad]; finger openings [m] (pad to pad).
+    """
+
+    def __init__(self, parts: Sequence[Part | CellPart], T_world_start: Mapping[str, np.ndarray], scene_xml: Path = SCENE_XML):
+        self.parts: dict[str, CellPart] = {}
+        for p in parts:
+            cp = p if isinstance(p, CellPart) else metric_part(p)
+            if cp.name in self.parts:
+                raise RobotModelError(f"part names must be unique, '{cp.name}' appears twice")
+            self.parts[cp.name] = cp
+        self.spec = build_spec(list(self.parts.values()), T_world_start, scene_xml)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        try:
+            self.qpos_arm = np.array([m.jnt_qposadr[m.joint(j).id] for j in ARM_JOINTS])
+            self.dof_arm = np.array([m.jnt_dofadr[m.joint(j).id] for j in ARM_JOINTS])
+            self.qpos_fingers = np.array([m.jnt_qposadr[m.joint(j).id] for j in FINGER_JOINTS])
+            self.act_arm = np.array([m.actuator(a).id for a in ARM_ACTUATORS])
+            self.act_fingers = np.array([m.actuator(a).id for a in FINGER_ACTUATORS])
+            self.tcp_id = m.site(TCP_SITE).id
+            self.gripper_id = m.body(GRIPPER_BODY).id
+            arm_root = m.body(ARM_ROOT_BODY).id
+        except KeyError as exc:
+            raise RobotModelError(f"{scene_xml} lacks a named element the cell needs: {exc}") from None
+        self.part_body = {n: m.body(body_name(n)).id for n in self.parts}
+        self.part_geom = {n: m.geom(geom_name(n)).id for n in self.parts}
+        self.part_qpos = {n: m.jnt_qposadr[m.body_jntadr[b]] for n, b in self.part_body.items()}
+        self.grasp_eq = {n: m.equality(f"grasp_{n}").id for n in self.parts}
+        self.fix_eq = {n: m.equality(f"fix_{n}").id for n in self.parts}
+        # Arm bodies: the subtree under the first moving link (gripper and fingers included).
+        in_arm = np.zeros(m.nbody, bool)
+        for b in range(m.nbody):
+            k = b
+            while k > 0 and k != arm_root:
+                k = m.body_parentid[k]
+            in_arm[b] = k == arm_root
+        self.is_arm_geom = in_arm[m.geom_bodyid]
+        gripper_bodies = {self.gripper_id} | {m.body(n).id for n in ("left_finger", "right_finger")}
+        self.is_gripper_geom = np.isin(m.geom_bodyid, list(gripper_bodies))
+        kp = m.actuator_gainprm[self.act_arm, 0]
+        kv = -m.actuator_biasprm[self.act_arm, 2]
+        self.servo_lead = kv / kp  # [s]: see robot_sim.executor, leading the command by lead * qdot_ref
+        self.reset()
+
+    # -- state --------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Home keyframe for the arm, start poses for the parts, every weld off."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+        self.data.eq_active[:] = False
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def q(self) -> np.ndarray:
+        """Arm joint positions [rad]."""
+        return self.data.qpos[self.qpos_arm].copy()
+
+    def set_q(self, q: np.ndarray) -> None:
+        """Teleport the arm (and its servos' targets) to q [rad]; for tests and set-up."""
+        self.data.qpos[self.qpos_arm] = q
+        self.data.qvel[self.dof_arm] = 0.0
+        self.data.ctrl[self.act_arm] = q
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def opening(self) -> float:
+        """Distance between the finger pads [m]."""
+        return float(self.data.qpos[self.qpos_fingers].sum())
+
+    def command(self, q: np.ndarray, opening: float) -> None:
+        """Servo targets: arm joints [rad] and the pad-to-pad opening [m]."""
+        self.data.ctrl[self.act_arm] = q
+        self.data.ctrl[self.act_fingers] = 0.5 * opening
+
+    def tcp_pose(self) -> np.ndarray:
+        """T_world_tcp of the simulated arm [m]."""
+        T = np.eye(4)
+        T[:3, :3] = self.data.site_xmat[self.tcp_id].reshape(3, 3)
+        T[:3, 3] = self.data.site_xpos[self.tcp_id]
+        return T
+
+    def body_pose(self, body_id: int) -> np.ndarray:
+        return _pose(self.data.xpos[body_id], self.data.xquat[body_id])
+
+    def part_pose(self, name: str) -> np.ndarray:
+        """T_world_part of the part's file frame [m]."""
+        return self.body_pose(self.part_body[self._check(name)])
+
+    def set_part_pose(self, name: str, T_world_part: np.ndarray) -> None:
+        """Teleport a part (file frame) to T_world_part [m], at rest."""
+        a = self.part_qpos[self._check(name)]
+        T = np.asarray(T_world_part, float)
+        self.data.qpos[a : a + 3] = T[:3, 3]
+        self.data.qpos[a + 3 : a + 7] = _quat_wxyz(T[:3, :3])
+        d = self.model.jnt_dofadr[self.model.body_jntadr[self.part_body[name]]]
+        self.data.qvel[d : d + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def world_vertices(self, name: str) -> np.ndarray:
+        """The part's mesh vertices where MuJoCo has them in the world [m] (N,3): the check that
+        MuJoCo's re-centring of meshes is compensated (equals T_world_part @ file vertices)."""
+        g = self.part_geom[self._check(name)]
+        mid = self.model.geom_dataid[g]
+        adr, n = self.model.mesh_vertadr[mid], self.model.mesh_vertnum[mid]
+        v = self.model.mesh_vert[adr : adr + n].astype(float)
+        return v @ self.data.geom_xmat[g].reshape(3, 3).T + self.data.geom_xpos[g]
+
+    # -- grasp and release --------------------------------------------------------------------
+    def _set_weld(self, eq: int, body1: int, body2: int) -> None:
+        # relpose = pose of body2 in body1's frame, anchor at body2's origin: turning the weld on
+        # holds the bodies exactly where they are.
+        T_1_2 = np.linalg.inv(self.body_pose(body1)) @ self.body_pose(body2)
+        self.model.eq_data[eq, 0:3] = 0.0
+        self.model.eq_data[eq, 3:6] = T_1_2[:3, 3]
+        self.model.eq_data[eq, 6:10] = _quat_wxyz(T_1_2[:3, :3])
+        self.model.eq_data[eq, 10] = 1.0  # torquescale
+        self.data.eq_active[eq] = True
+
+    def attach(self, name: str) -> None:
+        """Weld the part to the gripper at their current relative pose."""
+        self._set_weld(self.grasp_eq[self._check(name)], self.gripper_id, self.part_body[name])
+
+    def fix(self, name: str) -> None:
+        """Weld the part to the world where it is now and let go of it."""
+        self._set_weld(self.fix_eq[self._check(name)], 0, self.part_body[name])
+        self.data.eq_active[self.grasp_eq[name]] = False
+
+    def is_attached(self, name: str) -> bool:
+        return bool(self.data.eq_active[self.grasp_eq[self._check(name)]])
+
+    def is_fixed(self, name: str) -> bool:
+        return bool(self.data.eq_active[self.fix_eq[self._check(name)]])
+
+    # -- contacts -----------------------------------------------------------------------------
+    def arm_contacts(self, held: str | None = None) -> list[tuple[str, str]]:
+        """Current contacts of arm geoms with anything else (table, floor, parts), as
+        (arm geom, other geom) names; the gripper touching the part it holds is left out."""
+        n = self.data.ncon
+        if n == 0:
+            return []
+        g = self.data.contact.geom[:n]
+        arm = self.is_arm_geom[g]
+        keep = arm[:, 0] ^ arm[:, 1]
+        if held is not None:
+            hg = self.part_geom[held]
+            grip = self.is_gripper_geom[g]
+            keep &= ~(((g[:, 0] == hg) & grip[:, 1]) | ((g[:, 1] == hg) & grip[:, 0]))
+        out = []
+        for a, b in g[keep]:
+            if not self.is_arm_geom[a]:
+                a, b = b, a
+            out.append((self._geom_label(a), self._geom_label(b)))
+        return out
+
+    def _geom_label(self, g: int) -> str:
+        name = self.model.geom(g).name
+        return name or f"geom{g}(body {self.model.body(self.model.geom_bodyid[g]).name})"
+
+    def _check(self, name: str) -> str:
+        if name not in self.parts:
+            raise RobotModelError(choices_message("part", name, self.parts))
+        return name
