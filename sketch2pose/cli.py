@@ -132,7 +132,61 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--timesteps", type=int, help="total reinforcement-learning steps (overrides the config)")
     t.add_argument("--ship", help="copy the finished model, config and logs into this folder (e.g. assets/models/ppo_lstm)")
     t.set_defaults(func=cmd_train)
+    so = sub.add_parser("solve", help="find the pose of every part a problem's steps add (Algorithm 1)")
+    so.add_argument("problem", help="PROBLEM.json (format: shared/spec/PROBLEM.md)")
+    so.add_argument("--out", required=True, help="RESULT.json (overlays are written beside it)")
+    so.add_argument("--truth", help="TRUTH.json: also print the errors against these poses")
+    so.add_argument("--method", default="agent+refine", help="agent+refine (default), agent, or refine (no agent)")
+    so.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
+    so.add_argument("--seed", type=int, default=0)
+    so.set_defaults(func=cmd_solve)
     return ap
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from sketch2pose.problem import load_poses, load_problem
+    from sketch2pose.solve import SolverConfig, solve, write_result
+
+    problem = load_problem(args.problem)
+    kw = {"method": args.method, "seed": args.seed}
+    if args.model:
+        kw["model"] = Path(args.model)
+    result = solve(problem, SolverConfig(**kw))
+    out = write_result(result, problem, Path(args.out))
+    for s in result.steps:
+        print(
+            f"step {s.index} {s.part}: {s.status} agent steps {s.agent_steps}, renders {s.renders}, "
+            f"distance {s.distance_px:.3f} px, {s.seconds:.1f} s, depth: {s.depth_rule}" + (f" ({s.error})" if s.error else "")
+        )
+    if args.truth:
+        print_errors(problem, result.poses, load_poses(args.truth))
+    print(f"wrote {out}")
+    return 0 if all(s.status == "ok" for s in result.steps) and len(result.steps) == len(problem.steps) else 1
+
+
+def print_errors(problem, found: dict, truth: dict) -> list[dict]:
+    from sketch2pose.poses import pose_errors
+
+    cam = problem.camera
+    rows = []
+    for name, T in found.items():
+        if name not in truth:
+            continue
+        part = problem.part(name)
+        e = pose_errors(
+            T, truth[name], part.mesh.vertices, symmetry=part.symmetry, view_dir=np.asarray(cam.view_dir),
+            screen_right=np.asarray(cam.screen_right), screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
+        )  # fmt: skip
+        row = {"part": name, **e.as_dict(), "adds_ok": e.adds < 0.1 * e.diameter}
+        rows.append(row)
+        print(
+            f"{name}: rotation {e.rotation_deg:.2f} deg, plane {e.translation_in_plane:.2f}, along view_dir "
+            f"{e.translation_along_view:.2f} {problem.units}, MSPD {e.mspd_px:.2f} px, MSSD {e.mssd:.2f}, "
+            f"ADD-S {e.adds:.2f} ({'<' if row['adds_ok'] else '>='} 0.1 d = {0.1 * e.diameter:.2f})"
+        )
+    return rows
 
 
 def cmd_train(args: argparse.Namespace) -> int:

@@ -135,3 +135,20 @@ def skeleton_chamfer(a: np.ndarray, b: np.ndarray) -> float:
 
     a, b = _check(a, b)
     return chamfer_distance(skeletonize(a), skeletonize(b))
+
+
+def moved_part_distance(
+    goal_dt: np.ndarray, goal_moved: np.ndarray, drawing_lines: np.ndarray, drawing_moved: np.ndarray
+) -> float:
+    """The drawing distance that weighs the moved part [px].
+
+    With M the moved part's lines in the drawing C, U the goal sketch's lines that no placed part
+    explains, DT_G and DT_C the distance transforms of the goal's and the drawing's lines:
+        d = mean of the pooled {DT_G(m) : m in M} u {DT_C(u) : u in U}.
+    Lines of the placed parts cancel (they are in both drawings); the image diagonal when the
+    moved part draws no line.
+    """
+    if not drawing_moved.any():
+        return float(np.hypot(*drawing_lines.shape))
+    dt_c = distance_to_lines(drawing_lines)
+    return float(np.concatenate([goal_dt[drawing_moved], dt_c[goal_moved]]).mean())

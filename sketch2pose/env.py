@@ -229,13 +229,11 @@ class MatchSketchEnv(gym.Env):
         drawing's lines (the moved part's lines weigh, the placed parts' cancel); "thesis": the
         thesis's d on the whole drawings. The image diagonal when the moved part draws no line."""
         goal = self._goal
-        if not current.moved.any():
-            return float(np.hypot(*current.lines.shape))
         if self.config.distance == "thesis":
+            if not current.moved.any():
+                return float(np.hypot(*current.lines.shape))
             return thesis_distance(goal.lines, current.lines)
-        dt_cur = cv2.distanceTransform((~current.lines).astype(np.uint8), cv2.DIST_L2, 3)
-        pooled = np.concatenate([self._goal_dt[current.moved], dt_cur[goal.moved]])
-        return float(pooled.mean())
+        return moved_part_distance(self._goal_dt, goal.moved, current.lines, current.moved)
 
     def _get_obs(self) -> dict[str, np.ndarray]:
         obs = {"goal": self._goal.obs.copy(), "current": self._current.obs.copy()}

@@ -181,3 +181,19 @@ def load_sketch(
     width = width_px or LineStyle.for_image(h).visible_width_px
     lines, centre = canonical_lines(dark, width)
     return Sketch(lines, centre, None if isinstance(source, np.ndarray) else str(source))
+
+
+def split_dashed(centre_lines: np.ndarray, max_dash_px: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(solid, dashed) parts of a drawing's one-pixel centre lines.
+
+    A dash is a short connected piece of centre line: a component (8-connected) of at most
+    `max_dash_px` pixels (default 6 % of the image height) counts as dashed, the rest as solid.
+    Dashes that touch a solid line join it; the split is evidence, not a parse.
+    """
+    lines = np.asarray(centre_lines, bool)
+    limit = 0.06 * lines.shape[0] if max_dash_px is None else max_dash_px
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(lines.astype(np.uint8), connectivity=8)
+    short = np.zeros(n, bool)
+    short[1:] = stats[1:, cv2.CC_STAT_AREA] <= limit
+    dashed = short[labels] & lines
+    return lines & ~dashed, dashed

@@ -1,0 +1,415 @@
+"""Algorithm 1 (thesis section 3.4): solve an assembly manual from its drawings.
+
+For each step in order, with the parts placed so far fixed (one whole):
+  1. coarse start: the added part's lines in the sketch (those no placed part explains) give its
+     place in the drawing plane; the 24 axis-aligned orientations of the part frame are drawn
+     there and the best `starts` kept;
+  2. agent: the trained policy moves the part from each start in a 64 px view box around it
+     until its drawing matches the step's sketch (the environment's stop test: drawings only);
+  3. refinement: Nelder-Mead on the full-size drawing distance over the drawing-plane translation
+     and the rotation (depth is not seen there);
+  4. depth: contact positions along view_dir (no penetration, touching a placed part,
+     `sketch2pose.contact`), the hidden lines of the sketch choosing among them; with no contact
+     in reach, the hidden lines alone along a depth grid.
+The stop tests and choices use the drawings only, never ground truth.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+import yaml
+from scipy.optimize import minimize
+from scipy.spatial.transform import Rotation
+from skimage.morphology import skeletonize
+from tqdm import tqdm
+
+from sketch2pose.camera import CameraSpec
+from sketch2pose.distance import chamfer_distance, distance_to_lines, moved_part_distance
+from sketch2pose.errors import Sketch2PoseError
+from sketch2pose.library import ASSETS_DIR
+from sketch2pose.poses import pose_to_dict
+from sketch2pose.problem import Problem
+from sketch2pose.render import LineRenderer, LineStyle, _stamp
+from sketch2pose.scene import Scene
+from sketch2pose.sketch import split_dashed
+from sketch2pose.tasks import Task
+
+log = logging.getLogger(__name__)
+DEFAULT_MODEL = ASSETS_DIR / "models" / "ppo_lstm" / "model.zip"
+METHODS = ("agent+refine", "agent", "refine")
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Settings of the solver.
+
+    Attributes:
+        method: "agent+refine" (default), "agent" (no refinement) or "refine" (the training-free
+            baseline: the optimiser alone from the coarse multi-start).
+        model: the agent's model.zip.
+        starts: coarse starts handed to the agent / optimiser.
+        agent_steps: most agent steps per start.
+        refine_renders: most drawings per Nelder-Mead run.
+        depth_samples: surface samples per part for the contact rule.
+        clearance_px: interpenetration the contact rule tolerates (the in-plane uncertainty) [px].
+        seed: seed of the sampling.
+    """
+
+    method: str = "agent+refine"
+    model: Path = DEFAULT_MODEL
+    starts: int = 3
+    agent_steps: int = 30
+    refine_renders: int = 200
+    depth_samples: int = 800
+    clearance_px: float = 2.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            from sketch2pose.errors import choices_message
+
+            raise Sketch2PoseError(choices_message("method", self.method, METHODS))
+
+
+@dataclass
+class StepResult:
+    """What one step of the solve did (units: the problem's)."""
+
+    index: int
+    part: str
+    status: str = "ok"
+    error: str | None = None
+    agent_steps: int = 0
+    renders: int = 0
+    distance_px: float = float("nan")
+    seconds: float = 0.0
+    depth_rule: str = ""
+    depth_candidates: int = 0
+    depth_uncertainty: float = 0.0
+    pose: np.ndarray | None = None
+
+
+@dataclass
+class SolveResult:
+    poses: dict[str, np.ndarray]
+    steps: list[StepResult] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    def to_json(self, units: str) -> dict:
+        steps = []
+        for s in self.steps:
+            d = {k: v for k, v in asdict(s).items() if k != "pose"}
+            steps.append(d)
+        return {
+            "units": units,
+            "parts": {name: pose_to_dict(T) for name, T in self.poses.items()},
+            "steps": steps,
+            "notes": self.notes,
+        }
+
+
+class _Scorer:
+    """Full-size drawings of the step's parts and their distance to the step's sketch."""
+
+    def __init__(self, scene: Scene, placed: list[str], moved: str, sketch_lines: np.ndarray) -> None:
+        self.scene, self.moved = scene, moved
+        self.renderer = LineRenderer(scene)
+        self.renders = 0
+        names = [*placed, moved]
+        scene.set_visible(placed)
+        placed_lines = self.renderer.draw(parts=placed).lines if placed else np.zeros_like(sketch_lines)
+        scene.set_visible(names)
+        self.names = names
+        width = LineStyle.for_image(sketch_lines.shape[0]).visible_width_px
+        self.sketch = sketch_lines
+        self.residual = sketch_lines & (distance_to_lines(placed_lines) > 1.5 * width)
+        self.sketch_dt = distance_to_lines(sketch_lines)
+        self.index = [p.name for p in scene.parts].index(moved)
+        solid, dashed = split_dashed(skeletonize(sketch_lines))
+        self.dt_solid, self.dt_dashed = distance_to_lines(solid), distance_to_lines(dashed)
+
+    def draw(self, T: np.ndarray):
+        self.renders += 1
+        return self.renderer.draw({self.moved: T}, parts=self.names, owners=True)
+
+    def __call__(self, T: np.ndarray) -> float:
+        d = self.draw(T)
+        return moved_part_distance(self.sketch_dt, self.residual, d.lines, d.owners == self.index)
+
+    def line_type_mismatch(self, T: np.ndarray) -> float:
+        """Fraction of the drawing's line pixels near a sketch line whose nearest sketch line is
+        of the other type (a visible pixel nearest a dash, a hidden pixel nearest a solid line):
+        the hidden-line evidence that settles depth and mirror twins."""
+        d = self.draw(T)
+        near = np.minimum(self.dt_solid, self.dt_dashed) <= 3.0
+        to_dash = self.dt_dashed < self.dt_solid
+        bad = (d.visible & near & to_dash).sum() + (d.hidden & near & ~to_dash).sum()
+        total = ((d.visible | d.hidden) & near).sum()
+        return float(bad / max(total, 1))
+
+
+def _pixel_to_plane(cam: CameraSpec, cols: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """World points on the plane through center_world drawn at (col, row) [units]."""
+    w, h = cam.image_size
+    x = (cols + 0.5 - w / 2) * cam.units_per_px
+    y = -(rows + 0.5 - h / 2) * cam.units_per_px
+    return np.asarray(cam.center_world) + x[:, None] * np.asarray(cam.screen_right) + y[:, None] * np.asarray(cam.screen_up)
+
+
+def resample_lines(centre_lines: np.ndarray, src: CameraSpec, dst: CameraSpec, width_px: int) -> np.ndarray:
+    """A sketch's one-pixel centre lines redrawn in another view box (same view direction) at
+    the canonical width of the destination."""
+    rows, cols = np.nonzero(centre_lines)
+    pts = _pixel_to_plane(src, cols.astype(float), rows.astype(float))
+    # Densify: one source pixel spans several destination pixels when zooming in.
+    k = max(1, int(np.ceil(src.units_per_px / dst.units_per_px)))
+    if k > 1:
+        offs = (np.arange(k) - (k - 1) / 2) / k * src.units_per_px
+        r, u = np.asarray(src.screen_right), np.asarray(src.screen_up)
+        pts = (pts[:, None, None, :] + offs[None, :, None, None] * r + offs[None, None, :, None] * u).reshape(-1, 3)
+    p = dst.project(pts)
+    return _stamp((dst.image_size[1], dst.image_size[0]), p[:, 0], p[:, 1], width_px)
+
+
+def _place(T: np.ndarray, centre: np.ndarray, R_world: np.ndarray, c_world: np.ndarray) -> np.ndarray:
+    """The pose with rotation R_world whose part centre sits at c_world."""
+    out = np.eye(4)
+    out[:3, :3] = R_world
+    out[:3, 3] = c_world - R_world @ centre
+    return out
+
+
+def _coarse_starts(scorer: _Scorer, part, cam: CameraSpec, c_depth: np.ndarray, n: int) -> list[tuple[float, np.ndarray]]:
+    """The n best of the 24 axis-aligned orientations at the unexplained lines' centroid."""
+    rows, cols = np.nonzero(scorer.residual if scorer.residual.any() else scorer.sketch)
+    c_plane = _pixel_to_plane(cam, np.array([cols.mean()]), np.array([rows.mean()]))[0]
+    v = np.asarray(cam.view_dir)
+    c = c_plane + v * (v @ (c_depth - c_plane))
+    scored = []
+    for R in Rotation.create_group("O").as_matrix():
+        T = _place(np.eye(4), part.centre, R, c)
+        d = scorer.draw(T)
+        moved = d.owners == scorer.index
+        scored.append((moved_part_distance(scorer.sketch_dt, scorer.residual, d.lines, moved), T, moved))
+    scored.sort(key=lambda x: x[0])
+    # Distinct starts only: orientations a symmetry makes look alike draw the same lines.
+    kept: list = []
+    for d, T, moved in scored:
+        if all(chamfer_distance(moved, m) > 1.0 for _, _, m in kept):
+            kept.append((d, T, moved))
+        if len(kept) == n:
+            break
+    return [(d, T) for d, T, _ in kept]
+
+
+class _Agent:
+    def __init__(self, model_path: Path) -> None:
+        from sketch2pose.env import EnvConfig, MatchSketchEnv
+        from sketch2pose.train import load_model
+
+        model_path = Path(model_path)
+        if not model_path.is_file():
+            raise Sketch2PoseError(
+                f"agent model not found: {model_path}; train one with `sketch2pose train ppo_lstm --ship assets/models/ppo_lstm`"
+            )
+        cfg_file = model_path.parent / "config.yaml"
+        env_spec = yaml.safe_load(cfg_file.read_text()).get("env", {}) if cfg_file.is_file() else {}
+        self.env = MatchSketchEnv(EnvConfig.from_dict({**env_spec, "max_steps": 10_000}))
+        self.model = load_model(model_path)
+
+    def run(
+        self, task: Task, sketch_centre: np.ndarray, cam: CameraSpec, T_start: np.ndarray, steps: int
+    ) -> tuple[np.ndarray, int]:
+        from sketch2pose.rollout import model_actor
+
+        env, cfg = self.env, self.env.config
+        view = task.camera(cfg.image_size, cfg.motion_range)
+        c = T_start[:3, :3] @ task.moved.centre + T_start[:3, 3]
+        from dataclasses import replace
+
+        view = replace(view, center_world=tuple(float(x) for x in c))
+        goal = resample_lines(sketch_centre, cam, view, LineStyle.for_image(cfg.image_size).visible_width_px)
+        if not goal.any():
+            return T_start, 0
+        obs, info = env.reset(
+            seed=0, options={"task": task, "T_goal": T_start, "T_start": T_start, "goal_sketch": goal, "view_center": c}
+        )
+        act = model_actor(self.model)
+        state, start = None, np.ones((1,), bool)
+        best = (info["distance"], T_start.copy())
+        n = 0
+        for n in range(1, steps + 1):
+            a, state = act(obs, state, start)
+            obs, _, term, _, info = env.step(a)
+            start = np.zeros((1,), bool)
+            if info["distance"] < best[0]:
+                best = (info["distance"], env.T_current.copy())
+            if info["success"] or info["left_view"]:
+                break
+        return best[1], n
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _refine(scorer: _Scorer, T0: np.ndarray, part, cam: CameraSpec, renders: int) -> tuple[float, np.ndarray]:
+    """Nelder-Mead over (right, up) translation [units] and the rotation vector [rad] in camera
+    axes, applied about the part centre; depth stays."""
+    axes = np.stack([cam.screen_right, cam.screen_up, cam.view_dir]).astype(float)
+    s_t, s_r = 0.05 * part.size, np.radians(5.0)
+    c0 = T0[:3, :3] @ part.centre + T0[:3, 3]
+
+    def pose(x: np.ndarray) -> np.ndarray:
+        R = Rotation.from_rotvec((x[2:] * s_r) @ axes).as_matrix() @ T0[:3, :3]
+        return _place(T0, part.centre, R, c0 + (x[0] * s_t) * axes[0] + (x[1] * s_t) * axes[1])
+
+    res = minimize(
+        lambda x: scorer(pose(x)),
+        np.zeros(5),
+        method="Nelder-Mead",
+        options={"maxfev": renders, "xatol": 0.01, "fatol": 1e-3, "initial_simplex": np.vstack([np.zeros(5), np.eye(5)])},
+    )
+    return float(res.fun), pose(res.x)
+
+
+def _settle_depth(
+    scorer: _Scorer, T: np.ndarray, part, placed: list, cam: CameraSpec, cfg: SolverConfig
+) -> tuple[np.ndarray, str, int, float]:
+    """Depth along view_dir by what an assembly means (see the module docstring), in order:
+    a seat (a feasible depth interval closed on both sides: the part fits into another; searched
+    with the in-plane uncertainty as clearance); else a resting contact (the part
+    touches a placed part below it, world -z), the sketch's hidden lines choosing among several;
+    else the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
+    candidates and the spread of the depths the evidence could not tell apart [units]."""
+    from sketch2pose.contact import depth_candidates
+
+    v = np.asarray(cam.view_dir, float)
+    if not placed:
+        return T, "none (first part: nothing to rest on; depth kept)", 0, float("inf")
+    reach = part.size + max(p.size for p, _ in placed)
+    seats, rest = [], []
+    for k, factor in enumerate((1.0,)):
+        clearance = factor * cfg.clearance_px * cam.units_per_px
+        cands = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=clearance, seed=cfg.seed)
+        seats = [float(a + b) / 2 for a, b in cands.feasible if b - a < 0.05 * part.size and -reach < a and b < reach]
+        if k == 0:
+            # Moving the part down (-z) from the lower end of a feasible interval penetrates: it rests there.
+            rest = [float(a if v[2] >= 0 else b) for a, b in cands.feasible if (-reach < a if v[2] >= 0 else b < reach)]
+        if seats:
+            break
+    if seats:
+        ts, rule = seats, f"seat (clearance {clearance:.2f} {part.units})"
+    elif rest:
+        ts, rule = rest, "resting contact"
+    else:
+        ts, rule = list(np.linspace(-reach, reach, 41)), "hidden lines (no contact within reach)"
+    ts_a = np.asarray(ts)
+    if len(ts) > 1:
+        scores = []
+        for t in ts:
+            Tt = T.copy()
+            Tt[:3, 3] += t * v
+            scores.append(scorer.line_type_mismatch(Tt))
+        scores = np.asarray(scores)
+        tie = scores <= scores.min() + 0.01
+        best = int(np.flatnonzero(tie)[np.argmin(ts_a[tie] * v[2])])  # ties: the lowest
+        rule += f", hidden lines chose 1 of {len(ts)}"
+    else:
+        tie, best = np.ones(1, bool), 0
+    T_out = T.copy()
+    T_out[:3, 3] += ts[best] * v
+    return T_out, rule, len(ts), float(ts_a[tie].max() - ts_a[tie].min())
+
+
+def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = True) -> SolveResult:
+    """Solve every step; a failing step is reported (which and why) and the steps before kept."""
+    cfg = cfg or SolverConfig()
+    poses = dict(problem.known)
+    result = SolveResult(poses={})
+    agent = _Agent(cfg.model) if cfg.method != "refine" else None
+    scene = Scene(list(problem.parts), problem.camera, problem.units)
+    try:
+        for k, step in enumerate(tqdm(problem.steps, desc="solve", disable=not progress)):
+            t0 = time.perf_counter()
+            sr = StepResult(index=k, part=step.adds)
+            try:
+                _solve_step(problem, k, poses, scene, agent, cfg, sr)
+                poses[step.adds] = sr.pose
+                result.poses[step.adds] = sr.pose
+            except Sketch2PoseError as exc:
+                sr.status, sr.error = "failed", str(exc)
+                result.steps.append(sr)
+                result.notes.append(f"step {k} ({step.adds}) failed: {exc}; the steps before it are kept")
+                break
+            sr.seconds = time.perf_counter() - t0
+            result.steps.append(sr)
+    finally:
+        scene.close()
+        if agent is not None:
+            agent.close()
+    return result
+
+
+def _solve_step(
+    problem: Problem, k: int, poses: dict, scene: Scene, agent: _Agent | None, cfg: SolverConfig, sr: StepResult
+) -> None:
+    step = problem.steps[k]
+    part = problem.part(step.adds)
+    placed = [n for n in poses if n != step.adds]
+    sketch = problem.load_sketch(k)
+    scene.set_poses({n: poses[n] for n in placed})
+    scorer = _Scorer(scene, placed, step.adds, sketch.lines)
+    cam = problem.camera
+    placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
+    c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
+    starts = _coarse_starts(scorer, part, cam, c_depth, cfg.starts)
+    task_placed = tuple(problem.part(n) for n in placed)
+    candidates = []
+    for _, T in starts:
+        if agent is not None:
+            task = Task(f"solve/{k}", task_placed, {n: poses[n] for n in placed}, part, T, problem.units)
+            T, n = agent.run(task, sketch.centre_lines, cam, T, cfg.agent_steps)
+            sr.agent_steps += n
+        candidates.append((scorer(T), T))
+    if cfg.method != "agent":
+        # A short polish of every start first: a start that is wrong end to end (a symmetric
+        # silhouette) only shows once the in-plane fit is close.
+        candidates = [_refine(scorer, T, part, cam, cfg.refine_renders // 4) for _, T in candidates]
+    candidates.sort(key=lambda x: x[0])
+    d, T = candidates[0]
+    if cfg.method != "agent":
+        d, T = _refine(scorer, T, part, cam, cfg.refine_renders)
+    T, rule, n_cand, unc = _settle_depth(scorer, T, part, [(problem.part(n), poses[n]) for n in placed], cam, cfg)
+    sr.distance_px = scorer(T)
+    sr.renders, sr.pose = scorer.renders, T
+    sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
+
+
+def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True) -> Path:
+    """RESULT.json and, beside it, overlay_step_NN.png (sketch blue, found red, both black)."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result.to_json(problem.units), indent=1, default=float))
+    if overlays and result.poses:
+        from sketch2pose.viz import overlay
+
+        poses = {**problem.known, **result.poses}
+        with Scene(list(problem.parts), problem.camera, problem.units) as scene:
+            r = LineRenderer(scene)
+            shown = list(problem.known)
+            for s in result.steps:
+                if s.pose is None:
+                    break
+                shown.append(s.part)
+                d = r.draw({n: poses[n] for n in shown}, parts=shown)
+                sketch = problem.load_sketch(s.index)
+                path = out.parent / f"{out.stem}_overlay_step_{s.index:02d}.png"
+                cv2.imwrite(str(path), overlay(sketch.lines, d.lines)[..., ::-1])
+    return out
