@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any
+from typing import Any, ClassVar
 
 import cv2
 import gymnasium as gym
@@ -28,7 +28,7 @@ from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
 from sketch2pose.actions import ActionScale, apply_action, discrete_to_continuous, expert_action, nearest_symmetric_goal
-from sketch2pose.distance import thesis_distance
+from sketch2pose.distance import moved_part_distance, thesis_distance
 from sketch2pose.errors import Sketch2PoseError, choices_message
 from sketch2pose.render import LineRenderer, LineStyle
 from sketch2pose.scene import Scene
@@ -151,7 +151,7 @@ class _SceneEntry:
 class MatchSketchEnv(gym.Env):
     """Goal-conditioned sketch matching for one part (see the module docstring)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(self, config: EnvConfig | dict | None = None, render_mode: str | None = None, **overrides: Any) -> None:
         cfg = config if isinstance(config, EnvConfig) else EnvConfig.from_dict(config)

@@ -245,9 +245,10 @@ class _Agent:
         state, start = None, np.ones((1,), bool)
         best = (info["distance"], T_start.copy())
         n = 0
-        for n in range(1, steps + 1):
+        for k in range(1, steps + 1):
+            n = k
             a, state = act(obs, state, start)
-            obs, _, term, _, info = env.step(a)
+            obs, _, _, _, info = env.step(a)
             start = np.zeros((1,), bool)
             if info["distance"] < best[0]:
                 best = (info["distance"], env.T_current.copy())
@@ -383,9 +384,9 @@ def _solve_step(
         # silhouette) only shows once the in-plane fit is close.
         candidates = [_refine(scorer, T, part, cam, cfg.refine_renders // 4) for _, T in candidates]
     candidates.sort(key=lambda x: x[0])
-    d, T = candidates[0]
+    _, T = candidates[0]
     if cfg.method != "agent":
-        d, T = _refine(scorer, T, part, cam, cfg.refine_renders)
+        _, T = _refine(scorer, T, part, cam, cfg.refine_renders)
     T, rule, n_cand, unc = _settle_depth(scorer, T, part, [(problem.part(n), poses[n]) for n in placed], cam, cfg)
     sr.distance_px = scorer(T)
     sr.renders, sr.pose = scorer.renders, T

@@ -40,9 +40,9 @@
 
     <!-- overview: the whole cell for the video; top: straight down on the work area;
          closeup: the assembly spot (robot_sim.executor.T_WORLD_ASSEMBLY). -->
-    <camera name="overview" pos="1.25 -0.85 0.75" xyaxes="0.7155 0.6986 0 -0.3547 0.3632 0.8616" fovy="45"/>
+    <camera name="overview" pos="1.2 -0.72 0.8" xyaxes="0.6508 0.7593 0 -0.3525 0.3022 0.8857" fovy="45"/>
     <camera name="top" pos="0.48 0.05 1.2" xyaxes="0 -1 0 1 0 0" fovy="45"/>
-    <camera name="closeup" pos="0.85 0.45 0.35" xyaxes="-0.7071 0.7071 0 -0.3839 -0.3839 0.8398" fovy="40"/>
+    <camera name="closeup" pos="0.78 -0.12 0.28" xyaxes="0.7526 0.6585 0 -0.3338 0.3814 0.8620" fovy="40"/>
   </worldbody>
 
   <keyframe>
