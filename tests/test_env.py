@@ -1,0 +1,124 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.errors import Sketch2PoseError
+
+ENV_IDS = ["sketch2pose/MatchSketch-v0", "sketch2pose/MatchSketchDiscrete-v0"]
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_checkers_pass(env_id):
+    env = gym.make(env_id, config={"sources": ["plate_peg", "hinge"]})
+    gym_check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("sources", [("seen",), ("procedural",)])
+def test_seeded_determinism(sources):
+    def rollout(seed):
+        env = MatchSketchEnv(sources=sources, procedural_pool=20)
+        obs, info = env.reset(seed=seed)
+        env.action_space.seed(seed)
+        frames, rewards = [obs["current"].copy()], []
+        for _ in range(5):
+            obs, r, term, trunc, info = env.step(env.action_space.sample())
+            frames.append(obs["current"].copy())
+            rewards.append(r)
+            if term or trunc:
+                break
+        env.close()
+        return info["task"], np.stack(frames), rewards
+
+    a, b, c = rollout(3), rollout(3), rollout(4)
+    assert a[0] == b[0] and np.array_equal(a[1], b[1]) and a[2] == b[2]
+    assert not (a[0] == c[0] and np.array_equal(a[1], c[1]))
+
+
+def test_observation_layout():
+    env = MatchSketchEnv(sources=("plate_peg",), diff=True)
+    obs, _ = env.reset(seed=0)
+    assert set(obs) == {"goal", "current", "diff"}
+    for v in obs.values():
+        assert v.shape == (2, 64, 64) and v.dtype == np.uint8
+        assert set(np.unique(v)) <= {0, 255}
+    # The moved part's lines (channel 1) are a subset of all lines (channel 0).
+    assert not (obs["current"][1] & ~obs["current"][0]).any()
+    assert obs["current"][1].any()
+    env.close()
+
+
+def test_224_px_works():
+    env = MatchSketchEnv(sources=("plate_peg",), image_size=224)
+    obs, _ = env.reset(seed=0)
+    assert obs["goal"].shape == (2, 224, 224)
+    env.step(env.expert_action())
+    env.close()
+
+
+def test_move_toward_goal_earns_positive_reward():
+    env = MatchSketchEnv(sources=("lbracket_bolt",), start_translation_frac=(0.3, 0.3), start_rotation_deg=(0.0, 0.0))
+    env.reset(seed=1)
+    toward = env.expert_action()
+    _, r_toward, _, _, info = env.step(toward)
+    assert info["reward_improvement"] > 0 and r_toward > 0
+    for key in ("reward_improvement", "reward_time", "reward_terminal"):
+        assert key in info
+    env.reset(seed=1)
+    _, r_away, _, _, info_away = env.step(-toward)
+    assert info_away["reward_improvement"] < 0 and r_away < r_toward
+
+
+def test_expert_reaches_success_and_true_errors_vanish():
+    env = MatchSketchEnv(sources=("seen",), start_translation_frac=(0.3, 0.3), start_rotation_deg=(30, 30))
+    for seed in range(5):
+        env.reset(seed=seed)
+        for _ in range(20):
+            _, r, term, trunc, info = env.step(env.expert_action())
+            if term or trunc:
+                break
+        assert info["success"] and info["reward_terminal"] == env.config.success_bonus
+        assert info["rotation_error_deg"] < 10 and info["translation_error_plane_frac"] < 0.05
+    env.close()
+
+
+def test_leaving_the_view_fails():
+    env = MatchSketchEnv(sources=("plate_peg",), max_translation_frac=2.0)
+    env.reset(seed=0)
+    for _ in range(10):
+        _, r, term, _, info = env.step(np.array([1, 0, 0, 0, 0, 0], np.float32))
+        if term:
+            break
+    assert info["left_view"] and not info["success"] and info["reward_terminal"] == -env.config.fail_penalty
+
+
+def test_truncation_at_max_steps():
+    env = MatchSketchEnv(sources=("plate_peg",), max_steps=3)
+    env.reset(seed=0)
+    out = [env.step(np.zeros(6, np.float32)) for _ in range(3)]
+    assert out[-1][3] and not out[-1][2]
+
+
+def test_bad_settings_are_explained():
+    with pytest.raises(Sketch2PoseError, match="valid settings"):
+        MatchSketchEnv(colour="red")
+    with pytest.raises(Sketch2PoseError, match="valid choices"):
+        EnvConfig(distance="l2")
+    with pytest.raises(Exception, match="task source"):
+        MatchSketchEnv(sources=("no_such_assembly",))
+    env = MatchSketchEnv(sources=("plate_peg",))
+    with pytest.raises(Sketch2PoseError, match="blank"):
+        env.reset(seed=0, options={"goal_sketch": np.zeros((64, 64), bool)})
+    with pytest.raises(Sketch2PoseError, match="64x64"):
+        env.reset(seed=0, options={"goal_sketch": np.ones((32, 32), bool)})
+
+
+def test_thesis_distance_option():
+    env = MatchSketchEnv(sources=("plate_peg",), distance="thesis")
+    _, info = env.reset(seed=0)
+    assert info["distance"] > 0
+    env.close()
