@@ -109,17 +109,16 @@ def _inertia(mesh: trimesh.Trimesh, mass: float) -> tuple[np.ndarray, np.ndarray
     if mesh.is_watertight and mesh.volume > 0:
         m = mesh.copy()
         m.density = mass / float(m.volume)
-        com, I = np.asarray(m.center_mass, float), np.asarray(m.moment_inertia, float)
+        com, inertia = np.asarray(m.center_mass, float), np.asarray(m.moment_inertia, float)
     else:  # a solid box of the bounding box: good enough for a part that is carried and welded
         com = mesh.bounds.mean(axis=0)
         e = np.maximum(mesh.extents, 1e-4)
-        I = np.diag(mass / 12.0 * np.array([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2]))
-    return com, np.array([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
+        inertia = np.diag(mass / 12.0 * np.array([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2]))
+    i = inertia
+    return com, np.array([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]])
 
 
-def build_spec(
-    parts: Sequence[CellPart], T_world_start: Mapping[str, np.ndarray], scene_xml: Path = SCENE_XML
-) -> mujoco.MjSpec:
+def build_spec(parts: Sequence[CellPart], T_world_start: Mapping[str, np.ndarray], scene_xml: Path = SCENE_XML) -> mujoco.MjSpec:
     """scene.xml plus, per part, a free body at T_world_start [m] with its mesh and two inactive welds."""
     scene_xml = Path(scene_xml)
     if not scene_xml.is_file():
@@ -136,11 +135,11 @@ def build_spec(
             userface=np.asarray(p.mesh.faces).ravel().tolist(),
         )
         body = spec.worldbody.add_body(name=body_name(p.name), pos=T[:3, 3].tolist(), quat=_quat_wxyz(T[:3, :3]).tolist())
-        com, I = _inertia(p.mesh, p.mass)
+        com, full_inertia = _inertia(p.mesh, p.mass)
         body.explicitinertial = True
         body.mass = p.mass
         body.ipos = com.tolist()
-        body.fullinertia = I.tolist()
+        body.fullinertia = full_inertia.tolist()
         body.add_freejoint(name=f"part_{p.name}_free")
         body.add_geom(
             name=geom_name(p.name),

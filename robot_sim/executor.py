@@ -265,7 +265,7 @@ class _Runner:
 
     def hold(self, duration: float, q: np.ndarray, opening: float, name: str = "settle") -> None:
         self.cell.command(q, opening)
-        n = int(round(duration / self.dt))
+        n = round(duration / self.dt)
         for _ in range(n):
             self._tick(name, None)
         self.bar.update(n * self.dt)
@@ -278,7 +278,7 @@ class _Runner:
             if seg.event is not None:
                 on_event(seg.event)
             t_now = cell.data.time
-            n = int(round((seg.t1 - t_now) / self.dt))
+            n = round((seg.t1 - t_now) / self.dt)
             if n <= 0:
                 continue
             ts = t_now + self.dt * np.arange(1, n + 1)  # the time each step ends at
@@ -443,7 +443,20 @@ def assemble(
             T_units[:3, 3] /= p.to_m
             ok = dp <= cfg.tol_pos and dr <= cfg.tol_rot_deg
             r = PartReport(
-                r.name, True, dp, dp / p.to_m, p.units, dr, ok, r.contacts, r.sim_time, r.wall_time, None, None, T_units, r.grasp_overlap
+                r.name,
+                True,
+                dp,
+                dp / p.to_m,
+                p.units,
+                dr,
+                ok,
+                r.contacts,
+                r.sim_time,
+                r.wall_time,
+                None,
+                None,
+                T_units,
+                r.grasp_overlap,
             )
         out.append(r)
     return ExecutionReport(

@@ -193,16 +193,16 @@ class ArmKinematics:
             if ep <= cfg.tol_pos and er <= cfg.tol_rot:
                 return q, it, ep, er
             we = w * e
-            E = 0.5 * float(we @ we)
-            if E < 0.25 * best_e:
-                best_e, best_it = E, it
+            energy = 0.5 * float(we @ we)
+            if energy < 0.25 * best_e:
+                best_e, best_it = energy, it
             elif it - best_it > cfg.stall_iterations:
                 break
             # d log6(T^-1 T_des) / dq = -Jlog6(iMd^-1) J_local; the LM step solves
             # (J^T W J + lambda I) dq = -J^T W e.
             J = -pin.Jlog6(iMd.inverse()) @ pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
             Jw = J * w[:, None]
-            dq = np.linalg.solve(Jw.T @ Jw + (E + cfg.lambda_min) * eye, -Jw.T @ we)
+            dq = np.linalg.solve(Jw.T @ Jw + (energy + cfg.lambda_min) * eye, -Jw.T @ we)
             step = np.max(np.abs(dq))
             if step > cfg.max_step:
                 dq *= cfg.max_step / step

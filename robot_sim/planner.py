@@ -249,7 +249,7 @@ def plan_grasp(
     T_world_place: np.ndarray,
     placed: Sequence[trimesh.Trimesh] = (),
     *,
-    closing_ref: np.ndarray = np.array([-1.0, 0.0, 0.0]),
+    closing_ref: Sequence[float] = (-1.0, 0.0, 0.0),
     config: PlannerConfig | None = None,
     name: str = "part",
 ) -> Grasp:
@@ -262,6 +262,7 @@ def plan_grasp(
     one nearer `closing_ref` (the tcp's y axis at home) is taken, so the wrist stays near home.
     """
     cfg = config or PlannerConfig()
+    closing_ref = np.asarray(closing_ref, float)
     V = transform(T_world_start, mesh.vertices)
     z_b, z_t = float(V[:, 2].min()), float(V[:, 2].max())
     H = z_t - z_b
@@ -471,7 +472,9 @@ def plan_trajectory(
             if peak > cfg.qd_limit:
                 dur *= 1.05 * peak / cfg.qd_limit
             ts = t + np.linspace(0.0, dur, len(samples))
-            segs.append(Segment(wp.name, t, t + dur, CubicSpline(ts, samples, bc_type="clamped"), w_prev, wp.opening, None, T_goal))
+            segs.append(
+                Segment(wp.name, t, t + dur, CubicSpline(ts, samples, bc_type="clamped"), w_prev, wp.opening, None, T_goal)
+            )
             t += dur
             q = samples[-1]
         w_prev = wp.opening
