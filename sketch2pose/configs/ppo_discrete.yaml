@@ -1,0 +1,32 @@
+# PPO, Discrete(12) actions (thesis baseline); trained from scratch like the thesis's baselines.
+name: ppo_discrete
+algo: ppo
+seed: 0
+total_timesteps: 10000
+n_envs: 2
+vec_env: subproc
+env:
+  sources: [procedural, seen]
+  image_size: 64
+  action_type: discrete
+  start_translation_frac: [0.0, 0.35]
+  start_rotation_deg: [0.0, 35.0]
+  max_steps: 60
+policy:
+  features_width: 32
+  features_dim: 256
+  net_arch: [256]
+hyperparams:
+  learning_rate: 1.0e-4
+  gamma: 0.975
+  clip_range: 0.2
+  batch_size: 100
+  n_steps: 200
+  n_epochs: 4
+checkpoint_every: 5000
+eval_every: 5000
+eval_episodes: 20
+eval_env:
+  sources: [seen]
+  start_translation_frac: [0.3, 0.3]
+  start_rotation_deg: [30.0, 30.0]
