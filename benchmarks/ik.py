@@ -70,7 +70,8 @@ def main() -> None:
     kin = ArmKinematics()
     kin.ik(kin.fk(kin.q_home))  # warm-up
     rows = [bench(kin, args.n, warm, args.seed) for warm in (False, True)]
-    print(f"{'case':5s} {'targets':>7s} {'success':>8s} {'median ms':>9s} {'p90 ms':>7s} {'p99 ms':>7s} {'iters':>5s} {'starts':>6s}")
+    head = ("case", "targets", "success", "median ms", "p90 ms", "p99 ms", "iters", "starts")
+    print(f"{head[0]:5s} " + " ".join(f"{h:>{w}s}" for h, w in zip(head[1:], (7, 8, 9, 7, 7, 5, 6))))
     for r in rows:
         print(
             f"{r['case']:5s} {r['targets']:7d} {100 * r['success_rate']:7.2f}% {r['median_ms']:9.3f} {r['p90_ms']:7.3f} "

@@ -18,7 +18,9 @@ from sketch2pose.library import load_assembly
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m robot_sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m robot_sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("assembly", help="bundled assembly name (e.g. table, plate_peg) or assembly.yaml path")
     ap.add_argument("--video", type=Path, help="write an MP4 of the overview camera here")
     ap.add_argument("--camera", default="overview", help="scene camera to film (overview, top, closeup)")
