@@ -234,6 +234,8 @@ def _gripper_floor(obstacles: Sequence[trimesh.Trimesh], T_tcp: np.ndarray, widt
     palm clear the obstacles, given the tcp's height over the underside is h now [m]."""
     p, u, n = T_tcp[:3, 3], T_tcp[:3, 1], T_tcp[:3, 0]
     bottom = p[2] - h  # the part's underside
+    # MuJoCo collides the arm with each placed part's convex hull, not with its mesh.
+    obstacles = [o.convex_hull for o in obstacles]
     need = 0.0
     for side in (1.0, -1.0):
         xy = _box_points(p, side * u, n, (0.5 * width, 0.5 * open_width + FINGER_THICKNESS), FINGER_HALF_WIDTH)
@@ -286,28 +288,42 @@ def plan_grasp(
     centre_xy = 0.5 * (a.min() + a.max()) * d[:2] + 0.5 * (b.min() + b.max()) * n[:2]
     R_move = T_world_place[:3, :3] @ T_world_start[:3, :3].T  # start -> place (a yaw)
 
+    world_part = trimesh.Trimesh(V, mesh.faces, process=False)
+
+    def pad_width(h: float, closing: np.ndarray) -> float:
+        """Pad-to-pad width when closed at tcp height h: the part's section across the pads'
+        middle; the full width when the pads are above the part (they close on nothing)."""
+        lo, hi = max(0.0, h - PAD_HALF_HEIGHT), min(H, h + PAD_HALF_HEIGHT)
+        if hi - lo <= 0.0:
+            return full_width
+        section = world_part.section(plane_origin=[0, 0, z_b + 0.5 * (lo + hi)], plane_normal=[0, 0, 1])
+        if section is None or len(section.vertices) == 0:
+            return full_width
+        return min(full_width, float(np.ptp(section.vertices[:, :2] @ closing[:2])))
+
     options = []
     for sign in (1.0, -1.0):
         closing = sign * d
         h = H - min(cfg.grasp_depth, 0.5 * H)
-        T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
-        T_part_tcp = np.linalg.inv(T_world_start) @ T_grasp
-        T_place = T_world_place @ T_part_tcp
-        # Lowest tcp heights over the underside that keep fingers and palm clear, at both ends.
-        floor_start = _gripper_floor((), T_grasp, full_width, open_width, h) + cfg.finger_clearance
-        floor_place = _gripper_floor(placed, T_place, full_width, open_width, h) + cfg.finger_clearance
-        h = max(h, floor_start, floor_place)
+        width = full_width
+        # Raise the tcp until fingers (closed to the width at their height) and palm clear the
+        # table at the start and the placed parts at the place pose; the width changes with the
+        # height, so a few rounds.
+        for _ in range(4):
+            T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
+            T_place = T_world_place @ np.linalg.inv(T_world_start) @ T_grasp
+            floor_start = _gripper_floor((), T_grasp, width, open_width, h)
+            floor_place = _gripper_floor(placed, T_place, width, open_width, h)
+            h_new = max(h, floor_start + cfg.finger_clearance, floor_place + cfg.finger_clearance)
+            width_new = pad_width(h_new, closing)
+            if h_new == h and width_new >= width - 1e-9:
+                break
+            h, width = h_new, min(width, width_new)
         T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
         cost = max(abs(_wrap(_yaw(closing) - _yaw(closing_ref))), abs(_wrap(_yaw(R_move @ closing) - _yaw(closing_ref))))
-        options.append((cost, h, T_grasp))
-    _, h, T_grasp = min(options, key=lambda o: o[0])
+        options.append((cost, h, width, T_grasp))
+    _, h, width, T_grasp = min(options, key=lambda o: o[0])
     overlap = min(H, h + PAD_HALF_HEIGHT) - max(0.0, h - PAD_HALF_HEIGHT)
-    # Width between the pads: the part's section across the pads' middle (or the full width).
-    z_mid = z_b + float(np.clip(0.5 * (max(0.0, h - PAD_HALF_HEIGHT) + min(H, h + PAD_HALF_HEIGHT)), 1e-4, H - 1e-4))
-    width = full_width
-    section = trimesh.Trimesh(V, mesh.faces, process=False).section(plane_origin=[0, 0, z_mid], plane_normal=[0, 0, 1])
-    if section is not None and len(section.vertices):
-        width = float(np.ptp(section.vertices[:, :2] @ T_grasp[:2, 1]))
     return Grasp(
         T_part_tcp=np.linalg.inv(T_world_start) @ T_grasp,
         width=max(0.0, width - cfg.squeeze),
