@@ -93,3 +93,13 @@ def test_table_is_assembled_within_2_mm_and_2_deg():
     assert r.flipped
     for p in r.parts:
         assert p.error_pos < 0.002 and p.error_rot_deg < 2.0 and p.contacts == ()
+
+
+def test_gearbox_shaft_is_held_by_the_weld_without_touching_the_housing():
+    # The shaft sits in the housing's bore; closing the pads on it would hit the housing's convex
+    # hull, so the pads stay above it and the weld holds it (grasp_overlap < 0).
+    a = load_assembly("gearbox")
+    r = assemble(list(a.parts), a.assembled, progress=False)
+    assert r.success and r.contacts == (), r.summary()
+    shaft = next(p for p in r.parts if p.name == "shaft")
+    assert shaft.grasp_overlap < 0
