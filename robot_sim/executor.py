@@ -25,7 +25,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -388,7 +388,7 @@ def assemble(
             q_cmd = traj.q_end
             # Place from the measured tcp -> part pose, so how the part sits in the hand is exact.
             T_tcp_part = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(p.name)
-            measured = type(grasp)(np.linalg.inv(T_tcp_part), grasp.width, grasp.open_width, grasp.height, grasp.overlap)
+            measured = replace(grasp, T_part_tcp=np.linalg.inv(T_tcp_part))
             t0 = time.perf_counter()
             try:
                 others = [world_mesh(m.mesh, cell.part_pose(m.name)) for m in mparts if m.name != p.name]

@@ -103,3 +103,13 @@ def test_gearbox_shaft_is_held_by_the_weld_without_touching_the_housing():
     assert r.success and r.contacts == (), r.summary()
     shaft = next(p for p in r.parts if p.name == "shaft")
     assert shaft.grasp_overlap < 0
+
+
+def test_parts_in_metres_give_the_same_placement(plate_peg):
+    peg = plate_peg.part("peg").in_units("m")
+    T = plate_peg.assembled["peg"].copy()
+    T[:3, 3] *= 1e-3
+    r = assemble([peg], {"peg": T}, progress=False)
+    (p,) = r.parts
+    assert p.within_tolerance and p.units == "m" and p.error_pos_units == p.error_pos
+    np.testing.assert_allclose(p.T_assembly_part[:3, 3], T[:3, 3], atol=2e-3)
