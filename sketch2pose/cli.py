@@ -140,7 +140,34 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
     so.add_argument("--seed", type=int, default=0)
     so.set_defaults(func=cmd_solve)
+    ev = sub.add_parser("evaluate", help="the thesis's experiments: JSON, markdown and plots under --out")
+    ev.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
+    ev.add_argument("--out", default="results", help="output folder (default results/)")
+    ev.add_argument("--episodes", type=int, default=50, help="episodes per setting")
+    ev.add_argument("--only", nargs="+", help="experiments: table1 fig7 fig8 fig9 sec45 robustness freecad")
+    ev.add_argument("--runs", default="runs", help="folder of the baseline training runs (runs/<name>/model.zip)")
+    ev.add_argument("--freecad", help="folder of FreeCAD problems (default ../shared/data/freecad_sample/problems)")
+    ev.set_defaults(func=cmd_evaluate)
     return ap
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from sketch2pose.errors import choices_message
+    from sketch2pose.evaluate import EXPERIMENTS, evaluate
+    from sketch2pose.solve import DEFAULT_MODEL
+
+    only = tuple(args.only or EXPERIMENTS)
+    for e in only:
+        if e not in EXPERIMENTS:
+            raise Sketch2PoseError(choices_message("experiment", e, EXPERIMENTS))
+    root = Path(__file__).resolve().parents[1]
+    freecad = Path(args.freecad) if args.freecad else root.parent / "shared" / "data" / "freecad_sample" / "problems"
+    model = Path(args.model) if args.model else DEFAULT_MODEL
+    evaluate(model, Path(args.out), only, args.episodes, Path(args.runs), freecad)
+    print(f"wrote {Path(args.out) / 'evaluation.json'} and {Path(args.out) / 'evaluation.md'}")
+    return 0
 
 
 def cmd_solve(args: argparse.Namespace) -> int:

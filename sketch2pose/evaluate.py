@@ -1,0 +1,368 @@
+"""`sketch2pose evaluate`: the thesis's experiments on our assemblies (section 4), written as JSON,
+a markdown table and PNG plots under results/.
+
+  table1      mean trajectory length and success of DQN, PPO discrete, PPO continuous, PPO-LSTM
+              (and the warm-start ablations) on the seen assemblies with new goals
+  fig7        trajectory length per training episode (TensorBoard charts/episode_length)
+  fig8        generalisation across goal configurations (new positions / orientations / both)
+  fig9        generalisation across work pieces (seen, new procedural pairs, unseen assemblies)
+  sec45       the 10 seen assemblies with new goals; the 2 unseen assemblies
+  robustness  nuances of the reference drawing (line width, salt noise, gaps, JPEG)
+  freecad     the FreeCAD-drawn problems solved end to end (agent + refinement, and the optimiser alone)
+Figures 8 and 9 run at reduced scale (one trained model, no sweep over the number of training goals);
+the results say so.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.rollout import EpisodeResult, model_actor, run_episode, summarise
+
+log = logging.getLogger(__name__)
+EXPERIMENTS = ("table1", "fig7", "fig8", "fig9", "sec45", "robustness", "freecad")
+BASELINE_RUNS = ("dqn", "ppo_discrete", "ppo", "ppo_lstm_scratch", "ppo_lstm_seen")
+BENCH_START = {"start_translation_frac": (0.3, 0.3), "start_rotation_deg": (30.0, 30.0)}
+NEW_GOALS = {"goal_mode": "sampled", "goal_translation_frac": 0.2, "goal_rotation_deg": 30.0}
+
+
+def _env_config(model_dir: Path, **overrides) -> EnvConfig:
+    import yaml
+
+    spec = yaml.safe_load((model_dir / "config.yaml").read_text()).get("env", {})
+    action_type = spec.get("action_type", "continuous")
+    if yaml.safe_load((model_dir / "config.yaml").read_text())["algo"] == "dqn":
+        action_type = "discrete"
+    return EnvConfig.from_dict({**spec, "action_type": action_type, "max_steps": 60, **overrides})
+
+
+def episodes(model, cfg: EnvConfig, n: int, seed: int = 50_000, goal_transform: Callable | None = None) -> list[EpisodeResult]:
+    """n deterministic episodes; goal_transform(lines) -> lines perturbs the goal sketch."""
+    env = MatchSketchEnv(cfg)
+    act = model_actor(model)
+    out = []
+    try:
+        for i in range(n):
+            options = None
+            if goal_transform is not None:
+                env.reset(seed=seed + i)
+                rng = np.random.default_rng(seed + i)
+                options = {
+                    "task": env.task,
+                    "T_goal": env.T_goal,
+                    "T_start": env.T_current,
+                    "view_center": env._entry.scene.camera.center_world,
+                }
+                options["goal_sketch"] = goal_transform(env._goal.lines, rng)
+            out.append(run_episode(env, act, seed + i, options))
+    finally:
+        env.close()
+    return out
+
+
+# -- perturbations of the reference drawing ------------------------------------------------------
+def thicken(factor: float) -> Callable:
+    def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        k = max(1, round(factor))
+        return cv2.dilate(lines.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool) if k > 1 else lines
+
+    return f
+
+
+def thin(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    from skimage.morphology import skeletonize
+
+    return skeletonize(lines)
+
+
+def salt(fraction: float) -> Callable:
+    def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        return lines | (rng.random(lines.shape) < fraction)
+
+    return f
+
+
+def gaps(every_px: int = 10, gap_px: int = 2) -> Callable:
+    def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        rows, cols = np.nonzero(lines)
+        out = lines.copy()
+        pick = rng.random(len(rows)) < 1.0 / every_px
+        for r, c in zip(rows[pick], cols[pick]):
+            out[
+                max(0, r - gap_px // 2) : r + gap_px - gap_px // 2 + 1, max(0, c - gap_px // 2) : c + gap_px - gap_px // 2 + 1
+            ] = False
+        return out
+
+    return f
+
+
+def jpeg(quality: int) -> Callable:
+    def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        img = np.where(lines, 0, 255).astype(np.uint8)
+        _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, quality])
+        back = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+        return back < 128
+
+    return f
+
+
+PERTURBATIONS = {
+    "clean": lambda lines, rng: lines,
+    "width x0.5 (1 px skeleton)": thin,
+    "width x2": thicken(2),
+    "width x3": thicken(3),
+    "salt 1%": salt(0.01),
+    "2-px gaps": gaps(),
+    "JPEG q=20": jpeg(20),
+}
+
+
+# -- experiments ----------------------------------------------------------------------------------
+def _load(path: Path):
+    from sketch2pose.train import load_model
+
+    return load_model(path)
+
+
+def run_table1(main_model: Path, runs_dir: Path, n: int) -> dict:
+    rows = {}
+    candidates = [(name, runs_dir / name / "model.zip") for name in BASELINE_RUNS] + [("ppo_lstm (shipped)", main_model)]
+    for name, path in candidates:
+        if not path.is_file():
+            rows[name] = {"missing": str(path)}
+            continue
+        model = _load(path)
+        cfg = _env_config(path.parent, sources=("seen",), **BENCH_START, **NEW_GOALS)
+        rows[name] = summarise(episodes(model, cfg, n))
+        summary = path.parent / "summary.json"
+        if summary.is_file():
+            s = json.loads(summary.read_text())
+            rows[name]["train_timesteps"] = s.get("timesteps")
+            rows[name]["train_wall_seconds"] = s.get("wall_seconds_total")
+    return rows
+
+
+def run_fig7(main_model: Path, runs_dir: Path, out: Path) -> dict:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    curves = {}
+    dirs = [(name, runs_dir / name) for name in (*BASELINE_RUNS, "ppo_lstm")]
+    for name, d in dirs:
+        series = []
+        for ev in sorted((d / "tb").glob("**/events.out.tfevents.*")):
+            acc = EventAccumulator(str(ev.parent))
+            acc.Reload()
+            if "charts/episode_length" in acc.Tags().get("scalars", []):
+                series += [(e.step, e.value) for e in acc.Scalars("charts/episode_length")]
+        if series:
+            curves[name] = sorted(set(series))
+    if curves:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        for name, s in curves.items():
+            x, y = zip(*s)
+            ax.plot(x, y, label=name)
+        ax.set_xlabel("training step")
+        ax.set_ylabel("mean episode length [steps]")
+        ax.set_title("Fig. 7: trajectory length during training")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "fig7_training.png", dpi=120)
+        plt.close(fig)
+    return {k: [list(p) for p in v] for k, v in curves.items()}
+
+
+def _bar_plot(data: dict, title: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(data)
+    fig, ax = plt.subplots(figsize=(6.5, 3.2))
+    ax.bar(names, [data[k].get("success_rate", 0) for k in names], color="#4a7ab5")
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("success rate")
+    ax.set_title(title)
+    for i, k in enumerate(names):
+        ax.text(
+            i, data[k].get("success_rate", 0) + 0.02, f"{data[k].get('mean_steps', float('nan')):.1f} st", ha="center", fontsize=7
+        )
+    plt.setp(ax.get_xticklabels(), rotation=15, fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run_fig8(model, model_dir: Path, n: int, out: Path) -> dict:
+    settings = {
+        "training goal (assembled)": {},
+        "same orientation, new positions": {"goal_mode": "sampled", "goal_translation_frac": 0.2, "goal_rotation_deg": 0.0},
+        "new orientations, same position": {"goal_mode": "sampled", "goal_translation_frac": 0.0, "goal_rotation_deg": 30.0},
+        "new positions and orientations": NEW_GOALS,
+    }
+    res = {
+        k: summarise(episodes(model, _env_config(model_dir, sources=("seen",), **BENCH_START, **v), n))
+        for k, v in settings.items()
+    }
+    _bar_plot(res, "Fig. 8: new goal configurations (seen assemblies)", out / "fig8_goals.png")
+    return res
+
+
+def run_fig9(model, model_dir: Path, n: int, out: Path) -> dict:
+    settings = {
+        "seen assemblies": {"sources": ("seen",)},
+        "procedural, training pool": {"sources": ("procedural",)},
+        "procedural, new pool (both parts new)": {"sources": ("procedural",), "procedural_seed": 777},
+        "unseen assemblies (both parts new)": {"sources": ("unseen",)},
+        "table and gearbox steps": {"sources": ("multi",)},
+    }
+    res = {k: summarise(episodes(model, _env_config(model_dir, **BENCH_START, **v), n)) for k, v in settings.items()}
+    _bar_plot(res, "Fig. 9: work pieces", out / "fig9_workpieces.png")
+    return res
+
+
+def run_sec45(model, model_dir: Path, n: int) -> dict:
+    return {
+        "seen, new goals": summarise(episodes(model, _env_config(model_dir, sources=("seen",), **BENCH_START, **NEW_GOALS), n)),
+        "unseen, assembled goals": summarise(episodes(model, _env_config(model_dir, sources=("unseen",), **BENCH_START), n)),
+    }
+
+
+def run_robustness(model, model_dir: Path, n: int, out: Path) -> dict:
+    cfg = _env_config(model_dir, sources=("seen",), **BENCH_START)
+    res = {k: summarise(episodes(model, cfg, n, goal_transform=f)) for k, f in PERTURBATIONS.items()}
+    _bar_plot(res, "Robustness to the reference drawing (seen assemblies)", out / "robustness.png")
+    return res
+
+
+def run_freecad(problems_dir: Path, model: Path) -> dict:
+    from sketch2pose.poses import pose_errors
+    from sketch2pose.problem import load_poses, load_problem
+    from sketch2pose.solve import SolverConfig, solve
+
+    out = {}
+    for method in ("agent+refine", "refine"):
+        rows = []
+        for f in sorted(problems_dir.glob("*.json")):
+            if f.name.endswith(".truth.json"):
+                continue
+            problem = load_problem(f)
+            result = solve(problem, SolverConfig(method=method, model=model), progress=False)
+            truth = load_poses(f.with_suffix(".truth.json"))
+            for s in result.steps:
+                part = problem.part(s.part)
+                e = pose_errors(
+                    s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry, units_per_px=problem.camera.units_per_px
+                )
+                rows.append(
+                    {
+                        "problem": f.stem,
+                        "seconds": s.seconds,
+                        "renders": s.renders,
+                        "agent_steps": s.agent_steps,
+                        "depth_rule": s.depth_rule,
+                        **e.as_dict(),
+                        "adds_ok": bool(e.adds < 0.1 * e.diameter),
+                    }
+                )
+        out[method] = {"problems": rows, "adds_pass": sum(r["adds_ok"] for r in rows), "n": len(rows)}
+    return out
+
+
+def _markdown(results: dict) -> str:
+    lines = ["# Evaluation", ""]
+
+    def table(title: str, rows: dict) -> None:
+        lines.extend(
+            [
+                f"## {title}",
+                "",
+                "| setting | success | mean steps | median rot [deg] | median plane err [size] | median depth err |",
+                "|---|---|---|---|---|---|",
+            ]
+        )
+        for k, v in rows.items():
+            if "success_rate" not in v:
+                lines.append(f"| {k} | (not trained) | | | | |")
+                continue
+            lines.append(
+                f"| {k} | {v['success_rate']:.2f} | {v['mean_steps']:.1f} | {v['median_rotation_error_deg']:.2f} | "
+                f"{v['median_translation_error_plane_frac']:.3f} | {v['median_translation_error_view']:.2f} |"
+            )
+        lines.append("")
+
+    for key, title in (
+        ("table1", "Table 1: agents on the seen assemblies, new goals"),
+        ("sec45", "Section 4.5"),
+        ("fig8", "Fig. 8: goal configurations"),
+        ("fig9", "Fig. 9: work pieces"),
+        ("robustness", "Robustness of the reference drawing"),
+    ):
+        if key in results:
+            table(title, results[key])
+    if "freecad" in results:
+        lines.extend(
+            [
+                "## FreeCAD-drawn problems (solver)",
+                "",
+                "| method | ADD-S < 0.1 d | median seconds | median renders |",
+                "|---|---|---|---|",
+            ]
+        )
+        for m, v in results["freecad"].items():
+            rows = v["problems"]
+            secs, renders = np.median([r["seconds"] for r in rows]), np.median([r["renders"] for r in rows])
+            lines.append(f"| {m} | {v['adds_pass']}/{v['n']} | {secs:.1f} | {renders:.0f} |")
+        lines.append("")
+    lines.append(
+        "Figures 8 and 9 are at reduced scale: one trained model evaluated on each setting, "
+        "no sweep over the number of training goals."
+    )
+    return "\n".join(lines) + "\n"
+
+
+def evaluate(
+    model_path: Path,
+    out: Path,
+    experiments: tuple[str, ...] = EXPERIMENTS,
+    n: int = 50,
+    runs_dir: Path = Path("runs"),
+    freecad_dir: Path | None = None,
+) -> dict:
+    from tqdm import tqdm
+
+    out.mkdir(parents=True, exist_ok=True)
+    model = _load(model_path)
+    model_dir = model_path.parent
+    results: dict = {"model": str(model_path), "episodes_per_setting": n}
+    path = out / "evaluation.json"
+    for exp in tqdm(experiments, desc="evaluate"):
+        if exp == "table1":
+            results[exp] = run_table1(model_path, runs_dir, n)
+        elif exp == "fig7":
+            results[exp] = run_fig7(model_path, runs_dir, out)
+        elif exp == "fig8":
+            results[exp] = run_fig8(model, model_dir, n, out)
+        elif exp == "fig9":
+            results[exp] = run_fig9(model, model_dir, n, out)
+        elif exp == "sec45":
+            results[exp] = run_sec45(model, model_dir, n)
+        elif exp == "robustness":
+            results[exp] = run_robustness(model, model_dir, n, out)
+        elif exp == "freecad" and freecad_dir is not None and freecad_dir.is_dir():
+            results[exp] = run_freecad(freecad_dir, model_path)
+        path.write_text(json.dumps(results, indent=1, default=float))  # keep what is done
+    (out / "evaluation.md").write_text(_markdown(results))
+    return results
