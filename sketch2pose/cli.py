@@ -148,7 +148,20 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--runs", default="runs", help="folder of the baseline training runs (runs/<name>/model.zip)")
     ev.add_argument("--freecad", help="folder of FreeCAD problems (default ../shared/data/freecad_sample/problems)")
     ev.set_defaults(func=cmd_evaluate)
+    de = sub.add_parser("demo", help="draw a bundled assembly's manual, solve it, and have the arm assemble it")
+    de.add_argument("assembly", nargs="?", default="table", help="a bundled assembly (default: table)")
+    de.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    de.add_argument("--no-video", action="store_true", help="skip the arm and its video")
+    de.add_argument("--method", default="agent+refine", help="agent+refine (default), agent, or refine")
+    de.set_defaults(func=cmd_demo)
     return ap
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from sketch2pose.demo import run_demo
+
+    run_demo(args.assembly, args.out, video=not args.no_video, method=args.method)
+    return 0
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:

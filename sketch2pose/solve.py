@@ -280,14 +280,22 @@ def _refine(scorer: _Scorer, T0: np.ndarray, part, cam: CameraSpec, renders: int
     return float(res.fun), pose(res.x)
 
 
+def _shift(T: np.ndarray, dt: np.ndarray) -> np.ndarray:
+    out = T.copy()
+    out[:3, 3] += dt
+    return out
+
+
 def _settle_depth(
     scorer: _Scorer, T: np.ndarray, part, placed: list, cam: CameraSpec, cfg: SolverConfig
 ) -> tuple[np.ndarray, str, int, float]:
     """Depth along view_dir by what an assembly means (see the module docstring), in order:
-    a seat (a feasible depth interval closed on both sides: the part fits into another; searched
-    with the in-plane uncertainty as clearance); else a resting contact (the part
-    touches a placed part below it, world -z), the sketch's hidden lines choosing among several;
-    else the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
+    seats first (a feasible depth interval closed on both sides: the part fits into another;
+    searched with the in-plane uncertainty as clearance; larger clearances found false seats on
+    the FreeCAD drawings), else contacts
+    (the ends of the feasible intervals: the part touches a placed part); the sketch's hidden lines
+    choose among several, ties going to the depth nearest the placed parts; with no contact in
+    reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
     candidates and the spread of the depths the evidence could not tell apart [units]."""
     from sketch2pose.contact import depth_candidates
 
@@ -295,33 +303,33 @@ def _settle_depth(
     if not placed:
         return T, "none (first part: nothing to rest on; depth kept)", 0, float("inf")
     reach = part.size + max(p.size for p, _ in placed)
-    seats, rest = [], []
-    for k, factor in enumerate((1.0,)):
+    seats, contacts = [], []
+    for factor in (1.0,):
         clearance = factor * cfg.clearance_px * cam.units_per_px
         cands = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=clearance, seed=cfg.seed)
         seats = [float(a + b) / 2 for a, b in cands.feasible if b - a < 0.05 * part.size and -reach < a and b < reach]
-        if k == 0:
-            # Moving the part down (-z) from the lower end of a feasible interval penetrates: it rests there.
-            rest = [float(a if v[2] >= 0 else b) for a, b in cands.feasible if (-reach < a if v[2] >= 0 else b < reach)]
+        if factor == 1.0:
+            contacts = [float(t) for t in cands.contacts]
         if seats:
             break
-    if seats:
+    if not seats and not contacts:
+        ts = list(np.linspace(-reach, reach, 41))
+        rule = "hidden lines (no contact within reach)"
+    elif seats:
+        # A seat (the part fits into a placed part) is what an assembly means first.
         ts, rule = seats, f"seat (clearance {clearance:.2f} {part.units})"
-    elif rest:
-        ts, rule = rest, "resting contact"
     else:
-        ts, rule = list(np.linspace(-reach, reach, 41)), "hidden lines (no contact within reach)"
+        ts, rule = contacts, "contact"
     ts_a = np.asarray(ts)
     if len(ts) > 1:
-        scores = []
-        for t in ts:
-            Tt = T.copy()
-            Tt[:3, 3] += t * v
-            scores.append(scorer.line_type_mismatch(Tt))
-        scores = np.asarray(scores)
+        scores = np.asarray([scorer.line_type_mismatch(_shift(T, t * v)) for t in ts])
         tie = scores <= scores.min() + 0.01
-        best = int(np.flatnonzero(tie)[np.argmin(ts_a[tie] * v[2])])  # ties: the lowest
-        rule += f", hidden lines chose 1 of {len(ts)}"
+        # Still tied: the depth closest to the placed parts (an assembly is compact).
+        centre = np.mean([Tp[:3, :3] @ p.centre + Tp[:3, 3] for p, Tp in placed], axis=0)
+        c0 = T[:3, :3] @ part.centre + T[:3, 3]
+        gap = np.abs((c0 - centre) @ v + ts_a)
+        best = int(np.flatnonzero(tie)[np.argmin(gap[tie])])
+        rule += f"; hidden lines chose among {len(ts)} ({int(tie.sum())} tied)"
     else:
         tie, best = np.ones(1, bool), 0
     T_out = T.copy()

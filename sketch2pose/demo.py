@@ -1,0 +1,98 @@
+"""`sketch2pose demo`: the whole pipeline on a bundled multi-part assembly.
+
+1. Draw the assembly's manual (one ISO line drawing per step) and write it as a problem file.
+2. Solve it from the drawings with the shipped agent (Algorithm 1): poses, overlays.
+3. Compare with the true poses (the demo knows them; the solver never reads them).
+4. The arm assembles the parts at the solved poses in MuJoCo physics; a video is written.
+5. A summary table (summary.md) with the figures of every step.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sketch2pose.library import load_assembly
+from sketch2pose.manual import write_manual
+from sketch2pose.poses import pose_errors
+from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.solve import SolverConfig, solve, write_result
+
+
+def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool = True, method: str = "agent+refine") -> dict:
+    out = Path(out)
+    t0 = time.perf_counter()
+    asm = load_assembly(assembly)
+    print(f"[1/4] drawing the manual of '{asm.name}' ({len(asm.parts)} parts) into {out}/manual")
+    paths = write_manual(asm, out / "manual")
+    problem = load_problem(paths["problem"])
+    print(f"[2/4] solving {len(problem.steps)} steps from the drawings ({method})")
+    result = solve(problem, SolverConfig(method=method))
+    write_result(result, problem, out / "result.json")
+    truth = load_poses(paths["truth"])
+    cam = problem.camera
+    rows = []
+    for s in result.steps:
+        row = {"step": s.index, "part": s.part, "status": s.status, "agent_steps": s.agent_steps, "renders": s.renders}
+        row.update({"distance_px": s.distance_px, "seconds": s.seconds, "depth_rule": s.depth_rule})
+        if s.pose is not None:
+            part = problem.part(s.part)
+            e = pose_errors(
+                s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry, view_dir=np.asarray(cam.view_dir),
+                screen_right=np.asarray(cam.screen_right), screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
+            )  # fmt: skip
+            row.update({"rotation_deg": e.rotation_deg, "plane": e.translation_in_plane, "along_view": e.translation_along_view})
+            row.update({"mspd_px": e.mspd_px, "adds": e.adds, "adds_ok": bool(e.adds < 0.1 * e.diameter)})
+        rows.append(row)
+    t_solve = time.perf_counter() - t0
+    report = None
+    if video:
+        from robot_sim import assemble
+
+        print("[3/4] the arm assembles the parts at the solved poses (MuJoCo physics)")
+        poses = {**problem.known, **result.poses}
+        placed = [p for p in asm.parts if p.name in poses]
+        report = assemble(placed, poses, video_path=out / "assembly.mp4", progress=True)
+        arm = {r.name: r for r in report.parts}
+        for row in rows:
+            r = arm.get(row["part"])
+            if r is not None:
+                row["arm_error_mm"] = r.error_pos_units
+                row["arm_error_deg"] = r.error_rot_deg
+                row["arm_contacts"] = len(r.contacts)
+    print("[4/4] summary")
+    md = _summary_md(asm.name, rows, result.notes, time.perf_counter() - t0, t_solve, report)
+    (out / "summary.md").write_text(md)
+    (out / "summary.json").write_text(json.dumps({"assembly": asm.name, "steps": rows, "seconds": time.perf_counter() - t0}, indent=1, default=float))
+    print(md)
+    return {"rows": rows, "out": out}
+
+
+def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t_solve: float, report) -> str:
+    units = "mm"
+    lines = [
+        f"# sketch2pose demo: {name}",
+        "",
+        f"Solved from the drawings in {t_solve:.1f} s; whole demo {seconds:.1f} s.",
+        "",
+        f"| step | part | agent steps | renders | drawing dist [px] | rot err [deg] | plane err [{units}] | depth err [{units}] "
+        "| ADD-S ok | depth rule | arm err [mm / deg] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        arm = f"{r['arm_error_mm']:.2f} / {r['arm_error_deg']:.2f}" if "arm_error_mm" in r else "-"
+        if "rotation_deg" in r:
+            lines.append(
+                f"| {r['step']} | {r['part']} | {r['agent_steps']} | {r['renders']} | {r['distance_px']:.2f} | {r['rotation_deg']:.2f} "
+                f"| {r['plane']:.2f} | {r['along_view']:.2f} | {'yes' if r['adds_ok'] else 'no'} | {r['depth_rule']} | {arm} |"
+            )
+        else:
+            lines.append(f"| {r['step']} | {r['part']} | {r['status']} | | | | | | | | |")
+    lines.append("")
+    if report is not None:
+        lines.append(f"Arm: video {report.video_path}; all parts within tolerance: {report.success}.")
+    lines.extend(notes)
+    return "\n".join(lines) + "\n"
