@@ -173,7 +173,7 @@ def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str
             loss.backward()
             torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
             opt.step()
-            losses.append((float(a_loss), float(v_loss)))
+            losses.append((a_loss.item(), v_loss.item()))
         a, v = np.mean(losses, axis=0)
         stats = {"bc/action_mse": float(a), "bc/value_mse": float(v)}
         log.info("bc epoch %d: action mse %.4f value mse %.3f", epoch + 1, a, v)

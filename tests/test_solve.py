@@ -1,0 +1,105 @@
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from sketch2pose.cli import main
+from sketch2pose.library import load_assembly
+from sketch2pose.manual import write_manual
+from sketch2pose.poses import pose_errors
+from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.solve import DEFAULT_MODEL, SolverConfig, resample_lines, solve
+from sketch2pose.errors import Sketch2PoseError
+
+from .conftest import FREECAD, need
+
+
+def _freecad_problems():
+    return sorted(p for p in need(FREECAD / "problems").glob("goal_*.json") if not p.name.endswith(".truth.json"))
+
+
+def _adds_ok(problem, name, T, truth):
+    part = problem.part(name)
+    e = pose_errors(T, truth[name], part.mesh.vertices, symmetry=part.symmetry)
+    return e.adds < 0.1 * e.diameter
+
+
+def test_freecad_problems_with_the_shipped_agent():
+    """BOP's rule: at least 4 of the 5 FreeCAD-drawn problems within ADD-S < 0.1 d."""
+    assert DEFAULT_MODEL.is_file(), "the shipped agent is missing: sketch2pose train ppo_lstm --ship assets/models/ppo_lstm"
+    ok = 0
+    for path in _freecad_problems():
+        problem = load_problem(path)
+        result = solve(problem, SolverConfig(), progress=False)
+        (step,) = result.steps
+        assert step.status == "ok" and step.agent_steps > 0 and step.renders > 0
+        ok += _adds_ok(problem, step.part, result.poses[step.part], load_poses(path.with_suffix(".truth.json")))
+    assert ok >= 4
+
+
+def test_training_free_baseline_solves_a_freecad_problem():
+    path = _freecad_problems()[0]
+    problem = load_problem(path)
+    result = solve(problem, SolverConfig(method="refine"), progress=False)
+    assert result.steps[0].agent_steps == 0
+    assert _adds_ok(problem, "peg", result.poses["peg"], load_poses(path.with_suffix(".truth.json")))
+    assert "seat" in result.steps[0].depth_rule or "contact" in result.steps[0].depth_rule
+
+
+def test_cli_writes_poses_overlays_and_errors(tmp_path, capsys):
+    path = _freecad_problems()[1]
+    out = tmp_path / "result.json"
+    rc = main(["solve", str(path), "--out", str(out), "--truth", str(path.with_suffix(".truth.json")), "--method", "refine"])
+    assert rc == 0
+    res = json.loads(out.read_text())
+    peg = res["parts"]["peg"]
+    assert set(peg) >= {"pose", "position", "euler_xyz_deg", "quaternion_wxyz"}
+    assert np.asarray(peg["pose"]).shape == (4, 4)
+    step = res["steps"][0]
+    assert {"agent_steps", "renders", "distance_px", "seconds", "depth_rule"} <= set(step)
+    assert (tmp_path / "result_overlay_step_00.png").is_file()
+    printed = capsys.readouterr().out
+    assert "ADD-S" in printed and "along view_dir" in printed and "MSPD" in printed
+
+
+def test_a_failing_step_keeps_the_steps_before(tmp_path):
+    asm = load_assembly("table")
+    paths = write_manual(asm, tmp_path)
+    data = json.loads(paths["problem"].read_text())
+    data["steps"] = data["steps"][:2]
+    # Step 1's sketch exists at load time, then is corrupted: the solve reports step 1 and keeps step 0.
+    paths["problem"].write_text(json.dumps(data))
+    problem = load_problem(paths["problem"])
+    (tmp_path / data["steps"][1]["sketch"]).write_bytes(b"not an image")
+    result = solve(problem, SolverConfig(method="refine", refine_renders=40), progress=False)
+    assert [s.status for s in result.steps] == ["ok", "failed"]
+    assert data["steps"][0]["adds"] in result.poses and data["steps"][1]["adds"] not in result.poses
+    assert "step 1" in result.notes[0]
+
+
+def test_bad_solver_settings_are_explained():
+    with pytest.raises(Sketch2PoseError, match="valid choices"):
+        SolverConfig(method="guess")
+    path = _freecad_problems()[0]
+    with pytest.raises(Sketch2PoseError, match="agent model not found"):
+        solve(load_problem(path), SolverConfig(model=DEFAULT_MODEL.parent / "nope.zip"), progress=False)
+
+
+def test_resampled_sketch_lands_where_the_renderer_draws(tmp_path):
+    from dataclasses import replace
+
+    from sketch2pose.render import LineRenderer
+    from sketch2pose.scene import Scene
+    from skimage.morphology import skeletonize
+
+    asm = load_assembly("plate_peg")
+    big = asm.camera(224)
+    small = replace(big.resized(64), units_per_px=big.units_per_px * 224 / 64 * 0.5)
+    with Scene(list(asm.parts), big) as s1, Scene(list(asm.parts), small) as s2:
+        a = LineRenderer(s1).draw(asm.assembled).lines
+        b = LineRenderer(s2).draw(asm.assembled).lines
+    r = resample_lines(skeletonize(a), big, small, 1)
+    from sketch2pose.distance import chamfer_distance
+
+    assert chamfer_distance(r, b) < 1.0

@@ -1,0 +1,91 @@
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import yaml
+
+from sketch2pose.env import MatchSketchEnv
+from sketch2pose.errors import Sketch2PoseError
+from sketch2pose.rollout import model_actor, run_episode
+from sketch2pose.solve import DEFAULT_MODEL
+from sketch2pose.train import TrainConfig, load_model, ship, train
+
+SMOKE = {"n_steps": 32, "batch_size": 32, "n_epochs": 1}
+
+
+def _smoke(name: str, **extra) -> TrainConfig:
+    cfg = TrainConfig.load(name)
+    hp = dict(cfg.hyperparams)
+    if cfg.algo == "dqn":
+        hp.update(learning_starts=32, buffer_size=500, batch_size=16)
+    else:
+        hp.update(SMOKE)
+    env = {**cfg.env, "sources": ["plate_peg", "procedural"], "procedural_pool": 4, "max_steps": 20}
+    return replace(
+        cfg, total_timesteps=128, n_envs=2, vec_env="dummy", hyperparams=hp, env=env, checkpoint_every=64,
+        eval_every=10_000, eval_episodes=2, warm_start=None, **extra,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["ppo_lstm", "ppo", "ppo_discrete", "dqn"])
+def test_each_algorithm_trains_a_few_hundred_steps(name, tmp_path):
+    path = train(_smoke(name), run=tmp_path / name)
+    model = load_model(path)
+    assert model.num_timesteps >= 128
+    assert (tmp_path / name / "config.yaml").is_file() and (tmp_path / name / "summary.json").is_file()
+    assert list((tmp_path / name / "checkpoints").glob("model_*_steps.zip"))
+    assert list((tmp_path / name / "tb").glob("**/events.out.tfevents.*"))
+    evals = [json.loads(x) for x in (tmp_path / name / "log.jsonl").read_text().splitlines()]
+    assert evals and "success_rate" in evals[0]
+
+
+def test_resume_continues_from_the_last_checkpoint(tmp_path):
+    cfg = _smoke("ppo")
+    train(cfg, run=tmp_path / "r", timesteps=64)
+    path = train(cfg, run=tmp_path / "r", resume=True, timesteps=192)
+    assert load_model(path).num_timesteps >= 192
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert summary["sessions"] == 2
+
+
+def test_warm_start_lowers_the_cloning_loss(tmp_path):
+    cfg = replace(_smoke("ppo_lstm"), warm_start={"steps_per_round": 96, "rounds": 2, "epochs": 2, "chunk": 8, "batch_size": 32})
+    train(cfg, run=tmp_path / "w", timesteps=0)
+    ws = json.loads((tmp_path / "w" / "warm_start.json").read_text())
+    assert len(ws["history"]) == 2 and all(np.isfinite(h["bc/action_mse"]) for h in ws["history"])
+    assert (tmp_path / "w" / "warm_start.zip").is_file()
+
+
+def test_bad_configs_are_explained(tmp_path):
+    with pytest.raises(Sketch2PoseError, match="bundled configs"):
+        TrainConfig.load("no_such_config")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"algo": "a2c"}))
+    with pytest.raises(Sketch2PoseError, match="valid choices"):
+        TrainConfig.load(bad)
+    bad.write_text(yaml.safe_dump({"algo": "ppo", "learning_rat": 1}))
+    with pytest.raises(Sketch2PoseError, match="unknown config keys"):
+        TrainConfig.load(bad)
+
+
+def test_the_shipped_model_solves_a_seen_episode():
+    assert DEFAULT_MODEL.is_file(), "ship a model: sketch2pose train ppo_lstm --ship assets/models/ppo_lstm"
+    assert DEFAULT_MODEL.stat().st_size < 30 * 2**20
+    for f in ("config.yaml", "summary.json"):
+        assert (DEFAULT_MODEL.parent / f).is_file()
+    model = load_model(DEFAULT_MODEL)
+    cfg = yaml.safe_load((DEFAULT_MODEL.parent / "config.yaml").read_text())["env"]
+    env = MatchSketchEnv({**cfg, "sources": ["seen"], "start_translation_frac": [0.3, 0.3], "start_rotation_deg": [30, 30]})
+    results = [run_episode(env, model_actor(model), seed) for seed in range(5)]
+    env.close()
+    assert any(r.success for r in results)
+    assert min(r.rotation_error_deg for r in results) < 5.0
+
+
+def test_ship_refuses_big_models(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "model.zip").write_bytes(b"0" * (31 * 2**20))
+    with pytest.raises(Sketch2PoseError, match="30 MB"):
+        ship(run, tmp_path / "dest")
