@@ -10,19 +10,23 @@ $(VENV)/.installed: pyproject.toml scripts/setup.sh
 setup: $(VENV)/.installed
 
 demo: setup
-	$(VENV)/bin/sketch2pose render table --out out/demo
+	$(VENV)/bin/sketch2pose demo table --out out/demo
 
 test: setup
-	$(PY) -m pytest -q -n 2
+	$(PY) -m pytest -q -n 2 tests notebooks --nbmake
 
 test-slow: setup
 	$(PY) -m pytest -q -n 2 -m slow
 
 bench: setup
 	$(PY) benchmarks/render.py
+	$(PY) benchmarks/env.py
+	$(PY) benchmarks/ik.py
+	$(PY) benchmarks/solve.py
 
 lint: setup
 	$(VENV)/bin/ruff check sketch2pose robot_sim tests benchmarks scripts
+	$(VENV)/bin/ruff format --check sketch2pose robot_sim tests benchmarks scripts
 
 assets: setup
 	$(PY) scripts/make_assets.py
