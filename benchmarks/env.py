@@ -1,0 +1,90 @@
+"""Environment speed and memory: steps per second (render + reward) in one process at 128 px,
+SubprocVecEnv over both cores, and resident memory at the start and end of a long run.
+
+    python benchmarks/env.py [--steps 100000] [--size 128]
+
+Writes results/env.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+
+import numpy as np  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+import sketch2pose  # noqa: E402, F401
+from sketch2pose.env import EnvConfig, MatchSketchEnv  # noqa: E402
+
+
+def rss_mb() -> float:
+    """Current resident set size [MB] (from /proc; ru_maxrss is only the peak)."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def one_process(cfg: EnvConfig, steps: int, seed: int = 0) -> dict:
+    env = MatchSketchEnv(cfg)
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    for _ in range(50):  # warm up: scenes and GL contexts
+        env.step(env.action_space.sample())
+    rss0, resets = rss_mb(), 0
+    t0 = time.perf_counter()
+    for _ in tqdm(range(steps), desc="one process", mininterval=5):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+            resets += 1
+    dt = time.perf_counter() - t0
+    rss1 = rss_mb()
+    env.close()
+    return {"steps": steps, "steps_per_s": steps / dt, "resets": resets, "rss_start_mb": rss0, "rss_end_mb": rss1}
+
+
+def subproc(cfg: EnvConfig, steps: int, n_envs: int = 2) -> dict:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = make_vec_env(
+        "sketch2pose/MatchSketch-v0", n_envs=n_envs, seed=0, vec_env_cls=SubprocVecEnv, env_kwargs={"config": cfg}
+    )
+    venv.reset()
+    actions = np.zeros((n_envs, 6), np.float32)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        venv.step(rng.uniform(-1, 1, actions.shape).astype(np.float32))
+    t0 = time.perf_counter()
+    for _ in range(steps // n_envs):
+        venv.step(rng.uniform(-1, 1, actions.shape).astype(np.float32))
+    dt = time.perf_counter() - t0
+    venv.close()
+    return {"n_envs": n_envs, "steps": steps, "steps_per_s": steps / dt}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--steps", type=int, default=100_000, help="steps of the one-process run (memory check)")
+    ap.add_argument("--subproc-steps", type=int, default=4000)
+    ap.add_argument("--size", type=int, default=128)
+    args = ap.parse_args()
+    cfg = EnvConfig(sources=("seen", "procedural"), procedural_pool=200, image_size=args.size, max_steps=50)
+    res = {"image_size": args.size, "cpu_count": os.cpu_count(), "one_process": one_process(cfg, args.steps)}
+    res["subproc"] = subproc(cfg, args.subproc_steps)
+    res["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(json.dumps(res, indent=1))
+    out = Path(__file__).resolve().parents[1] / "results" / "env.json"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text(json.dumps(res, indent=1))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,95 @@
+"""The solver on the same problems three ways: the agent alone, the agent + refinement, and the
+training-free baseline (the optimiser alone from the coarse multi-start). Problems: the FreeCAD-drawn
+sample and the manuals of the bundled pairs (seen and unseen) and multi-part assemblies.
+
+    python benchmarks/solve.py [--methods agent agent+refine refine] [--assemblies seen unseen multi]
+
+Prints per method: success (ADD-S < 0.1 d), drawings rendered, wall time per part; writes
+results/solve.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+
+import numpy as np  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+from sketch2pose.library import list_assemblies, load_assembly  # noqa: E402
+from sketch2pose.manual import write_manual  # noqa: E402
+from sketch2pose.poses import pose_errors  # noqa: E402
+from sketch2pose.problem import load_poses, load_problem  # noqa: E402
+from sketch2pose.solve import SolverConfig, solve  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+FREECAD = ROOT.parent / "shared" / "data" / "freecad_sample" / "problems"
+
+
+def problems(splits: list[str], tmp: Path) -> list[tuple[str, Path, Path]]:
+    out = []
+    if FREECAD.is_dir():
+        out += [(f"freecad/{p.stem}", p, p.with_suffix(".truth.json")) for p in sorted(FREECAD.glob("goal_??.json"))]
+    for split in splits:
+        for name in list_assemblies(split):
+            paths = write_manual(load_assembly(name), tmp / name)
+            out.append((f"{split}/{name}", paths["problem"], paths["truth"]))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--methods", nargs="+", default=["agent", "agent+refine", "refine"])
+    ap.add_argument("--assemblies", nargs="+", default=["seen", "unseen", "multi"])
+    args = ap.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        todo = problems(args.assemblies, Path(tmp))
+        for method in args.methods:
+            for name, path, truth_path in tqdm(todo, desc=method):
+                problem = load_problem(path)
+                truth = load_poses(truth_path)
+                result = solve(problem, SolverConfig(method=method), progress=False)
+                for s in result.steps:
+                    row = {"method": method, "problem": name, "part": s.part, "status": s.status, "seconds": s.seconds}
+                    row.update({"renders": s.renders, "agent_steps": s.agent_steps, "depth_rule": s.depth_rule})
+                    if s.pose is not None:
+                        part = problem.part(s.part)
+                        e = pose_errors(s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry,
+                                        units_per_px=problem.camera.units_per_px)  # fmt: skip
+                        row.update(e.as_dict())
+                        row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)
+                    rows.append(row)
+    summary = {}
+    for method in args.methods:
+        for group in ("freecad", *args.assemblies):
+            rs = [r for r in rows if r["method"] == method and r["problem"].startswith(group + "/")]
+            if not rs:
+                continue
+            summary[f"{method} | {group}"] = {
+                "parts": len(rs),
+                "success_adds": float(np.mean([r.get("adds_ok", False) for r in rs])),
+                "median_renders": float(np.median([r["renders"] for r in rs])),
+                "median_seconds_per_part": float(np.median([r["seconds"] for r in rs])),
+                "median_along_view": float(np.median([r.get("translation_along_view", np.nan) for r in rs])),
+                "median_in_plane": float(np.median([r.get("translation_in_plane", np.nan) for r in rs])),
+            }
+    print(f"{'method | problems':34s} parts  ADD-S ok  renders  s/part  plane  along-view")
+    for k, v in summary.items():
+        print(
+            f"{k:34s} {v['parts']:5d}  {v['success_adds']:8.2f}  {v['median_renders']:7.0f}  {v['median_seconds_per_part']:6.1f}"
+            f"  {v['median_in_plane']:5.2f}  {v['median_along_view']:6.2f}"
+        )
+    out = ROOT / "results" / "solve.json"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text(json.dumps({"summary": summary, "rows": rows}, indent=1, default=float))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
