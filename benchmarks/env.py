@@ -17,11 +17,11 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
-import numpy as np  # noqa: E402
-from tqdm import tqdm  # noqa: E402
+import numpy as np
+from tqdm import tqdm
 
-import sketch2pose  # noqa: E402, F401
-from sketch2pose.env import EnvConfig, MatchSketchEnv  # noqa: E402
+import sketch2pose  # noqa: F401
+from sketch2pose.env import EnvConfig, MatchSketchEnv
 
 
 def rss_mb() -> float:

@@ -18,14 +18,14 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
-import numpy as np  # noqa: E402
-from tqdm import tqdm  # noqa: E402
+import numpy as np
+from tqdm import tqdm
 
-from sketch2pose.library import list_assemblies, load_assembly  # noqa: E402
-from sketch2pose.manual import write_manual  # noqa: E402
-from sketch2pose.poses import pose_errors  # noqa: E402
-from sketch2pose.problem import load_poses, load_problem  # noqa: E402
-from sketch2pose.solve import SolverConfig, solve  # noqa: E402
+from sketch2pose.library import list_assemblies, load_assembly
+from sketch2pose.manual import write_manual
+from sketch2pose.poses import pose_errors
+from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.solve import SolverConfig, solve
 
 ROOT = Path(__file__).resolve().parents[1]
 FREECAD = ROOT.parent / "shared" / "data" / "freecad_sample" / "problems"

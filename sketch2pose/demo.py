@@ -66,7 +66,9 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
     print("[4/4] summary")
     md = _summary_md(asm.name, rows, result.notes, time.perf_counter() - t0, t_solve, report)
     (out / "summary.md").write_text(md)
-    (out / "summary.json").write_text(json.dumps({"assembly": asm.name, "steps": rows, "seconds": time.perf_counter() - t0}, indent=1, default=float))
+    (out / "summary.json").write_text(
+        json.dumps({"assembly": asm.name, "steps": rows, "seconds": time.perf_counter() - t0}, indent=1, default=float)
+    )
     print(md)
     return {"rows": rows, "out": out}
 
@@ -85,9 +87,10 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
     for r in rows:
         arm = f"{r['arm_error_mm']:.2f} / {r['arm_error_deg']:.2f}" if "arm_error_mm" in r else "-"
         if "rotation_deg" in r:
+            ok = "yes" if r["adds_ok"] else "no"
             lines.append(
-                f"| {r['step']} | {r['part']} | {r['agent_steps']} | {r['renders']} | {r['distance_px']:.2f} | {r['rotation_deg']:.2f} "
-                f"| {r['plane']:.2f} | {r['along_view']:.2f} | {'yes' if r['adds_ok'] else 'no'} | {r['depth_rule']} | {arm} |"
+                f"| {r['step']} | {r['part']} | {r['agent_steps']} | {r['renders']} | {r['distance_px']:.2f} "
+                f"| {r['rotation_deg']:.2f} | {r['plane']:.2f} | {r['along_view']:.2f} | {ok} | {r['depth_rule']} | {arm} |"
             )
         else:
             lines.append(f"| {r['step']} | {r['part']} | {r['status']} | | | | | | | | |")

@@ -78,7 +78,7 @@ def test_expert_reaches_success_and_true_errors_vanish():
     for seed in range(5):
         env.reset(seed=seed)
         for _ in range(20):
-            _, r, term, trunc, info = env.step(env.expert_action())
+            _, _, term, trunc, info = env.step(env.expert_action())
             if term or trunc:
                 break
         assert info["success"] and info["reward_terminal"] == env.config.success_bonus
@@ -90,7 +90,7 @@ def test_leaving_the_view_fails():
     env = MatchSketchEnv(sources=("plate_peg",), max_translation_frac=2.0)
     env.reset(seed=0)
     for _ in range(10):
-        _, r, term, _, info = env.step(np.array([1, 0, 0, 0, 0, 0], np.float32))
+        _, _, term, _, info = env.step(np.array([1, 0, 0, 0, 0, 0], np.float32))
         if term:
             break
     assert info["left_view"] and not info["success"] and info["reward_terminal"] == -env.config.fail_penalty

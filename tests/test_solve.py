@@ -1,16 +1,15 @@
 import json
-import shutil
 
 import numpy as np
 import pytest
 
 from sketch2pose.cli import main
+from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.library import load_assembly
 from sketch2pose.manual import write_manual
 from sketch2pose.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.solve import DEFAULT_MODEL, SolverConfig, resample_lines, solve
-from sketch2pose.errors import Sketch2PoseError
 
 from .conftest import FREECAD, need
 
@@ -89,9 +88,10 @@ def test_bad_solver_settings_are_explained():
 def test_resampled_sketch_lands_where_the_renderer_draws(tmp_path):
     from dataclasses import replace
 
+    from skimage.morphology import skeletonize
+
     from sketch2pose.render import LineRenderer
     from sketch2pose.scene import Scene
-    from skimage.morphology import skeletonize
 
     asm = load_assembly("plate_peg")
     big = asm.camera(224)
