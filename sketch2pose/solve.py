@@ -280,6 +280,12 @@ def _refine(scorer: _Scorer, T0: np.ndarray, part, cam: CameraSpec, renders: int
     return float(res.fun), pose(res.x)
 
 
+def _seats(cands, size: float) -> list[float]:
+    """Middles of the narrow feasible intervals closed on both sides (the part fits in)."""
+    r = cands.reach
+    return [float(a + b) / 2 for a, b in cands.feasible if b - a < 0.05 * size and -r < a and b < r]
+
+
 def _shift(T: np.ndarray, dt: np.ndarray) -> np.ndarray:
     out = T.copy()
     out[:3, 3] += dt
@@ -291,8 +297,9 @@ def _settle_depth(
 ) -> tuple[np.ndarray, str, int, float]:
     """Depth along view_dir by what an assembly means (see the module docstring), in order:
     seats first (a feasible depth interval closed on both sides: the part fits into another;
-    searched with the in-plane uncertainty as clearance; larger clearances found false seats on
-    the FreeCAD drawings), else contacts
+    searched with the in-plane uncertainty as clearance; with 2 or 4 times that only when the hidden
+    lines agree as well as with the best contact: larger clearances alone found false seats on the
+    FreeCAD drawings), else contacts
     (the ends of the feasible intervals: the part touches a placed part); the sketch's hidden lines
     choose among several, ties going to the depth nearest the placed parts; with no contact in
     reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
@@ -303,23 +310,39 @@ def _settle_depth(
     if not placed:
         return T, "none (first part: nothing to rest on; depth kept)", 0, float("inf")
     reach = part.size + max(p.size for p, _ in placed)
-    seats, contacts = [], []
-    for factor in (1.0,):
-        clearance = factor * cfg.clearance_px * cam.units_per_px
-        cands = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=clearance, seed=cfg.seed)
-        seats = [float(a + b) / 2 for a, b in cands.feasible if b - a < 0.05 * part.size and -reach < a and b < reach]
-        if factor == 1.0:
-            contacts = [float(t) for t in cands.contacts]
-        if seats:
-            break
-    if not seats and not contacts:
+    clearance = cfg.clearance_px * cam.units_per_px
+    cands = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=clearance, seed=cfg.seed)
+    seats = _seats(cands, part.size)
+    contacts = [float(t) for t in cands.contacts]
+    loose = []
+    if not seats:
+        # A pose a little off (tilted, shifted) may only seat with more clearance; such a seat must
+        # then match the hidden lines as well as the best plain contact.
+        for factor in (2.0, 4.0):
+            c = depth_candidates(
+                part, T, placed, v, reach, samples=cfg.depth_samples, clearance=factor * clearance, seed=cfg.seed
+            )
+            loose = _seats(c, part.size)
+            if loose:
+                clearance *= factor
+                break
+    if not seats and not contacts and not loose:
         ts = list(np.linspace(-reach, reach, 41))
         rule = "hidden lines (no contact within reach)"
     elif seats:
         # A seat (the part fits into a placed part) is what an assembly means first.
         ts, rule = seats, f"seat (clearance {clearance:.2f} {part.units})"
     else:
-        ts, rule = contacts, "contact"
+        ts, rule = contacts + loose, "contact"
+    if loose and contacts:
+        scores = np.asarray([scorer.line_type_mismatch(_shift(T, t * v)) for t in ts])
+        is_loose = np.arange(len(ts)) >= len(contacts)
+        if scores[is_loose].min() <= scores[~is_loose].min() + 0.005:
+            ts, rule = loose, f"seat (clearance {clearance:.2f} {part.units}, confirmed by hidden lines)"
+        else:
+            ts = contacts
+    elif loose:
+        ts, rule = loose, f"seat (clearance {clearance:.2f} {part.units})"
     ts_a = np.asarray(ts)
     if len(ts) > 1:
         scores = np.asarray([scorer.line_type_mismatch(_shift(T, t * v)) for t in ts])
@@ -395,7 +418,13 @@ def _solve_step(
     _, T = candidates[0]
     if cfg.method != "agent":
         _, T = _refine(scorer, T, part, cam, cfg.refine_renders)
-    T, rule, n_cand, unc = _settle_depth(scorer, T, part, [(problem.part(n), poses[n]) for n in placed], cam, cfg)
+    placed_parts = [(problem.part(n), poses[n]) for n in placed]
+    T, rule, n_cand, unc = _settle_depth(scorer, T, part, placed_parts, cam, cfg)
+    if cfg.method != "agent" and placed:
+        # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
+        # at the settled depth and settle again from there.
+        _, T = _refine(scorer, T, part, cam, cfg.refine_renders // 2)
+        T, rule, n_cand, unc = _settle_depth(scorer, T, part, placed_parts, cam, cfg)
     sr.distance_px = scorer(T)
     sr.renders, sr.pose = scorer.renders, T
     sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
