@@ -200,8 +200,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
             f"step {s.index} {s.part}: {s.status} agent steps {s.agent_steps}, renders {s.renders}, "
             f"distance {s.distance_px:.3f} px, {s.seconds:.1f} s, depth: {s.depth_rule}" + (f" ({s.error})" if s.error else "")
         )
+    for note in result.notes:
+        print(f"note: {note}")
     if args.truth:
-        print_errors(problem, result.poses, load_poses(args.truth))
+        from dataclasses import replace
+
+        print_errors(replace(problem, camera=result.camera or problem.camera), result.poses, load_poses(args.truth))
     print(f"wrote {out}")
     return 0 if all(s.status == "ok" for s in result.steps) and len(result.steps) == len(problem.steps) else 1
 

@@ -38,6 +38,8 @@ class Problem:
         parts: every part, in file order.
         known: name -> T_world_part of the parts already placed.
         steps: steps in assembly order.
+        camera_unknown: camera keys the file left out ("units_per_px", "center_world"): the
+            solver fits them from the drawing of the placed parts.
     """
 
     path: Path
@@ -46,6 +48,7 @@ class Problem:
     parts: tuple[Part, ...]
     known: dict[str, np.ndarray]
     steps: tuple[Step, ...]
+    camera_unknown: tuple[str, ...] = ()
 
     def part(self, name: str) -> Part:
         return next(p for p in self.parts if p.name == name)
@@ -75,7 +78,12 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
     if missing:
         raise ProblemError(f"problem file {path} lacks {', '.join(missing)}; expected keys: {', '.join(REQUIRED)}")
     units = check_units(data["units"])
-    camera = CameraSpec.from_dict(data["camera"])
+    cam_spec = data["camera"]
+    unscaled = tuple(k for k in ("units_per_px", "center_world") if isinstance(cam_spec, dict) and k not in cam_spec)
+    if unscaled:
+        # Fitted at solve time from the drawing of the placed parts (sketch2pose.camera_fit).
+        cam_spec = {"units_per_px": 1.0, "center_world": [0.0, 0.0, 0.0], **cam_spec}
+    camera = CameraSpec.from_dict(cam_spec)
     if not isinstance(data["parts"], list) or not data["parts"]:
         raise ProblemError(f"'parts' of {path} must be a non-empty list of {{name, mesh[, pose]}}")
     parts, known = [], {}
@@ -111,7 +119,7 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
         steps.append(Step(sketch, st["adds"]))
     if not known:
         raise ProblemError(f"no part of {path} has a pose: the base part must be placed (give it a 'pose')")
-    return Problem(path, units, camera, tuple(parts), known, tuple(steps))
+    return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled)
 
 
 def load_poses(path: str | Path) -> dict[str, np.ndarray]:

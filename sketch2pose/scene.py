@@ -190,6 +190,16 @@ class Scene:
         cam = self.model.camera("iso").id
         self.model.cam_pos[cam] = c * self.scale + self.camera.axes[2] * _CAMERA_DISTANCE
 
+    def set_camera(self, camera: CameraSpec) -> None:
+        """Use another view box of the same directions and image size (scale and centre change)."""
+        same = np.allclose(camera.axes, self.camera.axes) and tuple(camera.image_size) == tuple(self.camera.image_size)
+        if not same:
+            raise CameraError("set_camera keeps the view directions and image size; build a new Scene for others")
+        self.camera = camera
+        cam = self.model.camera("iso").id
+        self.model.cam_fovy[cam] = camera.image_size[1] * camera.units_per_px * self.scale
+        self.set_camera_center(camera.center_world)
+
     def set_visible(self, names: Sequence[str] | None) -> None:
         """Draw only the named parts (None: all)."""
         self._visible[:] = names is None

@@ -101,6 +101,7 @@ class SolveResult:
     poses: dict[str, np.ndarray]
     steps: list[StepResult] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    camera: CameraSpec | None = None  # the camera used (fitted when the problem gave no scale)
 
     def to_json(self, units: str) -> dict:
         steps = []
@@ -112,6 +113,7 @@ class SolveResult:
             "parts": {name: pose_to_dict(T) for name, T in self.poses.items()},
             "steps": steps,
             "notes": self.notes,
+            "camera": self.camera.to_dict() if self.camera is not None else None,
         }
 
 
@@ -360,11 +362,29 @@ def _settle_depth(
     return T_out, rule, len(ts), float(ts_a[tie].max() - ts_a[tie].min())
 
 
+def fit_problem_camera(problem: Problem, notes: list[str]) -> Problem:
+    """The problem with units_per_px / center_world fitted from the placed parts' drawing."""
+    from dataclasses import replace
+
+    from sketch2pose.camera_fit import fit_camera
+
+    cam, residual = fit_camera(problem.parts, problem.known, problem.camera, problem.load_sketch(0).lines)
+    notes.append(
+        f"the camera spec gave no {' or '.join(problem.camera_unknown)}: fitted from the drawing of the placed parts "
+        f"(units_per_px = {cam.units_per_px:.5g} {problem.units}, center_world = "
+        f"[{', '.join(f'{c:.4g}' for c in cam.center_world)}]; their lines lie {residual:.2f} px from the sketch's on average)"
+    )
+    return replace(problem, camera=cam, camera_unknown=())
+
+
 def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = True) -> SolveResult:
     """Solve every step; a failing step is reported (which and why) and the steps before kept."""
     cfg = cfg or SolverConfig()
     poses = dict(problem.known)
     result = SolveResult(poses={})
+    if problem.camera_unknown:
+        problem = fit_problem_camera(problem, result.notes)
+    result.camera = problem.camera
     agent = _Agent(cfg.model) if cfg.method != "refine" else None
     scene = Scene(list(problem.parts), problem.camera, problem.units)
     try:
@@ -436,7 +456,12 @@ def write_result(result: SolveResult, problem: Problem, out: Path, overlays: boo
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result.to_json(problem.units), indent=1, default=float))
     if overlays and result.poses:
+        from dataclasses import replace
+
         from sketch2pose.viz import overlay
+
+        if result.camera is not None:
+            problem = replace(problem, camera=result.camera, camera_unknown=())
 
         poses = {**problem.known, **result.poses}
         with Scene(list(problem.parts), problem.camera, problem.units) as scene:

@@ -103,3 +103,23 @@ def test_resampled_sketch_lands_where_the_renderer_draws(tmp_path):
     from sketch2pose.distance import chamfer_distance
 
     assert chamfer_distance(r, b) < 1.0
+
+
+def test_camera_without_scale_or_centre_is_fitted(tmp_path):
+    """The base part fixes the 2-D similarity: the fitted scale is within 1 % and the peg is found."""
+    path = _freecad_problems()[2]
+    data = json.loads(path.read_text())
+    true_upp = data["camera"].pop("units_per_px")
+    data["camera"].pop("center_world")
+    for part in data["parts"]:
+        part["mesh"] = str((path.parent / part["mesh"]).resolve())
+    for st in data["steps"]:
+        st["sketch"] = str((path.parent / st["sketch"]).resolve())
+    f = tmp_path / "unscaled.json"
+    f.write_text(json.dumps(data))
+    problem = load_problem(f)
+    assert problem.camera_unknown == ("units_per_px", "center_world")
+    result = solve(problem, SolverConfig(method="refine"), progress=False)
+    assert abs(result.camera.units_per_px / true_upp - 1) < 0.01
+    assert any("fitted from the drawing of the placed parts" in n for n in result.notes)
+    assert _adds_ok(problem, "peg", result.poses["peg"], load_poses(path.with_suffix(".truth.json")))
