@@ -71,7 +71,7 @@ def fit_camera(
             r, c = np.nonzero(lines)
             # Offsets by brute force without re-drawing: shift the line pixels over the distance map,
             # around the offset that aligns the centroids of the two drawings.
-            c0, r0 = int(round(cols.mean() - c.mean())), int(round(rows.mean() - r.mean()))
+            c0, r0 = round(cols.mean() - c.mean()), round(rows.mean() - r.mean())
             dx, dy = c0 + shifts[:, None, None], r0 + shifts[None, :, None]
             cc, rr = c[None, None, :] + dx, r[None, None, :] + dy
             inside = (cc >= 0) & (cc < w) & (rr >= 0) & (rr < h)
