@@ -59,6 +59,7 @@ class SolverConfig:
         refine_renders: most drawings per Nelder-Mead run.
         depth_samples: surface samples per part for the contact rule.
         clearance_px: interpenetration the contact rule tolerates (the in-plane uncertainty) [px].
+        twin_margin: how much lower a mirror twin's line-type mismatch must be to replace the pose.
         seed: seed of the sampling.
     """
 
@@ -69,6 +70,7 @@ class SolverConfig:
     refine_renders: int = 200
     depth_samples: int = 800
     clearance_px: float = 2.0
+    twin_margin: float = 0.03
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -282,6 +284,42 @@ def _refine(scorer: _Scorer, T0: np.ndarray, part, cam: CameraSpec, renders: int
     return float(res.fun), pose(res.x)
 
 
+_MIRRORS: dict[int, list[np.ndarray]] = {}
+
+
+def mirror_symmetries(part, tolerance: float = 0.005) -> list[np.ndarray]:
+    """Reflections S (3x3, about the bounding-box centre, across the part frame's coordinate
+    planes) that map the part's surface onto itself within `tolerance` x its size."""
+    key = id(part.mesh)
+    if key not in _MIRRORS:
+        mesh = part.physics_mesh(5000)
+        pts = np.asarray(mesh.sample(1000, seed=0))
+        c = part.centre
+        found = []
+        for k in range(3):
+            S = np.eye(3)
+            S[k, k] = -1.0
+            _, d, _ = mesh.nearest.on_surface((pts - c) @ S + c)
+            if np.percentile(d, 99) < 4 * tolerance * part.size and d.mean() < tolerance * part.size:
+                found.append(S)
+        _MIRRORS[key] = found
+    return _MIRRORS[key]
+
+
+def mirror_twins(T: np.ndarray, part, view_dir: np.ndarray) -> list[np.ndarray]:
+    """Poses that draw the same wireframe as T: reflected through the drawing plane (through the
+    part's centre) and back onto the part by one of its mirror symmetries, R' = M R S with
+    M = I - 2 v v^T. Only their hidden lines differ."""
+    v = np.asarray(view_dir, float)
+    M = np.eye(3) - 2.0 * np.outer(v, v)
+    c = T[:3, :3] @ part.centre + T[:3, 3]
+    out = []
+    for S in mirror_symmetries(part):
+        R = M @ T[:3, :3] @ S
+        out.append(_place(T, part.centre, R, c))
+    return out
+
+
 def _seats(cands, size: float) -> list[float]:
     """Middles of the narrow feasible intervals closed on both sides (the part fits in)."""
     r = cands.reach
@@ -445,6 +483,18 @@ def _solve_step(
         # at the settled depth and settle again from there.
         _, T = _refine(scorer, T, part, cam, cfg.refine_renders // 2)
         T, rule, n_cand, unc = _settle_depth(scorer, T, part, placed_parts, cam, cfg)
+    twins = mirror_twins(T, part, np.asarray(cam.view_dir)) if placed else []
+    if twins:
+        # A mirror twin draws the same wireframe; its hidden lines (at its own settled depth) decide.
+        options = [(scorer.line_type_mismatch(T), T, rule, n_cand, unc, False)]
+        for Tw in twins:
+            Tw, r_w, n_w, u_w = _settle_depth(scorer, Tw, part, placed_parts, cam, cfg)
+            options.append((scorer.line_type_mismatch(Tw), Tw, r_w, n_w, u_w, True))
+        # A twin must be clearly better: hidden lines of other CAD programs differ in detail.
+        best = min(options, key=lambda o: o[0] + (cfg.twin_margin if o[5] else 0.0))
+        log.info("mirror twins: %s", [round(o[0], 4) for o in options])
+        _, T, rule, n_cand, unc, was_twin = best
+        rule += f"; mirror twin {'chosen' if was_twin else 'rejected'} by hidden lines ({len(twins)} twin(s))"
     sr.distance_px = scorer(T)
     sr.renders, sr.pose = scorer.renders, T
     sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
