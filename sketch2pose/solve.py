@@ -465,8 +465,13 @@ def _solve_step(
     for _, T in starts:
         if agent is not None:
             task = Task(f"solve/{k}", task_placed, {n: poses[n] for n in placed}, part, T, problem.units)
-            T, n = agent.run(task, sketch.centre_lines, cam, T, cfg.agent_steps)
+            T_agent, n = agent.run(task, sketch.centre_lines, cam, T, cfg.agent_steps)
             sr.agent_steps += n
+            candidates.append((scorer(T_agent), T_agent))
+            if cfg.method == "agent":
+                continue
+        # With refinement the start itself stays a candidate too: the drawing distance, not the
+        # agent, has the last word.
         candidates.append((scorer(T), T))
     if cfg.method != "agent":
         # A short polish of every start first: a start that is wrong end to end (a symmetric
