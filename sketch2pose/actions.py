@@ -21,6 +21,9 @@ from sketch2pose.camera import CameraSpec
 from sketch2pose.symmetry import Symmetry
 
 
+FRAMES = ("camera", "world")
+
+
 @dataclass(frozen=True)
 class ActionScale:
     """What one unit of action does.
@@ -28,14 +31,19 @@ class ActionScale:
     Attributes:
         max_translation: translation of a unit action [units].
         max_rotation_deg: rotation of a unit action [deg].
+        frame: "camera" (screen_right, screen_up, view_dir) or "world" (x, y, z as in the thesis).
     """
 
     max_translation: float
     max_rotation_deg: float
+    frame: str = "camera"
 
 
-def camera_axes(camera: CameraSpec) -> np.ndarray:
-    """(3, 3) rows screen_right, screen_up, view_dir (world frame)."""
+def camera_axes(camera: CameraSpec, frame: str = "camera") -> np.ndarray:
+    """(3, 3) the action axes as rows (world frame): screen_right, screen_up, view_dir for
+    "camera", the identity for "world"."""
+    if frame == "world":
+        return np.eye(3)
     return np.stack([camera.screen_right, camera.screen_up, camera.view_dir]).astype(float)
 
 
@@ -52,7 +60,7 @@ def apply_action(
     """The pose after `action` (clipped to [-1, 1]); the part turns about its centre `centre_part`
     (part frame) [units]."""
     a = np.clip(np.asarray(action, float), -1.0, 1.0)
-    axes = camera_axes(camera)
+    axes = camera_axes(camera, scale.frame)
     dc = scale.max_translation * (a[:3] @ axes)
     w = np.radians(scale.max_rotation_deg) * (a[3:] @ axes)
     R = Rotation.from_rotvec(w).as_matrix() @ T_world_part[:3, :3]
@@ -72,10 +80,12 @@ def nearest_symmetric_goal(T_current: np.ndarray, T_goal: np.ndarray, symmetry: 
     return cands[int(np.argmax(tr))]
 
 
-def pose_delta(T_current: np.ndarray, T_goal: np.ndarray, centre_part: np.ndarray, camera: CameraSpec) -> np.ndarray:
-    """(6,) the goal relative to the current pose in camera axes: centre translation [units] and
-    rotation vector of R_goal R_current^T [rad]."""
-    axes = camera_axes(camera)
+def pose_delta(
+    T_current: np.ndarray, T_goal: np.ndarray, centre_part: np.ndarray, camera: CameraSpec, frame: str = "camera"
+) -> np.ndarray:
+    """(6,) the goal relative to the current pose in the action axes: centre translation [units]
+    and rotation vector of R_goal R_current^T [rad]."""
+    axes = camera_axes(camera, frame)
     c_cur = T_current[:3, :3] @ centre_part + T_current[:3, 3]
     c_goal = T_goal[:3, :3] @ centre_part + T_goal[:3, 3]
     w = Rotation.from_matrix(T_goal[:3, :3] @ T_current[:3, :3].T).as_rotvec()
@@ -93,7 +103,7 @@ def expert_action(
     """The action that moves straight to the nearest symmetric goal, scaled down (direction kept)
     where it would exceed one unit: translation and rotation are limited apart."""
     goal = nearest_symmetric_goal(T_current, T_goal, symmetry)
-    d = pose_delta(T_current, goal, centre_part, camera)
+    d = pose_delta(T_current, goal, centre_part, camera, scale.frame)
     t = d[:3] / scale.max_translation
     r = d[3:] / np.radians(scale.max_rotation_deg)
     t /= max(1.0, float(np.abs(t).max()))

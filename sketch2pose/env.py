@@ -27,7 +27,7 @@ import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
-from sketch2pose.actions import ActionScale, apply_action, discrete_to_continuous, expert_action, nearest_symmetric_goal
+from sketch2pose.actions import FRAMES, ActionScale, apply_action, discrete_to_continuous, expert_action, nearest_symmetric_goal
 from sketch2pose.distance import moved_part_distance, thesis_distance
 from sketch2pose.errors import Sketch2PoseError, choices_message
 from sketch2pose.render import LineRenderer, LineStyle
@@ -50,6 +50,8 @@ class EnvConfig:
         image_size: drawing side [px]. 64 by default: the CNN's cost grows with the pixel count and
             PPO-LSTM on 2 CPU cores needs thousands of steps per minute; 224 works.
         action_type: "continuous" (Box(-1, 1, (6,))) or "discrete" (Discrete(12)).
+        action_frame: "camera" (right, up, view_dir: in-plane moves are what the drawing shows) or
+            "world" (x, y, z, as in the thesis).
         max_translation_frac: translation of a unit action [fraction of the moved part's size].
         max_rotation_deg: rotation of a unit action [deg].
         start_translation_frac: (lo, hi) per-axis start offset magnitude [fraction of size].
@@ -77,6 +79,7 @@ class EnvConfig:
     procedural_seed: int = 0
     image_size: int = 64
     action_type: str = "continuous"
+    action_frame: str = "camera"
     max_translation_frac: float = 0.15
     max_rotation_deg: float = 15.0
     start_translation_frac: tuple[float, float] = (0.0, 0.3)
@@ -102,6 +105,7 @@ class EnvConfig:
             ("action_type", self.action_type, ACTION_TYPES),
             ("distance", self.distance, DISTANCES),
             ("goal_mode", self.goal_mode, GOAL_MODES),
+            ("action_frame", self.action_frame, FRAMES),
         ):
             if value not in valid:
                 raise Sketch2PoseError(choices_message(name, value, valid))
@@ -350,7 +354,8 @@ class MatchSketchEnv(gym.Env):
 
     @property
     def action_scale(self) -> ActionScale:
-        return ActionScale(self.config.max_translation_frac * self.task.moved.size, self.config.max_rotation_deg)
+        cfg = self.config
+        return ActionScale(cfg.max_translation_frac * self.task.moved.size, cfg.max_rotation_deg, cfg.action_frame)
 
     def pose_error(self) -> dict[str, float]:
         """True errors of the current pose (symmetry-aware): rotation [deg], centre translation in

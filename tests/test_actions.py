@@ -58,3 +58,14 @@ def test_discrete_actions():
     for k in range(12):
         a = discrete_to_continuous(k)
         assert np.count_nonzero(a) == 1 and expert_discrete(a) == k
+
+
+def test_world_frame_actions_move_along_world_axes():
+    world = ActionScale(2.0, 10.0, frame="world")
+    T2 = apply_action(np.eye(4), CENTRE, np.array([0, 0, 1, 0, 0, 0]), CAM, world)
+    np.testing.assert_allclose(T2[:3, 3], [0, 0, 2.0], atol=1e-12)
+    goal = pose_from_euler([3, -4, 1], [20, -10, 35])
+    T = np.eye(4)
+    for _ in range(20):
+        T = apply_action(T, CENTRE, expert_action(T, goal, CENTRE, Symmetry(), CAM, world), CAM, world)
+    np.testing.assert_allclose(T, goal, atol=1e-9)
