@@ -20,7 +20,6 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.camera import CameraSpec
 from sketch2pose.symmetry import Symmetry
 
-
 FRAMES = ("camera", "world")
 
 
