@@ -48,7 +48,7 @@ class BCConfig:
     lr: float = 3e-4
     noise: float = 0.3
     max_episode_steps: int = 10
-    value_coef: float = 0.5
+    value_coef: float = 0.02
     log_std: float = -1.6
 
     @classmethod

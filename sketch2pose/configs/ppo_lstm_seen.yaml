@@ -27,14 +27,15 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 20000
-  rounds: 3
-  epochs: 3
+  steps_per_round: 30000
+  rounds: 2
+  epochs: 6
   batch_size: 128
   chunk: 8
-  lr: 3.0e-4
+  lr: 5.0e-4
   noise: 0.3
   max_episode_steps: 8
+  value_coef: 0.02
 checkpoint_every: 5000
 eval_every: 10000
 eval_episodes: 30
