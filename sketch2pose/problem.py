@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +14,7 @@ from sketch2pose.errors import ProblemError, Sketch2PoseError
 from sketch2pose.parts import Part, check_units, load_part
 from sketch2pose.poses import as_pose
 from sketch2pose.sketch import Sketch, load_sketch
-from sketch2pose.symmetry import Symmetry
+from sketch2pose.symmetry import Symmetry, detect_symmetry
 
 REQUIRED = ("units", "camera", "parts", "steps")
 
@@ -95,6 +95,9 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
             raise ProblemError(f"part name '{name}' appears twice in {path}")
         try:
             part = load_part(path.parent / spec["mesh"], units, name, Symmetry.from_dict(spec.get("symmetry")))
+            if "symmetry" not in spec:
+                # Not declared: found from the mesh (declare "none" to switch this off).
+                part = replace(part, symmetry=detect_symmetry(part.mesh))
         except Sketch2PoseError as exc:
             raise type(exc)(f"part '{name}' of {path}: {exc}") from None
         parts.append(part)

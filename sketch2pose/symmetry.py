@@ -81,3 +81,34 @@ class Symmetry:
         out[:, :3, :3] = rots
         out[:, :3, 3] = o - rots @ o
         return out
+
+
+def detect_symmetry(mesh, tolerance: float = 0.002, samples: int = 800) -> Symmetry:
+    """The rotational symmetry of a mesh about an axis of its frame through its surface centroid,
+    for parts that declare none: continuous if rotations by several odd angles map the
+    surface onto itself, else the largest n of (24, 20, 16, 12, 10, 8, 6, 5, 4, 3, 2) that does,
+    else none.
+
+    A rotation maps the surface onto itself when its surface samples, rotated, lie within
+    `tolerance` x the size of the surface (mean; 3 x that for the 99th percentile)."""
+    lo, hi = np.asarray(mesh.bounds, float)
+    # A symmetry axis passes through the surface centroid (not always the bounding-box centre: a
+    # pentagon's box is off its axis).
+    centre, size = np.asarray(mesh.centroid, float), float(np.linalg.norm(hi - lo))
+    pts = np.asarray(mesh.sample(samples, seed=0))
+
+    def maps(axis: np.ndarray, angle: float) -> bool:
+        R = Rotation.from_rotvec(axis * angle).as_matrix()
+        _, d, _ = mesh.nearest.on_surface((pts - centre) @ R.T + centre)
+        return bool(d.mean() < tolerance * size and np.percentile(d, 99) < 3 * tolerance * size)
+
+    best: Symmetry = Symmetry()
+    for axis in np.eye(3)[::-1]:  # z first: CAD parts are mostly modelled upright
+        origin = tuple(float(c) for c in centre)
+        if all(maps(axis, a) for a in (0.37, 1.9, 4.1)):
+            return Symmetry("continuous", tuple(axis), origin)
+        for n in (24, 20, 16, 12, 10, 8, 6, 5, 4, 3, 2):
+            if (best.kind == "none" or n > best.n) and maps(axis, 2 * np.pi / n):
+                best = Symmetry("nfold", tuple(axis), origin, n)
+                break
+    return best

@@ -27,3 +27,23 @@ def test_bad_symmetry_lists_choices():
     with pytest.raises(ProblemError, match="unknown symmetry keys"):
         Symmetry.from_dict({"kind": "nfold", "n": 2, "order": 3})
     assert Symmetry.from_dict(Symmetry("nfold", n=4).to_dict()) == Symmetry("nfold", n=4)
+
+
+def test_detected_symmetry_agrees_with_the_declared_ones():
+    from sketch2pose.library import list_assemblies, load_assembly
+    from sketch2pose.symmetry import detect_symmetry
+
+    agree = total = 0
+    for name in list_assemblies():
+        for part in load_assembly(name).parts:
+            d = detect_symmetry(part.mesh)
+            total += 1
+            agree += (d.kind, d.n) == (part.symmetry.kind, part.symmetry.n)
+            if part.symmetry.kind == "continuous":
+                assert d.kind == "continuous", part.name
+            if d.kind != "none":  # whatever it finds must really map the part onto itself
+                S = d.transforms(continuous_steps=7)[1]
+                v = part.mesh.vertices @ S[:3, :3].T + S[:3, 3]
+                _, dist, _ = part.mesh.nearest.on_surface(v[:: max(1, len(v) // 300)])
+                assert dist.max() < 0.02 * part.size, part.name
+    assert agree >= 0.8 * total
