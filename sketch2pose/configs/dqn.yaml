@@ -2,7 +2,7 @@
 name: dqn
 algo: dqn
 seed: 0
-total_timesteps: 10000
+total_timesteps: 6000
 n_envs: 2
 vec_env: subproc
 env:
@@ -25,8 +25,8 @@ hyperparams:
   train_freq: 4
   target_update_interval: 1000
   exploration_fraction: 0.3
-checkpoint_every: 5000
-eval_every: 5000
+checkpoint_every: 3000
+eval_every: 3000
 eval_episodes: 20
 eval_env:
   sources: [seen]

@@ -2,7 +2,7 @@
 name: ppo
 algo: ppo
 seed: 0
-total_timesteps: 10000
+total_timesteps: 6000
 n_envs: 2
 vec_env: subproc
 env:
@@ -23,8 +23,8 @@ hyperparams:
   batch_size: 100
   n_steps: 200
   n_epochs: 4
-checkpoint_every: 5000
-eval_every: 5000
+checkpoint_every: 3000
+eval_every: 3000
 eval_episodes: 20
 eval_env:
   sources: [seen]

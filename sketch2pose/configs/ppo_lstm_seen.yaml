@@ -1,8 +1,9 @@
-# Ablation: the same warm start and fine-tuning on the 10 seen pairs only (no procedural parts).
+# Ablation: the same warm start on the 10 seen pairs only (no procedural parts); compared with
+# ppo_lstm's own warm-start evaluation (runs/ppo_lstm/warm_start.json), both before RL.
 name: ppo_lstm_seen
 algo: recurrent_ppo
 seed: 0
-total_timesteps: 20000
+total_timesteps: 0
 n_envs: 2
 vec_env: subproc
 env:
