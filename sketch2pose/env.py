@@ -56,7 +56,10 @@ class EnvConfig:
         max_rotation_deg: rotation of a unit action [deg].
         start_translation_frac: (lo, hi) per-axis start offset magnitude [fraction of size].
         start_rotation_deg: (lo, hi) per-axis start rotation magnitude [deg].
-        depth_offset: also offset the start along view_dir (else only in the drawing plane).
+        depth_offset: also offset the start along view_dir (only with depth_action).
+        depth_action: the third action component moves the part along view_dir. Off by default:
+            the drawing shows depth only through hidden lines, so an agent acting on it drifts;
+            the part then moves in the drawing plane and the solver settles depth by contact.
         goal_mode: "assembled" (the assembled pose) or "sampled" (around it within the ranges).
         goal_translation_frac: per-axis goal offset from the assembled pose [fraction of size].
         goal_rotation_deg: per-axis goal rotation from the assembled pose [deg].
@@ -85,6 +88,7 @@ class EnvConfig:
     start_translation_frac: tuple[float, float] = (0.0, 0.3)
     start_rotation_deg: tuple[float, float] = (0.0, 30.0)
     depth_offset: bool = True
+    depth_action: bool = False
     goal_mode: str = "assembled"
     goal_translation_frac: float = 0.2
     goal_rotation_deg: float = 30.0
@@ -302,7 +306,8 @@ class MatchSketchEnv(gym.Env):
         if "T_start" in options:
             self.T_current = np.asarray(options["T_start"], float).copy()
         else:
-            self.T_current = self._offset(self.T_goal, cfg.start_translation_frac, cfg.start_rotation_deg, cfg.depth_offset)
+            depth = cfg.depth_offset and cfg.depth_action
+            self.T_current = self._offset(self.T_goal, cfg.start_translation_frac, cfg.start_rotation_deg, depth)
         self._steps = 0
         self._current = self._draw(self.T_current)
         self._last_distance = self._distance(self._current)
@@ -320,6 +325,9 @@ class MatchSketchEnv(gym.Env):
     def step(self, action: np.ndarray | int) -> tuple[dict, float, bool, bool, dict]:
         cfg = self.config
         a = discrete_to_continuous(int(action)) if cfg.action_type == "discrete" else np.asarray(action, np.float32)
+        if not cfg.depth_action:
+            a = a.copy()
+            a[2] = 0.0
         self.T_current = apply_action(self.T_current, self.task.moved.centre, a, self._entry.scene.camera, self.action_scale)
         self._steps += 1
         self._current = self._draw(self.T_current)
@@ -390,6 +398,8 @@ class MatchSketchEnv(gym.Env):
             self._entry.scene.camera,
             self.action_scale,
         )
+        if not self.config.depth_action:
+            a[2] = 0.0
         return expert_discrete(a) if self.config.action_type == "discrete" else a
 
     def render(self) -> np.ndarray | None:

@@ -466,6 +466,10 @@ def _solve_step(
         if agent is not None:
             task = Task(f"solve/{k}", task_placed, {n: poses[n] for n in placed}, part, T, problem.units)
             T_agent, n = agent.run(task, sketch.centre_lines, cam, T, cfg.agent_steps)
+            # Depth is not the agent's to choose (the drawing hardly shows it): keep the start's.
+            v = np.asarray(cam.view_dir)
+            c_start, c_agent = T[:3, :3] @ part.centre + T[:3, 3], T_agent[:3, :3] @ part.centre + T_agent[:3, 3]
+            T_agent = _shift(T_agent, ((c_start - c_agent) @ v) * v)
             sr.agent_steps += n
             candidates.append((scorer(T_agent), T_agent))
             if cfg.method == "agent":

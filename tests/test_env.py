@@ -61,7 +61,7 @@ def test_224_px_works():
 
 
 def test_move_toward_goal_earns_positive_reward():
-    env = MatchSketchEnv(sources=("lbracket_bolt",), start_translation_frac=(0.3, 0.3), start_rotation_deg=(0.0, 0.0))
+    env = MatchSketchEnv(sources=("hinge",), start_translation_frac=(0.3, 0.3), start_rotation_deg=(0.0, 0.0))
     env.reset(seed=1)
     toward = env.expert_action()
     _, r_toward, _, _, info = env.step(toward)

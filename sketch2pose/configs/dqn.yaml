@@ -12,6 +12,7 @@ env:
   start_translation_frac: [0.0, 0.35]
   start_rotation_deg: [0.0, 35.0]
   max_steps: 60
+  depth_action: false
 policy:
   features_width: 32
   features_dim: 256

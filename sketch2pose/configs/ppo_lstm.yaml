@@ -4,7 +4,7 @@
 name: ppo_lstm
 algo: recurrent_ppo
 seed: 0
-total_timesteps: 20000
+total_timesteps: 10000
 n_envs: 2
 vec_env: subproc
 env:
@@ -14,6 +14,7 @@ env:
   start_translation_frac: [0.0, 0.35]
   start_rotation_deg: [0.0, 35.0]
   max_steps: 60
+  depth_action: false
 policy:
   features_width: 32
   features_dim: 256
@@ -30,7 +31,9 @@ hyperparams:
   target_kl: 0.02
 warm_start:
   # Try 1 (3 rounds x 20k, 3 epochs, value_coef 0.5): action MSE 0.25, 7 % success: the value
-  # loss (MSE ~2.5) drowned the action loss in the shared CNN. value_coef 0.02, more epochs.
+  # loss (MSE ~2.5) drowned the action loss in the shared CNN. Try 2 (value_coef 0.02, 2 x 30k,
+  # 6 epochs): MSE 0.10, 10 % success, the part drifting along view_dir (median 350 mm): the
+  # depth action is not observable. Now depth_action: false (the solver settles depth by contact).
   steps_per_round: 30000
   rounds: 2
   epochs: 6
