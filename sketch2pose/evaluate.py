@@ -28,7 +28,7 @@ from sketch2pose.rollout import EpisodeResult, model_actor, run_episode, summari
 
 log = logging.getLogger(__name__)
 EXPERIMENTS = ("table1", "fig7", "fig8", "fig9", "sec45", "robustness", "freecad")
-BASELINE_RUNS = ("dqn", "ppo_discrete", "ppo", "ppo_lstm_scratch", "ppo_lstm_seen")
+BASELINE_RUNS = ("dqn", "ppo_discrete", "ppo", "ppo_lstm_scratch", "ppo_lstm_seen", "ppo_lstm_proc_small")
 BENCH_START = {"start_translation_frac": (0.3, 0.3), "start_rotation_deg": (30.0, 30.0)}
 NEW_GOALS = {"goal_mode": "sampled", "goal_translation_frac": 0.2, "goal_rotation_deg": 30.0}
 

@@ -2,7 +2,7 @@
 name: ppo_lstm_scratch
 algo: recurrent_ppo
 seed: 0
-total_timesteps: 20000
+total_timesteps: 10000
 n_envs: 2
 vec_env: subproc
 env:

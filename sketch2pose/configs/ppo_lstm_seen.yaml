@@ -1,5 +1,5 @@
-# Ablation: the same warm start on the 10 seen pairs only (no procedural parts); compared with
-# ppo_lstm's own warm-start evaluation (runs/ppo_lstm/warm_start.json), both before RL.
+# Ablation (reduced scale): a warm start on the 10 seen pairs only, against ppo_lstm_proc_small,
+# the same warm start on procedural parts + the seen pairs (1 round of 15k samples, 4 epochs, no RL).
 name: ppo_lstm_seen
 algo: recurrent_ppo
 seed: 0
@@ -29,9 +29,9 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 30000
-  rounds: 2
-  epochs: 6
+  steps_per_round: 15000
+  rounds: 1
+  epochs: 4
   batch_size: 128
   chunk: 8
   lr: 5.0e-4
