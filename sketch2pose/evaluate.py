@@ -27,7 +27,7 @@ from sketch2pose.env import EnvConfig, MatchSketchEnv
 from sketch2pose.rollout import EpisodeResult, model_actor, run_episode, summarise
 
 log = logging.getLogger(__name__)
-EXPERIMENTS = ("table1", "fig7", "fig8", "fig9", "sec45", "robustness", "freecad")
+EXPERIMENTS = ("table1", "ablation", "fig7", "fig8", "fig9", "sec45", "robustness", "freecad")
 BASELINE_RUNS = ("dqn", "ppo_discrete", "ppo", "ppo_lstm_scratch", "ppo_lstm_seen", "ppo_lstm_proc_small")
 BENCH_START = {"start_translation_frac": (0.3, 0.3), "start_rotation_deg": (30.0, 30.0)}
 NEW_GOALS = {"goal_mode": "sampled", "goal_translation_frac": 0.2, "goal_rotation_deg": 30.0}
@@ -146,6 +146,28 @@ def run_table1(main_model: Path, runs_dir: Path, n: int) -> dict:
             s = json.loads(summary.read_text())
             rows[name]["train_timesteps"] = s.get("timesteps")
             rows[name]["train_wall_seconds"] = s.get("wall_seconds_total")
+    return rows
+
+
+def run_ablation(main_model: Path, runs_dir: Path, n: int) -> dict:
+    """Warm start or not (ppo_lstm vs ppo_lstm_scratch, same RL steps); seen pairs vs procedural
+    parts for the warm start (ppo_lstm_seen vs ppo_lstm_proc_small, same samples); each on the
+    seen assemblies with new goals and on the unseen assemblies."""
+    runs = {
+        "with warm start (shipped ppo_lstm)": main_model,
+        "without warm start (ppo_lstm_scratch)": runs_dir / "ppo_lstm_scratch" / "model.zip",
+        "warm start on seen pairs only (ppo_lstm_seen)": runs_dir / "ppo_lstm_seen" / "model.zip",
+        "warm start on procedural + seen (ppo_lstm_proc_small)": runs_dir / "ppo_lstm_proc_small" / "model.zip",
+    }
+    rows = {}
+    for name, path in runs.items():
+        if not path.is_file():
+            rows[name] = {"missing": str(path)}
+            continue
+        model = _load(path)
+        for split, extra in (("seen, new goals", NEW_GOALS), ("unseen", {})):
+            cfg = _env_config(path.parent, sources=(split.split(",")[0],), **BENCH_START, **extra)
+            rows[f"{name} | {split}"] = summarise(episodes(model, cfg, n))
     return rows
 
 
@@ -305,6 +327,7 @@ def _markdown(results: dict) -> str:
 
     for key, title in (
         ("table1", "Table 1: agents on the seen assemblies, new goals"),
+        ("ablation", "Ablations: warm start, training parts"),
         ("sec45", "Section 4.5"),
         ("fig8", "Fig. 8: goal configurations"),
         ("fig9", "Fig. 9: work pieces"),
@@ -351,6 +374,8 @@ def evaluate(
     for exp in tqdm(experiments, desc="evaluate"):
         if exp == "table1":
             results[exp] = run_table1(model_path, runs_dir, n)
+        elif exp == "ablation":
+            results[exp] = run_ablation(model_path, runs_dir, n)
         elif exp == "fig7":
             results[exp] = run_fig7(model_path, runs_dir, out)
         elif exp == "fig8":
