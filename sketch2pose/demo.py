@@ -63,6 +63,12 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
                 row["arm_error_mm"] = r.error_pos_units
                 row["arm_error_deg"] = r.error_rot_deg
                 row["arm_contacts"] = len(r.contacts)
+                if r.T_assembly_part is not None and row["part"] in truth:
+                    # Where the arm left the part, against the truth: the solve's error plus the arm's.
+                    part = problem.part(row["part"])
+                    e = pose_errors(r.T_assembly_part, truth[row["part"]], part.mesh.vertices, symmetry=part.symmetry)
+                    row["placed_vs_truth_mm"] = e.translation
+                    row["placed_vs_truth_deg"] = e.rotation_deg
     print("[4/4] summary")
     md = _summary_md(asm.name, rows, result.notes, time.perf_counter() - t0, t_solve, report)
     (out / "summary.md").write_text(md)
@@ -81,21 +87,26 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
         f"Solved from the drawings in {t_solve:.1f} s; whole demo {seconds:.1f} s.",
         "",
         f"| step | part | agent steps | renders | drawing dist [px] | rot err [deg] | plane err [{units}] | depth err [{units}] "
-        "| ADD-S ok | depth rule | arm err [mm / deg] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| ADD-S ok | depth rule | arm vs solved [mm / deg] | placed vs truth [mm / deg] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         arm = f"{r['arm_error_mm']:.2f} / {r['arm_error_deg']:.2f}" if "arm_error_mm" in r else "-"
+        placed = f"{r['placed_vs_truth_mm']:.2f} / {r['placed_vs_truth_deg']:.2f}" if "placed_vs_truth_mm" in r else "-"
         if "rotation_deg" in r:
             ok = "yes" if r["adds_ok"] else "no"
             lines.append(
                 f"| {r['step']} | {r['part']} | {r['agent_steps']} | {r['renders']} | {r['distance_px']:.2f} "
-                f"| {r['rotation_deg']:.2f} | {r['plane']:.2f} | {r['along_view']:.2f} | {ok} | {r['depth_rule']} | {arm} |"
+                f"| {r['rotation_deg']:.2f} | {r['plane']:.2f} | {r['along_view']:.2f} | {ok} | {r['depth_rule']} | {arm} | {placed} |"
             )
         else:
-            lines.append(f"| {r['step']} | {r['part']} | {r['status']} | | | | | | | | |")
+            lines.append(f"| {r['step']} | {r['part']} | {r['status']} | | | | | | | | | |")
     lines.append("")
     if report is not None:
-        lines.append(f"Arm: video {report.video_path}; all parts within tolerance: {report.success}.")
+        contacts = sum(len(p.contacts) for p in report.parts)
+        lines.append(
+            f"Arm: video {report.video_path}; every part within 2 mm / 2 deg of its solved pose: {report.success}; "
+            f"arm contacts with the table or placed parts: {contacts}."
+        )
     lines.extend(notes)
     return "\n".join(lines) + "\n"
