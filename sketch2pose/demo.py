@@ -97,7 +97,8 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
             ok = "yes" if r["adds_ok"] else "no"
             lines.append(
                 f"| {r['step']} | {r['part']} | {r['agent_steps']} | {r['renders']} | {r['distance_px']:.2f} "
-                f"| {r['rotation_deg']:.2f} | {r['plane']:.2f} | {r['along_view']:.2f} | {ok} | {r['depth_rule']} | {arm} | {placed} |"
+                f"| {r['rotation_deg']:.2f} | {r['plane']:.2f} | {r['along_view']:.2f} | {ok} | {r['depth_rule']} "
+                f"| {arm} | {placed} |"
             )
         else:
             lines.append(f"| {r['step']} | {r['part']} | {r['status']} | | | | | | | | | |")
