@@ -1,4 +1,4 @@
-# Action-frame experiment: the same small warm start (1 round of 10k samples, 3 epochs, no RL)
+# Action-frame experiment: the same small warm start (1 round of 8k samples, 3 epochs, no RL)
 # with actions in world axes; which one learns faster (lower action MSE, better evaluation).
 name: frame_world
 algo: recurrent_ppo
@@ -30,7 +30,7 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 10000
+  steps_per_round: 8000
   rounds: 1
   epochs: 3
   batch_size: 128
