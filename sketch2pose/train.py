@@ -288,8 +288,30 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
         model.learn(remaining, callback=_callbacks(cfg, run, log_file), reset_num_timesteps=ckpt is None, tb_log_name="tb")
     model.save(run / "model.zip")
     env.close()
+    final = evaluate_model(model, cfg.eval_config, cfg.eval_episodes, seed=10_000)
+    with log_file.open("a") as f:
+        f.write(json.dumps({"timesteps": int(model.num_timesteps), "phase": "final", "time": time.time(), **final}) + "\n")
+    _select_best(run, final)
     _write_summary(cfg, run, time.time() - t0, model.num_timesteps)
     return run / "model.zip"
+
+
+def _score(stats: dict) -> tuple[float, float]:
+    """Model selection: success rate first, then the lower median rotation error."""
+    return (stats.get("success_rate", 0.0), -stats.get("median_rotation_error_deg", 180.0))
+
+
+def _select_best(run: Path, final: dict) -> None:
+    """best_model.zip: the final model or the warm start, whichever evaluated better (RL
+    fine-tuning can undo a warm start); best.json says which and why."""
+    candidates = {"model.zip": final}
+    ws = run / "warm_start.json"
+    if ws.is_file() and (run / "warm_start.zip").is_file():
+        candidates["warm_start.zip"] = json.loads(ws.read_text())["eval"]
+    name = max(candidates, key=lambda k: _score(candidates[k]))
+    shutil.copy2(run / name, run / "best_model.zip")
+    (run / "best.json").write_text(json.dumps({"selected": name, "evaluations": candidates}, indent=1))
+    print(f"best model: {name} (success {candidates[name].get('success_rate', 0):.2f})")
 
 
 def _write_summary(cfg: TrainConfig, run: Path, seconds: float, steps: int) -> None:
@@ -307,13 +329,16 @@ def _write_summary(cfg: TrainConfig, run: Path, seconds: float, steps: int) -> N
 
 
 def ship(run: str | Path, dest: str | Path) -> Path:
-    """Copy a run's model, config, summary and log into an assets/models folder."""
+    """Copy a run's best model (as model.zip), config, summary and logs into an assets/models folder."""
     run, dest = Path(run), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    for name in ("model.zip", "config.yaml", "summary.json", "log.jsonl", "warm_start.json"):
+    best = run / "best_model.zip"
+    shutil.copy2(best if best.is_file() else run / "model.zip", dest / "model.zip")
+    for name in ("config.yaml", "summary.json", "log.jsonl", "warm_start.json", "best.json"):
         if (run / name).is_file():
             shutil.copy2(run / name, dest / name)
     size = (dest / "model.zip").stat().st_size / 2**20
     if size > 30:
+        (dest / "model.zip").unlink()
         raise Sketch2PoseError(f"model is {size:.1f} MB; shipped models must stay under 30 MB")
     return dest
