@@ -362,7 +362,8 @@ def assemble(
         dry = _plan_all(kin, cell, mparts, T_wt, q_home, pcfg, seed)
         plan_time += time.perf_counter() - t0
         bar.total = round(cell.data.time + sum(d[1] for d in dry if d[1] is not None) + 2.0, 1)
-        bar.bar_format = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]{postfix}"
+        # {total} without a format spec: tqdm sets total to None once n passes it.
+        bar.bar_format = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total} sim s [{elapsed}<{remaining}]{postfix}"
         placed_meshes = []
         q_cmd = q_home.copy()
         failed = None
