@@ -2,7 +2,7 @@
 name: dqn
 algo: dqn
 seed: 0
-total_timesteps: 6000
+total_timesteps: 3000
 n_envs: 2
 vec_env: subproc
 env:
@@ -22,13 +22,13 @@ hyperparams:
   gamma: 0.975
   batch_size: 100
   buffer_size: 20000
-  learning_starts: 1000
+  learning_starts: 500
   train_freq: 4
   target_update_interval: 1000
   exploration_fraction: 0.3
-checkpoint_every: 3000
-eval_every: 3000
-eval_episodes: 20
+checkpoint_every: 1500
+eval_every: 1500
+eval_episodes: 10
 eval_env:
   sources: [seen]
   start_translation_frac: [0.3, 0.3]

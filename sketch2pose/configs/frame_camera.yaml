@@ -1,4 +1,4 @@
-# Action-frame experiment: the same small warm start (1 round of 8k samples, 3 epochs, no RL)
+# Action-frame experiment: the same small warm start (1 round of 5k samples, 3 epochs, no RL)
 # with actions in camera axes; which one learns faster (lower action MSE, better evaluation).
 name: frame_camera
 algo: recurrent_ppo
@@ -30,7 +30,7 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 8000
+  steps_per_round: 5000
   rounds: 1
   epochs: 3
   batch_size: 128
@@ -41,7 +41,7 @@ warm_start:
   value_coef: 0.02
 checkpoint_every: 5000
 eval_every: 10000
-eval_episodes: 30
+eval_episodes: 20
 eval_env:
   sources: [seen]
   start_translation_frac: [0.3, 0.3]

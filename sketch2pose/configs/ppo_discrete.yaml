@@ -2,7 +2,7 @@
 name: ppo_discrete
 algo: ppo
 seed: 0
-total_timesteps: 6000
+total_timesteps: 3000
 n_envs: 2
 vec_env: subproc
 env:
@@ -24,9 +24,9 @@ hyperparams:
   batch_size: 100
   n_steps: 200
   n_epochs: 4
-checkpoint_every: 3000
-eval_every: 3000
-eval_episodes: 20
+checkpoint_every: 1500
+eval_every: 1500
+eval_episodes: 10
 eval_env:
   sources: [seen]
   start_translation_frac: [0.3, 0.3]

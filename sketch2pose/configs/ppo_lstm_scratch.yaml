@@ -2,7 +2,7 @@
 name: ppo_lstm_scratch
 algo: recurrent_ppo
 seed: 0
-total_timesteps: 10000
+total_timesteps: 5000
 n_envs: 2
 vec_env: subproc
 env:
@@ -29,7 +29,7 @@ hyperparams:
   target_kl: 0.02
 checkpoint_every: 5000
 eval_every: 10000
-eval_episodes: 30
+eval_episodes: 10
 eval_env:
   sources: [seen]
   start_translation_frac: [0.3, 0.3]
