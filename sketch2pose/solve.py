@@ -8,8 +8,9 @@ For each step in order, with the parts placed so far fixed (one whole):
      until its drawing matches the step's sketch (the environment's stop test: drawings only);
   3. refinement: Nelder-Mead on the full-size drawing distance over the drawing-plane translation
      and the rotation (depth is not seen there);
-  4. depth: contact positions along view_dir (no penetration, touching a placed part,
-     `sketch2pose.contact`), the hidden lines of the sketch choosing among them; with no contact
+  4. depth: seats along view_dir (the part fits into a placed part: a dip of the overlap
+     profile), else contact positions (no penetration, touching a placed part), both from
+     `sketch2pose.contact`, the hidden lines of the sketch choosing among them; with no contact
      in reach, the hidden lines alone along a depth grid.
 The stop tests and choices use the drawings only, never ground truth.
 """
@@ -60,6 +61,8 @@ class SolverConfig:
         depth_samples: surface samples per part for the contact rule.
         clearance_px: interpenetration the contact rule tolerates (the in-plane uncertainty) [px].
         twin_margin: how much lower a mirror twin's line-type mismatch must be to replace the pose.
+        seat_margin_px: how much worse [px] another candidate pose may draw and still replace the
+            best one because it seats (fits into a placed part) where the best one only touches.
         seed: seed of the sampling.
     """
 
@@ -71,6 +74,7 @@ class SolverConfig:
     depth_samples: int = 800
     clearance_px: float = 2.0
     twin_margin: float = 0.03
+    seat_margin_px: float = 0.2
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -136,8 +140,8 @@ class _Scorer:
         self.residual = sketch_lines & (distance_to_lines(placed_lines) > 1.5 * width)
         self.sketch_dt = distance_to_lines(sketch_lines)
         self.index = [p.name for p in scene.parts].index(moved)
-        solid, dashed = split_dashed(skeletonize(sketch_lines))
-        self.dt_solid, self.dt_dashed = distance_to_lines(solid), distance_to_lines(dashed)
+        self.solid, self.dashed = split_dashed(skeletonize(sketch_lines))
+        self.dt_solid, self.dt_dashed = distance_to_lines(self.solid), distance_to_lines(self.dashed)
 
     def draw(self, T: np.ndarray):
         self.renders += 1
@@ -148,14 +152,23 @@ class _Scorer:
         return moved_part_distance(self.sketch_dt, self.residual, d.lines, d.owners == self.index)
 
     def line_type_mismatch(self, T: np.ndarray) -> float:
-        """Fraction of the drawing's line pixels near a sketch line whose nearest sketch line is
-        of the other type (a visible pixel nearest a dash, a hidden pixel nearest a solid line):
-        the hidden-line evidence that settles depth and mirror twins."""
+        """Disagreement of line types between the drawing at T and the sketch, both split into
+        solid and dashed the same way (`split_dashed` on their centre lines, so that the split's
+        own errors, such as dashes merged into a solid line they touch, cancel): over the centre
+        pixels of either within 3 px of the other, the fraction whose nearest line in the other
+        is of the other type. The hidden-line evidence that settles depth and mirror twins."""
         d = self.draw(T)
-        near = np.minimum(self.dt_solid, self.dt_dashed) <= 3.0
-        to_dash = self.dt_dashed < self.dt_solid
-        bad = (d.visible & near & to_dash).sum() + (d.hidden & near & ~to_dash).sum()
-        total = ((d.visible | d.hidden) & near).sum()
+        solid, dashed = split_dashed(skeletonize(d.lines))
+        dt_solid, dt_dashed = distance_to_lines(solid), distance_to_lines(dashed)
+        bad = total = 0
+        for (s_mine, d_mine), (dt_s, dt_d) in (
+            ((solid, dashed), (self.dt_solid, self.dt_dashed)),
+            ((self.solid, self.dashed), (dt_solid, dt_dashed)),
+        ):
+            near = np.minimum(dt_s, dt_d) <= 3.0
+            to_dash = dt_d < dt_s
+            bad += int((s_mine & near & to_dash).sum() + (d_mine & near & ~to_dash).sum())
+            total += int(((s_mine | d_mine) & near).sum())
         return float(bad / max(total, 1))
 
 
@@ -320,12 +333,6 @@ def mirror_twins(T: np.ndarray, part, view_dir: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-def _seats(cands, size: float) -> list[float]:
-    """Middles of the narrow feasible intervals closed on both sides (the part fits in)."""
-    r = cands.reach
-    return [float(a + b) / 2 for a, b in cands.feasible if b - a < 0.05 * size and -r < a and b < r]
-
-
 def _shift(T: np.ndarray, dt: np.ndarray) -> np.ndarray:
     out = T.copy()
     out[:3, 3] += dt
@@ -336,15 +343,15 @@ def _settle_depth(
     scorer: _Scorer, T: np.ndarray, part, placed: list, cam: CameraSpec, cfg: SolverConfig
 ) -> tuple[np.ndarray, str, int, float]:
     """Depth along view_dir by what an assembly means (see the module docstring), in order:
-    seats first (a feasible depth interval closed on both sides: the part fits into another;
-    searched with the in-plane uncertainty as clearance; with 2 or 4 times that only when the hidden
-    lines agree as well as with the best contact: larger clearances alone found false seats on the
-    FreeCAD drawings), else contacts
-    (the ends of the feasible intervals: the part touches a placed part); the sketch's hidden lines
-    choose among several, ties going to the depth nearest the placed parts; with no contact in
-    reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
+    seats first (a V-shaped dip of the overlap profile: the part fits into another; a clean one,
+    free of penetration, is taken at once; one that still overlaps, as a pose a fraction of a
+    degree off does in a tight socket, only when the hidden lines agree with it as well as with the
+    best contact: such dips also occur where parts pass through each other), else contacts (the
+    ends of the penetration-free intervals: the part touches a placed part); the sketch's hidden
+    lines choose among several, ties going to the depth nearest the placed parts; with no contact
+    in reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
     candidates and the spread of the depths the evidence could not tell apart [units]."""
-    from sketch2pose.contact import depth_candidates
+    from sketch2pose.contact import depth_candidates, seats
 
     v = np.asarray(cam.view_dir, float)
     if not placed:
@@ -352,37 +359,28 @@ def _settle_depth(
     reach = part.size + max(p.size for p, _ in placed)
     clearance = cfg.clearance_px * cam.units_per_px
     cands = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=clearance, seed=cfg.seed)
-    seats = _seats(cands, part.size)
+    found = seats(cands, 0.05 * part.size)
+    clean = [st.t for st in found if st.clean]
+    loose = [st.t for st in found if not st.clean]
     contacts = [float(t) for t in cands.contacts]
-    loose = []
-    if not seats:
-        # A pose a little off (tilted, shifted) may only seat with more clearance; such a seat must
-        # then match the hidden lines as well as the best plain contact.
-        for factor in (2.0, 4.0):
-            c = depth_candidates(
-                part, T, placed, v, reach, samples=cfg.depth_samples, clearance=factor * clearance, seed=cfg.seed
-            )
-            loose = _seats(c, part.size)
-            if loose:
-                clearance *= factor
-                break
-    if not seats and not contacts and not loose:
+    overlap = max((st.overlap for st in found if not st.clean), default=0.0)
+    seat_rule = f"{_CLEAN_SEAT}{clearance:.2f} {part.units})"
+    loose_rule = f"seat (mean overlap {overlap:.2f} {part.units} left: pose slightly off"
+    if clean:
+        ts, rule = clean, seat_rule
+    elif loose and contacts:
+        scores = np.asarray([scorer.line_type_mismatch(_shift(T, t * v)) for t in loose + contacts])
+        if scores[: len(loose)].min() <= scores[len(loose) :].min() + 0.005:
+            ts, rule = loose, loose_rule + "; confirmed by hidden lines)"
+        else:
+            ts, rule = contacts, "contact (a seat found was refuted by the hidden lines)"
+    elif loose:
+        ts, rule = loose, loose_rule + ")"
+    elif contacts:
+        ts, rule = contacts, "contact"
+    else:
         ts = list(np.linspace(-reach, reach, 41))
         rule = "hidden lines (no contact within reach)"
-    elif seats:
-        # A seat (the part fits into a placed part) is what an assembly means first.
-        ts, rule = seats, f"seat (clearance {clearance:.2f} {part.units})"
-    else:
-        ts, rule = contacts + loose, "contact"
-    if loose and contacts:
-        scores = np.asarray([scorer.line_type_mismatch(_shift(T, t * v)) for t in ts])
-        is_loose = np.arange(len(ts)) >= len(contacts)
-        if scores[is_loose].min() <= scores[~is_loose].min() + 0.005:
-            ts, rule = loose, f"seat (clearance {clearance:.2f} {part.units}, confirmed by hidden lines)"
-        else:
-            ts = contacts
-    elif loose:
-        ts, rule = loose, f"seat (clearance {clearance:.2f} {part.units})"
     ts_a = np.asarray(ts)
     if len(ts) > 1:
         scores = np.asarray([scorer.line_type_mismatch(_shift(T, t * v)) for t in ts])
@@ -398,6 +396,57 @@ def _settle_depth(
     T_out = T.copy()
     T_out[:3, 3] += ts[best] * v
     return T_out, rule, len(ts), float(ts_a[tie].max() - ts_a[tie].min())
+
+
+_CLEAN_SEAT = "seat (clearance "
+
+
+def _prefer_seated(scorer: _Scorer, best: tuple, others: list, part, placed: list, cam: CameraSpec, cfg: SolverConfig):
+    """Among poses the drawing hardly tells apart (a leg the right way up or upside down, where
+    only a small tenon differs), the one that seats in a placed part is what the assembly means:
+    the best-drawn pose only touching (or seating with overlap left) is replaced by another
+    candidate of a different orientation within `seat_margin_px` that, polished, still draws
+    within the margin and seats better (cleanly; or at all where the best one only touches)."""
+    d_best, T_best = best[0], best[1]
+    tried: list[np.ndarray] = [T_best[:3, :3]]
+    # The best pose turned end over end about its own axes (through its centre) draws nearly the
+    # same outline: those flips are candidates too, polished like the others.
+    c = T_best[:3, :3] @ part.centre + T_best[:3, 3]
+    flips = []
+    for axis in np.eye(3):
+        R = T_best[:3, :3] @ Rotation.from_rotvec(np.pi * axis).as_matrix()
+        T_f = np.eye(4)
+        T_f[:3, :3], T_f[:3, 3] = R, c - R @ part.centre
+        flips.append((scorer(T_f), T_f))
+    # Tilted toward or away from the viewer (about the drawing plane's axes) the outline hardly
+    # changes either, so the polish may stop a few degrees off, where the part cannot seat.
+    for axis in (cam.screen_right, cam.screen_up):
+        for sign in (-1.0, 1.0):
+            R = Rotation.from_rotvec(np.radians(6.0) * sign * np.asarray(axis, float)).as_matrix() @ T_best[:3, :3]
+            T_f = np.eye(4)
+            T_f[:3, :3], T_f[:3, 3] = R, c - R @ part.centre
+            flips.append((scorer(T_f), T_f))
+    for d, T in sorted([*others, *flips], key=lambda x: x[0]):
+        if d > d_best + cfg.seat_margin_px:
+            break
+        if min(_angle_deg(T[:3, :3], R) for R in tried) < 3.0:
+            continue
+        if len(tried) > 4:  # the render budget: four alternatives polished at most
+            break
+        tried.append(T[:3, :3])
+        d, T = _refine(scorer, T, part, cam, cfg.refine_renders // 2)
+        if d > d_best + cfg.seat_margin_px:
+            continue
+        T_s, rule, n_cand, unc = _settle_depth(scorer, T, part, placed, cam, cfg)
+        if rule.startswith(_CLEAN_SEAT) or (rule.startswith("seat") and not best[2].startswith("seat")):
+            how = "seated with overlap" if best[2].startswith("seat") else "only touched"
+            note = f"; seated orientation chosen over the best-drawn one (+{d - d_best:.3f} px), which {how}"
+            return T_s, rule + note, n_cand, unc
+    return best[1:]
+
+
+def _angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1) / 2, -1, 1))))
 
 
 def fit_problem_camera(problem: Problem, notes: list[str]) -> Problem:
@@ -482,11 +531,14 @@ def _solve_step(
         # silhouette) only shows once the in-plane fit is close.
         candidates = [_refine(scorer, T, part, cam, cfg.refine_renders // 4) for _, T in candidates]
     candidates.sort(key=lambda x: x[0])
-    _, T = candidates[0]
+    d_best, T = candidates[0]
     if cfg.method != "agent":
-        _, T = _refine(scorer, T, part, cam, cfg.refine_renders)
+        d_best, T = _refine(scorer, T, part, cam, cfg.refine_renders)
     placed_parts = [(problem.part(n), poses[n]) for n in placed]
     T, rule, n_cand, unc = _settle_depth(scorer, T, part, placed_parts, cam, cfg)
+    if cfg.method != "agent" and placed and not rule.startswith(_CLEAN_SEAT):
+        found = (d_best, T, rule, n_cand, unc)
+        T, rule, n_cand, unc = _prefer_seated(scorer, found, candidates[1:], part, placed_parts, cam, cfg)
     if cfg.method != "agent" and placed:
         # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
         # at the settled depth and settle again from there.
