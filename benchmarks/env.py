@@ -1,5 +1,6 @@
 """Environment speed and memory: steps per second (render + reward) in one process at 128 px,
-SubprocVecEnv over both cores, and resident memory at the start and end of a long run.
+SubprocVecEnv over both cores, and resident memory along a long run (start, every 10 %, end; the
+growth over the second half, once the scene and part caches have filled, is the leak figure).
 
     python benchmarks/env.py [--steps 100000] [--size 128]
 
@@ -37,16 +38,33 @@ def one_process(cfg: EnvConfig, steps: int, seed: int = 0) -> dict:
     for _ in range(50):  # warm up: scenes and GL contexts
         env.step(env.action_space.sample())
     rss0, resets = rss_mb(), 0
+    trace = [(0, rss0)]
     t0 = time.perf_counter()
-    for _ in tqdm(range(steps), desc="one process", mininterval=5):
+    for i in tqdm(range(1, steps + 1), desc="one process", mininterval=5):
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         if term or trunc:
             env.reset()
             resets += 1
+        if i % max(steps // 10, 1) == 0:
+            trace.append((i, rss_mb()))
     dt = time.perf_counter() - t0
     rss1 = rss_mb()
+    scenes = len(env.unwrapped._scenes)
     env.close()
-    return {"steps": steps, "steps_per_s": steps / dt, "resets": resets, "rss_start_mb": rss0, "rss_end_mb": rss1}
+    # The caches (scene_cache open scenes, the procedural pool's parts) fill while new tasks are
+    # drawn, then stay; growth after they have filled would be a leak.
+    half = [r for i, r in trace if i >= steps // 2]
+    return {
+        "steps": steps,
+        "steps_per_s": steps / dt,
+        "resets": resets,
+        "rss_start_mb": rss0,
+        "rss_end_mb": rss1,
+        "rss_growth_second_half_mb": half[-1] - half[0],
+        "rss_trace_mb": trace,
+        "scenes_open_at_end": scenes,
+        "scene_cache": cfg.scene_cache,
+    }
 
 
 def subproc(cfg: EnvConfig, steps: int, n_envs: int = 2) -> dict:
