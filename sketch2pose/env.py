@@ -46,6 +46,9 @@ class EnvConfig:
     Attributes:
         sources: task sources: assembly names, splits ("seen", "unseen", "multi") or "procedural".
         procedural_pool: number of procedural pairs drawn from [0, pool).
+        procedural_weight: share of the episodes drawn from the procedural pool when the sources
+            mix named tasks and "procedural" (None: the pool counts as one task among the named
+            ones, so with the 10 seen pairs only 1 episode in 11 is procedural).
         procedural_seed: seed of the procedural pool.
         image_size: drawing side [px]. 64 by default: the CNN's cost grows with the pixel count and
             PPO-LSTM on 2 CPU cores needs thousands of steps per minute; 224 works.
@@ -79,6 +82,7 @@ class EnvConfig:
 
     sources: tuple[str, ...] = ("procedural",)
     procedural_pool: int = 2000
+    procedural_weight: float | None = None
     procedural_seed: int = 0
     image_size: int = 64
     action_type: str = "continuous"
@@ -115,6 +119,8 @@ class EnvConfig:
                 raise Sketch2PoseError(choices_message(name, value, valid))
         if not self.sources:
             raise Sketch2PoseError("EnvConfig.sources is empty; give assembly names, splits or 'procedural'")
+        if self.procedural_weight is not None and not 0.0 <= self.procedural_weight <= 1.0:
+            raise Sketch2PoseError(f"procedural_weight must lie in [0, 1], got {self.procedural_weight}")
         if self.image_size < 32:
             raise Sketch2PoseError(f"image_size must be at least 32 px, got {self.image_size}")
 
@@ -195,8 +201,11 @@ class MatchSketchEnv(gym.Env):
     # -- tasks and scenes -----------------------------------------------------------------------
     def _pick_task(self) -> Task:
         n_fixed = len(self._fixed_tasks)
-        n = n_fixed + (1 if self._procedural else 0)
-        k = int(self.np_random.integers(n))
+        w = self.config.procedural_weight
+        if w is not None and self._procedural and n_fixed:
+            k = n_fixed if self.np_random.random() < w else int(self.np_random.integers(n_fixed))
+        else:
+            k = int(self.np_random.integers(n_fixed + (1 if self._procedural else 0)))
         if k < n_fixed:
             return self._fixed_tasks[k]
         return procedural_task(self.config.procedural_seed, int(self.np_random.integers(self.config.procedural_pool)))

@@ -83,7 +83,7 @@ def _assembly_tasks(name: str) -> tuple[Task, ...]:
     return tuple(tasks)
 
 
-@lru_cache(maxsize=4096)
+@lru_cache(maxsize=1024)  # ~0.5 MB a pair; regenerating one takes ~20 ms
 def procedural_task(seed: int, index: int) -> Task:
     """Procedural pair `index` of the pool of seed `seed` (the same pair every time)."""
     from sketch2pose.partgen import random_pair

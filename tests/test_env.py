@@ -122,3 +122,17 @@ def test_thesis_distance_option():
     _, info = env.reset(seed=0)
     assert info["distance"] > 0
     env.close()
+
+
+@pytest.mark.parametrize("weight", [0.0, 1.0])
+def test_procedural_weight_sets_the_share_of_procedural_episodes(weight):
+    env = MatchSketchEnv(EnvConfig(sources=("seen", "procedural"), procedural_weight=weight, max_steps=5))
+    keys = [env.reset(seed=s)[1]["task"] for s in range(6)]
+    env.close()
+    procedural = [k.startswith("procedural") for k in keys]
+    assert all(procedural) if weight == 1.0 else not any(procedural)
+
+
+def test_procedural_weight_out_of_range_is_refused():
+    with pytest.raises(Sketch2PoseError, match="procedural_weight"):
+        EnvConfig(procedural_weight=1.5)
