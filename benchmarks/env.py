@@ -92,13 +92,14 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=100_000, help="steps of the one-process run (memory check)")
     ap.add_argument("--subproc-steps", type=int, default=4000)
     ap.add_argument("--size", type=int, default=128)
+    ap.add_argument("--out", default="results/env.json", help="JSON file, relative to the repository root")
     args = ap.parse_args()
     cfg = EnvConfig(sources=("seen", "procedural"), procedural_pool=200, image_size=args.size, max_steps=50)
     res = {"image_size": args.size, "cpu_count": os.cpu_count(), "one_process": one_process(cfg, args.steps)}
     res["subproc"] = subproc(cfg, args.subproc_steps)
     res["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps(res, indent=1))
-    out = Path(__file__).resolve().parents[1] / "results" / "env.json"
+    out = Path(__file__).resolve().parents[1] / args.out
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps(res, indent=1))
     print(f"wrote {out}")

@@ -335,8 +335,7 @@ class MatchSketchEnv(gym.Env):
         cfg = self.config
         a = discrete_to_continuous(int(action)) if cfg.action_type == "discrete" else np.asarray(action, np.float32)
         if not cfg.depth_action:
-            a = a.copy()
-            a[2] = 0.0
+            a = self._drop_depth(a)
         self.T_current = apply_action(self.T_current, self.task.moved.centre, a, self._entry.scene.camera, self.action_scale)
         self._steps += 1
         self._current = self._draw(self.T_current)
@@ -408,8 +407,20 @@ class MatchSketchEnv(gym.Env):
             self.action_scale,
         )
         if not self.config.depth_action:
-            a[2] = 0.0
+            a = self._drop_depth(a)
         return expert_discrete(a) if self.config.action_type == "discrete" else a
+
+    def _drop_depth(self, a: np.ndarray) -> np.ndarray:
+        """The action without its translation along view_dir: component 2 in camera axes; in
+        world axes the translation's projection on view_dir (zeroing world z instead would leave
+        the unobservable direction free and forbid a visible one)."""
+        a = np.array(a, np.float32)
+        if self.config.action_frame == "camera":
+            a[2] = 0.0
+        else:
+            v = np.asarray(self._entry.scene.camera.view_dir, float)
+            a[:3] = np.clip(a[:3] - (a[:3] @ v) * v, -1.0, 1.0)
+        return a
 
     def render(self) -> np.ndarray | None:
         """RGB overlay: goal-only lines blue, current-only red, shared black."""

@@ -167,7 +167,7 @@ def run_ablation(main_model: Path, runs_dir: Path, n: int) -> dict:
         model = _load(path)
         for split, extra in (("seen, new goals", NEW_GOALS), ("unseen", {})):
             cfg = _env_config(path.parent, sources=(split.split(",")[0],), **BENCH_START, **extra)
-            rows[f"{name} | {split}"] = summarise(episodes(model, cfg, n))
+            rows[f"{name}; {split}"] = summarise(episodes(model, cfg, n))
     return rows
 
 
@@ -175,7 +175,7 @@ def run_fig7(main_model: Path, runs_dir: Path, out: Path) -> dict:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     curves = {}
-    dirs = [(name, runs_dir / name) for name in (*BASELINE_RUNS, "ppo_lstm")]
+    dirs = [(name, runs_dir / name) for name in (*BASELINE_RUNS, "ppo_lstm", "ppo_lstm_v2")]
     for name, d in dirs:
         series = []
         for ev in sorted((d / "tb").glob("**/events.out.tfevents.*")):
@@ -319,10 +319,16 @@ def _markdown(results: dict) -> str:
             if "success_rate" not in v:
                 lines.append(f"| {k} | (not trained) | | | | |")
                 continue
+            if v.get("train_timesteps") is not None:
+                wall = v.get("train_wall_seconds") or 0.0
+                k = f"{k} ({v['train_timesteps']} RL steps, {wall / 60:.0f} min training)"
             lines.append(
                 f"| {k} | {v['success_rate']:.2f} | {v['mean_steps']:.1f} | {v['median_rotation_error_deg']:.2f} | "
                 f"{v['median_translation_error_plane_frac']:.3f} | {v['median_translation_error_view']:.2f} |"
             )
+        n_eps = sorted({v["episodes"] for v in rows.values() if "episodes" in v})
+        if n_eps:
+            lines.append(f"Episodes per row: {', '.join(map(str, n_eps))}.")
         lines.append("")
 
     for key, title in (

@@ -136,3 +136,14 @@ def test_procedural_weight_sets_the_share_of_procedural_episodes(weight):
 def test_procedural_weight_out_of_range_is_refused():
     with pytest.raises(Sketch2PoseError, match="procedural_weight"):
         EnvConfig(procedural_weight=1.5)
+
+
+def test_world_frame_without_depth_action_never_moves_along_view_dir():
+    env = MatchSketchEnv(EnvConfig(sources=("plate_peg",), action_frame="world", max_steps=5))
+    env.reset(seed=0)
+    v = np.asarray(env._entry.scene.camera.view_dir)
+    c0 = env.T_current[:3, :3] @ env.task.moved.centre + env.T_current[:3, 3]
+    env.step(np.array([0.5, -0.3, 0.8, 0, 0, 0], np.float32))
+    c1 = env.T_current[:3, :3] @ env.task.moved.centre + env.T_current[:3, 3]
+    env.close()
+    assert abs((c1 - c0) @ v) < 1e-6 * np.linalg.norm(c1 - c0)  # float32 actions
