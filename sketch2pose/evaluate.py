@@ -212,7 +212,7 @@ def _bar_plot(data: dict, title: str, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     names = list(data)
-    fig, ax = plt.subplots(figsize=(6.5, 3.2))
+    fig, ax = plt.subplots(figsize=(max(6.5, 0.6 * len(names)), 3.6 if len(names) <= 7 else 4.6))
     ax.bar(names, [data[k].get("success_rate", 0) for k in names], color="#4a7ab5")
     ax.set_ylim(0, 1)
     ax.set_ylabel("success rate")
@@ -221,7 +221,7 @@ def _bar_plot(data: dict, title: str, path: Path) -> None:
         ax.text(
             i, data[k].get("success_rate", 0) + 0.02, f"{data[k].get('mean_steps', float('nan')):.1f} st", ha="center", fontsize=7
         )
-    plt.setp(ax.get_xticklabels(), rotation=15, fontsize=7)
+    plt.setp(ax.get_xticklabels(), rotation=15 if len(names) <= 7 else 35, ha="right", fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -262,9 +262,27 @@ def run_sec45(model, model_dir: Path, n: int) -> dict:
     }
 
 
+def _read_like_solver(f: Callable, image_size: int) -> Callable:
+    """The perturbation, then what `solve` does to a sketch before the agent sees it: centre
+    lines (skeleton) redrawn at the renderer's visible width."""
+    from sketch2pose.render import LineStyle
+    from sketch2pose.sketch import canonical_lines
+
+    width = LineStyle.for_image(image_size).visible_width_px
+
+    def g(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        return canonical_lines(f(lines, rng), width)[0]
+
+    return g
+
+
 def run_robustness(model, model_dir: Path, n: int, out: Path) -> dict:
+    """Each nuance given to the agent as is, and read the way the solver reads a sketch."""
     cfg = _env_config(model_dir, sources=("seen",), **BENCH_START)
     res = {k: summarise(episodes(model, cfg, n, goal_transform=f)) for k, f in PERTURBATIONS.items()}
+    for k, f in PERTURBATIONS.items():
+        g = _read_like_solver(f, cfg.image_size)
+        res[f"{k}, read as solve reads it"] = summarise(episodes(model, cfg, n, goal_transform=g))
     _bar_plot(res, "Robustness to the reference drawing (seen assemblies)", out / "robustness.png")
     return res
 
