@@ -93,8 +93,17 @@ def main() -> None:
     ap.add_argument("--subproc-steps", type=int, default=4000)
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--out", default="results/env.json", help="JSON file, relative to the repository root")
+    ap.add_argument(
+        "--pool", type=int, default=20, help="procedural pairs (with the 10 seen: few enough that the caches fill early)"
+    )
     args = ap.parse_args()
-    cfg = EnvConfig(sources=("seen", "procedural"), procedural_pool=200, image_size=args.size, max_steps=50)
+    cfg = EnvConfig(
+        sources=("seen", "procedural"),
+        procedural_pool=args.pool,
+        procedural_weight=0.5,
+        image_size=args.size,
+        max_steps=50,
+    )
     res = {"image_size": args.size, "cpu_count": os.cpu_count(), "one_process": one_process(cfg, args.steps)}
     res["subproc"] = subproc(cfg, args.subproc_steps)
     res["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
