@@ -1,4 +1,4 @@
-name: ppo_lstm
+name: ppo_lstm_v2
 algo: recurrent_ppo
 seed: 0
 total_timesteps: 10000
@@ -8,6 +8,8 @@ env:
   sources:
   - procedural
   - seen
+  procedural_pool: 20000
+  procedural_weight: 0.6
   image_size: 64
   action_type: continuous
   start_translation_frac:
