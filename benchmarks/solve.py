@@ -78,12 +78,13 @@ def main() -> None:
                 "median_seconds_per_part": float(np.median([r["seconds"] for r in rs])),
                 "median_along_view": float(np.median([r.get("translation_along_view", np.nan) for r in rs])),
                 "median_in_plane": float(np.median([r.get("translation_in_plane", np.nan) for r in rs])),
+                "median_rotation_deg": float(np.median([r.get("rotation_deg", np.nan) for r in rs])),
             }
-    print(f"{'method | problems':34s} parts  ADD-S ok  renders  s/part  plane  along-view")
+    print(f"{'method | problems':34s} parts  ADD-S ok  renders  s/part  plane  along-view  rot[deg]")
     for k, v in summary.items():
         print(
             f"{k:34s} {v['parts']:5d}  {v['success_adds']:8.2f}  {v['median_renders']:7.0f}  {v['median_seconds_per_part']:6.1f}"
-            f"  {v['median_in_plane']:5.2f}  {v['median_along_view']:6.2f}"
+            f"  {v['median_in_plane']:5.2f}  {v['median_along_view']:6.2f}  {v['median_rotation_deg']:6.2f}"
         )
     out = ROOT / "results" / "solve.json"
     out.parent.mkdir(exist_ok=True)
