@@ -262,27 +262,9 @@ def run_sec45(model, model_dir: Path, n: int) -> dict:
     }
 
 
-def _read_like_solver(f: Callable, image_size: int) -> Callable:
-    """The perturbation, then what `solve` does to a sketch before the agent sees it: centre
-    lines (skeleton) redrawn at the renderer's visible width."""
-    from sketch2pose.render import LineStyle
-    from sketch2pose.sketch import canonical_lines
-
-    width = LineStyle.for_image(image_size).visible_width_px
-
-    def g(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return canonical_lines(f(lines, rng), width)[0]
-
-    return g
-
-
 def run_robustness(model, model_dir: Path, n: int, out: Path) -> dict:
-    """Each nuance given to the agent as is, and read the way the solver reads a sketch."""
     cfg = _env_config(model_dir, sources=("seen",), **BENCH_START)
     res = {k: summarise(episodes(model, cfg, n, goal_transform=f)) for k, f in PERTURBATIONS.items()}
-    for k, f in PERTURBATIONS.items():
-        g = _read_like_solver(f, cfg.image_size)
-        res[f"{k}, read as solve reads it"] = summarise(episodes(model, cfg, n, goal_transform=g))
     _bar_plot(res, "Robustness to the reference drawing (seen assemblies)", out / "robustness.png")
     return res
 
@@ -395,6 +377,11 @@ def evaluate(
     model_dir = model_path.parent
     results: dict = {"model": str(model_path), "episodes_per_setting": n}
     path = out / "evaluation.json"
+    if path.is_file():
+        # The same model and episode count: the experiments not rerun keep their earlier results.
+        old = json.loads(path.read_text())
+        if old.get("model") == results["model"] and old.get("episodes_per_setting") == n:
+            results = {**old, **results}
     for exp in tqdm(experiments, desc="evaluate"):
         if exp == "table1":
             results[exp] = run_table1(model_path, runs_dir, n)
