@@ -426,18 +426,19 @@ def _prefer_seated(scorer: _Scorer, best: tuple, others: list, part, placed: lis
             T_f = np.eye(4)
             T_f[:3, :3], T_f[:3, 3] = R, c - R @ part.centre
             flips.append((scorer(T_f), T_f))
-    for d, T in sorted([*others, *flips], key=lambda x: x[0]):
-        if d > d_best + cfg.seat_margin_px:
-            break
-        if min(_angle_deg(T[:3, :3], R) for R in tried) < 3.0:
+    # The turned and tilted best pose first (what the drawing cannot tell apart), then the others.
+    for d, T in [*sorted(flips, key=lambda x: x[0]), *others]:
+        if d > d_best + cfg.seat_margin_px or min(_angle_deg(T[:3, :3], R) for R in tried) < 3.0:
             continue
-        if len(tried) > 4:  # the render budget: four alternatives polished at most
+        if len(tried) > 5:  # the render budget: five alternatives polished at most
             break
         tried.append(T[:3, :3])
         d, T = _refine(scorer, T, part, cam, cfg.refine_renders // 2)
         if d > d_best + cfg.seat_margin_px:
+            log.info("seat alternative: polished to %.3f px, beyond the margin", d)
             continue
         T_s, rule, n_cand, unc = _settle_depth(scorer, T, part, placed, cam, cfg)
+        log.info("seat alternative: %.3f px, %s", d, rule)
         if rule.startswith(_CLEAN_SEAT) or (rule.startswith("seat") and not best[2].startswith("seat")):
             how = "seated with overlap" if best[2].startswith("seat") else "only touched"
             note = f"; seated orientation chosen over the best-drawn one (+{d - d_best:.3f} px), which {how}"
