@@ -53,8 +53,13 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
         from robot_sim import assemble
 
         print("[3/4] the arm assembles the parts at the solved poses (MuJoCo physics)")
+        from sketch2pose.symmetry import nearest_equivalent_pose
+
+        # A symmetric part's solved pose is one of many that look the same: hand the arm the one
+        # nearest its mesh frame, so it does not turn a leg about its own axis for nothing.
         poses = {**problem.known, **result.poses}
         placed = [p for p in asm.parts if p.name in poses]
+        poses = {p.name: nearest_equivalent_pose(poses[p.name], p.symmetry) for p in placed}
         report = assemble(placed, poses, video_path=out / "assembly.mp4", progress=True)
         arm = {r.name: r for r in report.parts}
         for row in rows:

@@ -112,3 +112,34 @@ def detect_symmetry(mesh, tolerance: float = 0.002, samples: int = 800) -> Symme
                 best = Symmetry("nfold", tuple(axis), origin, n)
                 break
     return best
+
+
+def nearest_equivalent_pose(T_world_part: np.ndarray, symmetry: Symmetry, R_ref: np.ndarray | None = None) -> np.ndarray:
+    """The pose among those the part's symmetry makes identical whose rotation is nearest R_ref.
+
+    T' = T [R_a(theta), o - R_a(theta) o] with R_a the rotation about the symmetry axis a through
+    o (part frame) by theta: every multiple of 360/n deg for "nfold", a 0.5 deg grid for
+    "continuous"; the theta maximising trace(R_ref^T R T_rot) (the smallest angle to R_ref)
+    wins. A robot then turns a symmetric part no further than it must.
+
+    Args:
+        T_world_part: (4, 4) the pose [units].
+        symmetry: the part's symmetry ("none" returns the pose unchanged).
+        R_ref: (3, 3) the rotation to come near (default: the identity, the mesh file's frame).
+    """
+    T = np.asarray(T_world_part, float)
+    if symmetry.kind == "none":
+        return T.copy()
+    R_ref = np.eye(3) if R_ref is None else np.asarray(R_ref, float)
+    a = np.asarray(symmetry.axis, float)
+    a = a / np.linalg.norm(a)
+    o = np.asarray(symmetry.origin, float)
+    n = 720 if symmetry.kind == "continuous" else max(int(symmetry.n), 1)
+    thetas = 2 * np.pi * np.arange(n) / n
+    rots = Rotation.from_rotvec(thetas[:, None] * a).as_matrix()
+    scores = np.einsum("ij,kjl,li->k", R_ref.T, T[:3, :3] @ rots, np.eye(3))
+    best = rots[int(np.argmax(scores))]
+    out = T.copy()
+    out[:3, :3] = T[:3, :3] @ best
+    out[:3, 3] = T[:3, :3] @ (o - best @ o) + T[:3, 3]
+    return out

@@ -47,3 +47,24 @@ def test_detected_symmetry_agrees_with_the_declared_ones():
                 _, dist, _ = part.mesh.nearest.on_surface(v[:: max(1, len(v) // 300)])
                 assert dist.max() < 0.02 * part.size, part.name
     assert agree >= 0.8 * total
+
+
+def test_nearest_equivalent_pose_undoes_a_turn_about_the_symmetry_axis():
+    from scipy.spatial.transform import Rotation
+
+    from sketch2pose.symmetry import Symmetry, nearest_equivalent_pose
+
+    sym = Symmetry(kind="continuous", axis=(0.0, 0.0, 1.0), origin=(1.0, 2.0, 0.0))
+    turn = np.eye(4)
+    turn[:3, :3] = Rotation.from_euler("z", 150, degrees=True).as_matrix()
+    turn[:3, 3] = np.array([1.0, 2.0, 0.0]) - turn[:3, :3] @ np.array([1.0, 2.0, 0.0])  # about the axis
+    T = np.eye(4)
+    T[:3, 3] = [10.0, 0.0, 5.0]
+    out = nearest_equivalent_pose(T @ turn, sym)
+    assert np.allclose(out, T, atol=1e-2)
+    # Four-fold: only multiples of 90 deg are equivalent, so 100 deg comes back to 10 deg.
+    sym4 = Symmetry(kind="nfold", axis=(0.0, 0.0, 1.0), n=4)
+    T4 = np.eye(4)
+    T4[:3, :3] = Rotation.from_euler("z", 100, degrees=True).as_matrix()
+    got = Rotation.from_matrix(nearest_equivalent_pose(T4, sym4)[:3, :3]).as_euler("xyz", degrees=True)[2]
+    assert abs(got - 10.0) < 1e-6
