@@ -153,8 +153,13 @@ class Scene:
         self.close()
 
     def __del__(self) -> None:
-        with contextlib.suppress(Exception):  # interpreter shutdown: the GL library may be gone
+        if getattr(self, "_gl", None) is None:  # closed (atexit closes every open scene)
+            return
+        # Not contextlib.suppress: at interpreter shutdown module globals may already be None.
+        try:  # noqa: SIM105
             self.close()
+        except Exception:  # the GL library may be gone
+            pass
 
     # -- poses --------------------------------------------------------------------------------
     def _id(self, name: str) -> int:
