@@ -375,12 +375,19 @@ def evaluate(
     out.mkdir(parents=True, exist_ok=True)
     model = _load(model_path)
     model_dir = model_path.parent
-    results: dict = {"model": str(model_path), "episodes_per_setting": n}
+    import hashlib
+
+    digest = hashlib.sha256(Path(model_path).read_bytes()).hexdigest()
+    results: dict = {"model": str(model_path), "model_sha256": digest, "episodes_per_setting": n}
     path = out / "evaluation.json"
     if path.is_file():
-        # The same model and episode count: the experiments not rerun keep their earlier results.
-        old = json.loads(path.read_text())
-        if old.get("model") == results["model"] and old.get("episodes_per_setting") == n:
+        # The same model file (by content) and episode count: the experiments not rerun keep
+        # their earlier results; anything else (another model, an unreadable file) starts afresh.
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError):
+            old = {}
+        if old.get("model_sha256") == digest and old.get("episodes_per_setting") == n:
             results = {**old, **results}
     for exp in tqdm(experiments, desc="evaluate"):
         if exp == "table1":

@@ -11,7 +11,9 @@ For each step in order, with the parts placed so far fixed (one whole):
   4. depth: seats along view_dir (the part fits into a placed part: a dip of the overlap
      profile), else contact positions (no penetration, touching a placed part), both from
      `sketch2pose.contact`, the hidden lines of the sketch choosing among them; with no contact
-     in reach, the hidden lines alone along a depth grid.
+     in reach, the hidden lines alone along a depth grid;
+  5. seat before shape: a pose that does not seat cleanly gives way to a near-equal drawing
+     (another candidate, the pose turned end over end or tilted toward the viewer) that does.
 The stop tests and choices use the drawings only, never ground truth.
 """
 
@@ -82,6 +84,9 @@ class SolverConfig:
             from sketch2pose.errors import choices_message
 
             raise Sketch2PoseError(choices_message("method", self.method, METHODS))
+        for name in ("twin_margin", "seat_margin_px", "clearance_px"):
+            if getattr(self, name) < 0:
+                raise Sketch2PoseError(f"SolverConfig.{name} must be >= 0, got {getattr(self, name)}")
 
 
 @dataclass

@@ -123,3 +123,13 @@ def test_camera_without_scale_or_centre_is_fitted(tmp_path):
     assert abs(result.camera.units_per_px / true_upp - 1) < 0.01
     assert any("fitted from the drawing of the placed parts" in n for n in result.notes)
     assert _adds_ok(problem, "peg", result.poses["peg"], load_poses(path.with_suffix(".truth.json")))
+
+
+def test_negative_solver_margin_is_refused():
+    import pytest
+
+    from sketch2pose.errors import Sketch2PoseError
+    from sketch2pose.solve import SolverConfig
+
+    with pytest.raises(Sketch2PoseError, match="seat_margin_px must be >= 0"):
+        SolverConfig(seat_margin_px=-0.1)
