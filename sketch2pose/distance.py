@@ -152,3 +152,64 @@ def moved_part_distance(
         return float(np.hypot(*drawing_lines.shape))
     dt_c = distance_to_lines(drawing_lines)
     return float(np.concatenate([goal_dt[drawing_moved], dt_c[goal_moved]]).mean())
+
+
+def shifted_moved_distance(
+    goal_dt: np.ndarray,
+    goal_moved: np.ndarray,
+    moved_lines: np.ndarray,
+    placed_dt: np.ndarray | None = None,
+    top: int = 5,
+    radius: int = 3,
+) -> list[tuple[float, tuple[int, int]]]:
+    """The in-plane shifts of the moved part's lines that best match the goal [px].
+
+    An orthographic drawing moves with the part: translating the part in the drawing plane by
+    s = (rows, cols) pixels translates its lines M by s (hidden-line changes aside). For every s,
+    with U the goal lines no placed part explains and DT_G, DT_M, DT_P the distance transforms of
+    the goal's, the moved part's and the placed parts' lines, `moved_part_distance` is
+        d(s) = mean of the pooled {DT_G(m + s) : m in M} u {min(DT_P(u), DT_M(u - s)) : u in U}.
+    All shifts at once by two FFT correlations of the terms without DT_P (moved lines leaving the
+    image count as the largest goal distance); then d(s) exactly at the `top` best local minima
+    (at least `radius` px apart). Returns [(d, (rows, cols))], best first.
+    """
+    g_dt = np.asarray(goal_dt, np.float64)
+    m = np.asarray(moved_lines, bool)
+    u = np.asarray(goal_moved, bool)
+    if not m.any():
+        raise Sketch2PoseError("the moved part draws no line: nothing to shift")
+    h, w = m.shape
+    far = float(np.nanmax(np.where(np.isfinite(g_dt), g_dt, np.nan)))
+    g_pad = np.pad(np.where(np.isfinite(g_dt), g_dt, far), ((h, h), (w, w)), constant_values=far)
+    # F[i, j] = sum_m DT_G(m + s), s = (i - h, j - w).
+    forward = fftconvolve(g_pad, m[::-1, ::-1].astype(float), mode="valid")
+    m_pad = np.zeros((3 * h, 3 * w), bool)
+    m_pad[h : 2 * h, w : 2 * w] = m
+    dm_pad = distance_to_lines(m_pad).astype(np.float64)
+    if u.any():
+        # Correlating gives sum_u DT_M(u + (h, w) - s) at index (h, w) - s; the flip maps it to s.
+        reverse = fftconvolve(dm_pad, u[::-1, ::-1].astype(float), mode="valid")[::-1, ::-1]
+    else:
+        reverse = np.zeros_like(forward)
+    approx = (forward + reverse) / (m.sum() + u.sum())
+    picks: list[tuple[int, int]] = []
+    for flat in np.argsort(approx, axis=None):
+        i, j = np.unravel_index(flat, approx.shape)
+        if all(max(abs(i - a), abs(j - b)) >= radius for a, b in picks):
+            picks.append((int(i), int(j)))
+        if len(picks) == top:
+            break
+    mr, mc = np.nonzero(m)
+    ur, uc = np.nonzero(u)
+    out = []
+    for i, j in picks:
+        dr, dc = i - h, j - w
+        r, c = mr + dr, mc + dc
+        inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+        fwd = np.where(inside, g_pad[r + h, c + w], far)
+        rev = dm_pad[ur - dr + h, uc - dc + w]
+        if placed_dt is not None:
+            rev = np.minimum(rev, np.asarray(placed_dt, np.float64)[ur, uc])
+        out.append((float(np.concatenate([fwd, rev]).mean()), (dr, dc)))
+    out.sort(key=lambda x: x[0])
+    return out

@@ -34,14 +34,14 @@ from skimage.morphology import skeletonize
 from tqdm import tqdm
 
 from sketch2pose.camera import CameraSpec
-from sketch2pose.distance import chamfer_distance, distance_to_lines, moved_part_distance
+from sketch2pose.distance import chamfer_distance, distance_to_lines, moved_part_distance, shifted_moved_distance
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.library import ASSETS_DIR
 from sketch2pose.poses import pose_to_dict
 from sketch2pose.problem import Problem
 from sketch2pose.render import LineRenderer, LineStyle, _stamp
 from sketch2pose.scene import Scene
-from sketch2pose.sketch import split_dashed
+from sketch2pose.sketch import canonical_lines, split_dashed
 from sketch2pose.tasks import Task
 
 log = logging.getLogger(__name__)
@@ -137,10 +137,14 @@ class _Scorer:
         self.renders = 0
         names = [*placed, moved]
         scene.set_visible(placed)
-        placed_lines = self.renderer.draw(parts=placed).lines if placed else np.zeros_like(sketch_lines)
+        width = LineStyle.for_image(sketch_lines.shape[0]).visible_width_px
+        placed_lines = np.zeros_like(sketch_lines)
+        if placed:
+            placed_lines = canonical_lines(self.renderer.draw(parts=placed).lines, width)[0]
+        self.placed_dt = distance_to_lines(placed_lines) if placed else None
         scene.set_visible(names)
         self.names = names
-        width = LineStyle.for_image(sketch_lines.shape[0]).visible_width_px
+        self.width = width
         self.sketch = sketch_lines
         self.residual = sketch_lines & (distance_to_lines(placed_lines) > 1.5 * width)
         self.sketch_dt = distance_to_lines(sketch_lines)
@@ -152,9 +156,26 @@ class _Scorer:
         self.renders += 1
         return self.renderer.draw({self.moved: T}, parts=self.names, owners=True)
 
+    def draw_alone(self, T: np.ndarray) -> np.ndarray:
+        """The moved part's canonical lines at T, drawn without the placed parts."""
+        self.renders += 1
+        return canonical_lines(self.renderer.draw({self.moved: T}, parts=[self.moved]).lines, self.width)[0]
+
+    def canonical(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """(all lines, the moved part's lines) of a drawing in the sketch's canonical form
+        (centre lines redrawn at one width, as `load_sketch` does): like is compared with like,
+        so the true pose scores 0 on our own drawings, where the raw render's 1-px hidden and 2-px
+        visible lines leave a bias that grows with line density (a small gear's teeth)."""
+        lines = canonical_lines(d.lines, self.width)[0]
+        moved = canonical_lines(d.lines & (d.owners == self.index), self.width)[0] & lines
+        return lines, moved
+
+    def score(self, d) -> float:
+        """`moved_part_distance` of a drawing to the sketch [px]."""
+        return moved_part_distance(self.sketch_dt, self.residual, *self.canonical(d))
+
     def __call__(self, T: np.ndarray) -> float:
-        d = self.draw(T)
-        return moved_part_distance(self.sketch_dt, self.residual, d.lines, d.owners == self.index)
+        return self.score(self.draw(T))
 
     def line_type_mismatch(self, T: np.ndarray) -> float:
         """Disagreement of line types between the drawing at T and the sketch, both split into
@@ -209,17 +230,25 @@ def _place(T: np.ndarray, centre: np.ndarray, R_world: np.ndarray, c_world: np.n
 
 
 def _coarse_starts(scorer: _Scorer, part, cam: CameraSpec, c_depth: np.ndarray, n: int) -> list[tuple[float, np.ndarray]]:
-    """The n best of the 24 axis-aligned orientations at the unexplained lines' centroid."""
+    """The n best of the 24 axis-aligned orientations, each at its best place in the drawing
+    plane: drawn alone once at the unexplained lines' centroid, its lines are slid over the
+    sketch (`shifted_moved_distance`, every pixel shift at once) and drawn again, with the parts
+    placed, where they fit best. The centroid alone misplaces a part whose lines are mostly
+    hidden in or coincide with the placed parts' (a shaft in its bore: only its ends are left)."""
     rows, cols = np.nonzero(scorer.residual if scorer.residual.any() else scorer.sketch)
     c_plane = _pixel_to_plane(cam, np.array([cols.mean()]), np.array([rows.mean()]))[0]
     v = np.asarray(cam.view_dir)
     c = c_plane + v * (v @ (c_depth - c_plane))
+    right, up = np.asarray(cam.screen_right, float), np.asarray(cam.screen_up, float)
     scored = []
     for R in Rotation.create_group("O").as_matrix():
         T = _place(np.eye(4), part.centre, R, c)
-        d = scorer.draw(T)
-        moved = d.owners == scorer.index
-        scored.append((moved_part_distance(scorer.sketch_dt, scorer.residual, d.lines, moved), T, moved))
+        alone = scorer.draw_alone(T)
+        if alone.any():
+            _, (dr, dc) = shifted_moved_distance(scorer.sketch_dt, scorer.residual, alone, scorer.placed_dt, top=3)[0]
+            T = _shift(T, cam.units_per_px * (dc * right - dr * up))
+        lines, moved = scorer.canonical(scorer.draw(T))
+        scored.append((moved_part_distance(scorer.sketch_dt, scorer.residual, lines, moved), T, moved))
     scored.sort(key=lambda x: x[0])
     # Distinct starts only: orientations a symmetry makes look alike draw the same lines.
     kept: list = []
