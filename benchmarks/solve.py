@@ -3,6 +3,7 @@ training-free baseline (the optimiser alone from the coarse multi-start). Proble
 sample and the manuals of the bundled pairs (seen and unseen) and multi-part assemblies.
 
     python benchmarks/solve.py [--methods agent agent+refine refine] [--assemblies seen unseen multi]
+                               [--refine-renders 200] [--out results/solve.json]
 
 Prints per method: success (ADD-S < 0.1 d), drawings rendered, wall time per part; writes
 results/solve.json.
@@ -46,6 +47,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--methods", nargs="+", default=["agent", "agent+refine", "refine"])
     ap.add_argument("--assemblies", nargs="+", default=["seen", "unseen", "multi"])
+    ap.add_argument("--refine-renders", type=int, default=SolverConfig.refine_renders)
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "solve.json")
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -54,7 +57,7 @@ def main() -> None:
             for name, path, truth_path in tqdm(todo, desc=method):
                 problem = load_problem(path)
                 truth = load_poses(truth_path)
-                result = solve(problem, SolverConfig(method=method), progress=False)
+                result = solve(problem, SolverConfig(method=method, refine_renders=args.refine_renders), progress=False)
                 for s in result.steps:
                     row = {"method": method, "problem": name, "part": s.part, "status": s.status, "seconds": s.seconds}
                     row.update({"renders": s.renders, "agent_steps": s.agent_steps, "depth_rule": s.depth_rule})
@@ -86,9 +89,10 @@ def main() -> None:
             f"{k:34s} {v['parts']:5d}  {v['success_adds']:8.2f}  {v['median_renders']:7.0f}  {v['median_seconds_per_part']:6.1f}"
             f"  {v['median_in_plane']:5.2f}  {v['median_along_view']:6.2f}  {v['median_rotation_deg']:6.2f}"
         )
-    out = ROOT / "results" / "solve.json"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps({"summary": summary, "rows": rows}, indent=1, default=float))
+    out = args.out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    config = {"refine_renders": args.refine_renders, "methods": args.methods, "assemblies": args.assemblies}
+    out.write_text(json.dumps({"config": config, "summary": summary, "rows": rows}, indent=1, default=float))
     print(f"wrote {out}")
 
 

@@ -7,7 +7,8 @@ a markdown table and PNG plots under results/.
   fig8        generalisation across goal configurations (new positions / orientations / both)
   fig9        generalisation across work pieces (seen, new procedural pairs, unseen assemblies)
   sec45       the 10 seen assemblies with new goals; the 2 unseen assemblies
-  robustness  nuances of the reference drawing (line width, salt noise, gaps, JPEG)
+  robustness  nuances of the reference drawing (line width, salt noise, gaps, JPEG), drawn at
+              224 px and read as the solver reads a user's drawing (`reference_goal`)
   freecad     the FreeCAD-drawn problems solved end to end (agent + refinement, and the optimiser alone)
 Figures 8 and 9 run at reduced scale (one trained model, no sweep over the number of training goals);
 the results say so.
@@ -24,7 +25,7 @@ import cv2
 import numpy as np
 
 from sketch2pose.env import EnvConfig, MatchSketchEnv
-from sketch2pose.rollout import EpisodeResult, model_actor, run_episode, summarise
+from sketch2pose.rollout import POSE_OK_DEG, POSE_OK_PLANE, EpisodeResult, model_actor, run_episode, summarise
 
 log = logging.getLogger(__name__)
 EXPERIMENTS = ("table1", "ablation", "fig7", "fig8", "fig9", "sec45", "robustness", "freecad")
@@ -43,8 +44,12 @@ def _env_config(model_dir: Path, **overrides) -> EnvConfig:
     return EnvConfig.from_dict({**spec, "action_type": action_type, "max_steps": 60, **overrides})
 
 
+REFERENCE_PX = 224  # the reference drawing's size in the robustness test (the manuals' size)
+
+
 def episodes(model, cfg: EnvConfig, n: int, seed: int = 50_000, goal_transform: Callable | None = None) -> list[EpisodeResult]:
-    """n deterministic episodes; goal_transform(lines) -> lines perturbs the goal sketch."""
+    """n deterministic episodes; goal_transform(lines, rng) -> lines perturbs the reference
+    drawing (see `reference_goal`)."""
     env = MatchSketchEnv(cfg)
     act = model_actor(model)
     out = []
@@ -54,17 +59,34 @@ def episodes(model, cfg: EnvConfig, n: int, seed: int = 50_000, goal_transform: 
             if goal_transform is not None:
                 env.reset(seed=seed + i)
                 rng = np.random.default_rng(seed + i)
-                options = {
-                    "task": env.task,
-                    "T_goal": env.T_goal,
-                    "T_start": env.T_current,
-                    "view_center": env._entry.scene.camera.center_world,
-                }
-                options["goal_sketch"] = goal_transform(env._goal.lines, rng)
+                cam = env._entry.scene.camera
+                options = {"task": env.task, "T_goal": env.T_goal, "T_start": env.T_current, "view_center": cam.center_world}
+                options["goal_sketch"] = reference_goal(env.task, env.T_goal, cam, goal_transform, rng)
             out.append(run_episode(env, act, seed + i, options))
     finally:
         env.close()
     return out
+
+
+def reference_goal(task, T_goal: np.ndarray, view, transform: Callable, rng: np.random.Generator) -> np.ndarray:
+    """The goal as the agent gets it from a user's drawing in the solver: the step drawn at
+    REFERENCE_PX over the agent's view box, perturbed there (a nuance of the reference drawing),
+    read by `load_sketch` (binarised, centre lines) and redrawn in the agent's view at its line
+    width (`resample_lines`, as the solver does)."""
+    from dataclasses import replace
+
+    from sketch2pose.render import LineRenderer, LineStyle
+    from sketch2pose.scene import Scene
+    from sketch2pose.sketch import load_sketch
+    from sketch2pose.solve import resample_lines
+
+    upp = view.units_per_px * view.image_size[0] / REFERENCE_PX
+    big = replace(view, image_size=(REFERENCE_PX, REFERENCE_PX), units_per_px=upp)
+    with Scene([*task.placed, task.moved], big, task.units) as scene:
+        lines = LineRenderer(scene).draw({**task.placed_poses, task.moved.name: T_goal}).lines
+    drawn = transform(lines, rng)
+    sketch = load_sketch(np.where(drawn, 0, 255).astype(np.uint8))
+    return resample_lines(sketch.centre_lines, big, view, LineStyle.for_image(view.image_size[0]).visible_width_px)
 
 
 # -- perturbations of the reference drawing ------------------------------------------------------
@@ -213,9 +235,13 @@ def _bar_plot(data: dict, title: str, path: Path) -> None:
 
     names = list(data)
     fig, ax = plt.subplots(figsize=(max(6.5, 0.6 * len(names)), 3.6 if len(names) <= 7 else 4.6))
-    ax.bar(names, [data[k].get("success_rate", 0) for k in names], color="#4a7ab5")
-    ax.set_ylim(0, 1)
-    ax.set_ylabel("success rate")
+    x = np.arange(len(names))
+    ax.bar(x - 0.2, [data[k].get("success_rate", 0) for k in names], 0.4, color="#4a7ab5", label="success (stop test)")
+    ax.bar(x + 0.2, [data[k].get("pose_ok_rate", 0) for k in names], 0.4, color="#9cc08a", label="pose ok (true error)")
+    ax.set_xticks(x, names)
+    ax.set_ylim(0, 1.1)
+    ax.set_ylabel("rate")
+    ax.legend(fontsize=7, loc="upper right")
     ax.set_title(title)
     for i, k in enumerate(names):
         ax.text(
@@ -303,6 +329,10 @@ def run_freecad(problems_dir: Path, model: Path) -> dict:
     return out
 
 
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
 def _markdown(results: dict) -> str:
     lines = ["# Evaluation", ""]
 
@@ -311,24 +341,29 @@ def _markdown(results: dict) -> str:
             [
                 f"## {title}",
                 "",
-                "| setting | success | mean steps | median rot [deg] | median plane err [size] | median depth err |",
-                "|---|---|---|---|---|---|",
+                "| setting | success | pose ok | mean steps | median rot [deg] | median plane err [size] | median depth err |",
+                "|---|---|---|---|---|---|---|",
             ]
         )
         for k, v in rows.items():
             if "success_rate" not in v:
-                lines.append(f"| {k} | (not trained) | | | | |")
+                lines.append(f"| {k} | (not trained) | | | | | |")
                 continue
             if v.get("train_timesteps") is not None:
                 wall = v.get("train_wall_seconds") or 0.0
                 k = f"{k} ({v['train_timesteps']} RL steps, {wall / 60:.0f} min training)"
             lines.append(
-                f"| {k} | {v['success_rate']:.2f} | {v['mean_steps']:.1f} | {v['median_rotation_error_deg']:.2f} | "
+                f"| {k} | {v['success_rate']:.2f} | {_fmt(v.get('pose_ok_rate'))} | {v['mean_steps']:.1f} | "
+                f"{v['median_rotation_error_deg']:.2f} | "
                 f"{v['median_translation_error_plane_frac']:.3f} | {v['median_translation_error_view']:.2f} |"
             )
         n_eps = sorted({v["episodes"] for v in rows.values() if "episodes" in v})
         if n_eps:
             lines.append(f"Episodes per row: {', '.join(map(str, n_eps))}.")
+            lines.append(
+                "Success: the stop test (drawing distance under the threshold) fired; pose ok: the final pose within "
+                f"{POSE_OK_DEG:g} deg and {POSE_OK_PLANE:g} of the size in the drawing plane, stop test or not."
+            )
         lines.append("")
 
     for key, title in (

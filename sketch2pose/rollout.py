@@ -80,14 +80,27 @@ def expert_actor(env: MatchSketchEnv) -> Callable:
     return lambda obs, state, start: (env.expert_action(), None)
 
 
+POSE_OK_DEG, POSE_OK_PLANE = 5.0, 0.05
+
+
+def pose_ok(r: EpisodeResult) -> bool:
+    """The true pose at the episode's end is right whether or not the stop test fired:
+    rotation error <= POSE_OK_DEG [deg] and drawing-plane error <= POSE_OK_PLANE [size]. Under a
+    perturbed goal drawing the distance cannot fall to the stop threshold; this still says
+    whether the agent brought the part where the drawing shows it."""
+    return r.rotation_error_deg <= POSE_OK_DEG and r.translation_error_plane_frac <= POSE_OK_PLANE
+
+
 def summarise(results: list[EpisodeResult]) -> dict[str, float]:
-    """Success rate, mean steps (all episodes and successful ones) and median errors."""
+    """Success rate (the stop test fired), pose-ok rate (`pose_ok`), mean steps (all episodes and
+    successful ones) and median errors."""
     if not results:
         return {"episodes": 0}
     ok = [r for r in results if r.success]
     return {
         "episodes": len(results),
         "success_rate": len(ok) / len(results),
+        "pose_ok_rate": float(np.mean([pose_ok(r) for r in results])),
         "mean_steps": float(np.mean([r.steps for r in results])),
         "mean_steps_success": float(np.mean([r.steps for r in ok])) if ok else float("nan"),
         "median_rotation_error_deg": float(np.median([r.rotation_error_deg for r in results])),

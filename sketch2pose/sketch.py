@@ -97,6 +97,18 @@ def binarise(grey: np.ndarray, label: str = "sketch") -> np.ndarray:
     return dark
 
 
+def despeckle(dark: np.ndarray, max_px: int | None = None) -> np.ndarray:
+    """The line mask without specks: 8-connected components of at most `max_px` pixels (default
+    one pixel per (H / 224)^2, so a lone pixel at 224 px) are noise (scan dust, salt); the
+    shortest dash a drawing at that size has (2 px on) survives."""
+    dark = np.asarray(dark, bool)
+    limit = max(1, round((dark.shape[0] / 224.0) ** 2)) if max_px is None else max_px
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(dark.astype(np.uint8), connectivity=8)
+    speck = np.zeros(n, bool)
+    speck[1:] = stats[1:, cv2.CC_STAT_AREA] <= limit
+    return dark & ~speck[labels]
+
+
 def redraw(centre: np.ndarray, width_px: int) -> np.ndarray:
     """Redraw one-pixel centre lines at a width (same rule as the renderer)."""
     rows, cols = np.nonzero(centre)
@@ -177,7 +189,9 @@ def load_sketch(
             f"{label} is {w}x{h} px but the camera spec says image_size {list(camera.image_size)}; "
             "give a sketch of that size or fix the camera's image_size and units_per_px"
         )
-    dark = binarise(grey, label)
+    dark = despeckle(binarise(grey, label))
+    if not dark.any():
+        raise SketchError(f"{label} holds only isolated dots (noise); expected a line drawing")
     width = width_px or LineStyle.for_image(h).visible_width_px
     lines, centre = canonical_lines(dark, width)
     return Sketch(lines, centre, None if isinstance(source, np.ndarray) else str(source))

@@ -59,7 +59,10 @@ class SolverConfig:
         model: the agent's model.zip.
         starts: coarse starts handed to the agent / optimiser.
         agent_steps: most agent steps per start.
-        refine_renders: most drawings per Nelder-Mead run.
+        refine_renders: most drawings of the main Nelder-Mead run; the short polish of each
+            candidate gets a quarter, the polish at the settled depth and each seat alternative half.
+        polish: how many of the candidates (agent results and starts, best drawn first) get the
+            short polish; the rest stay alternatives for the seat rule.
         depth_samples: surface samples per part for the contact rule.
         clearance_px: interpenetration the contact rule tolerates (the in-plane uncertainty) [px].
         twin_margin: how much lower a mirror twin's line-type mismatch must be to replace the pose.
@@ -72,7 +75,8 @@ class SolverConfig:
     model: Path = DEFAULT_MODEL
     starts: int = 3
     agent_steps: int = 30
-    refine_renders: int = 200
+    refine_renders: int = 120
+    polish: int = 3
     depth_samples: int = 800
     clearance_px: float = 2.0
     twin_margin: float = 0.03
@@ -84,6 +88,8 @@ class SolverConfig:
             from sketch2pose.errors import choices_message
 
             raise Sketch2PoseError(choices_message("method", self.method, METHODS))
+        if self.polish < 1 or self.starts < 1:
+            raise Sketch2PoseError(f"SolverConfig.starts and .polish must be >= 1, got {self.starts} and {self.polish}")
         for name in ("twin_margin", "seat_margin_px", "clearance_px"):
             if getattr(self, name) < 0:
                 raise Sketch2PoseError(f"SolverConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -564,7 +570,9 @@ def _solve_step(
     if cfg.method != "agent":
         # A short polish of every start first: a start that is wrong end to end (a symmetric
         # silhouette) only shows once the in-plane fit is close.
-        candidates = [_refine(scorer, T, part, cam, cfg.refine_renders // 4) for _, T in candidates]
+        candidates.sort(key=lambda x: x[0])
+        head = [_refine(scorer, T, part, cam, cfg.refine_renders // 4) for _, T in candidates[: cfg.polish]]
+        candidates = head + candidates[cfg.polish :]
     candidates.sort(key=lambda x: x[0])
     d_best, T = candidates[0]
     if cfg.method != "agent":

@@ -82,3 +82,22 @@ def test_bad_sketches(tmp_path):
     cv2.imwrite(str(wrong), _drawing(size=200))
     with pytest.raises(SketchError, match="image_size"):
         load_sketch(wrong, CameraSpec(image_size=(224, 224)))
+
+
+def test_specks_are_removed_and_dashes_kept():
+    img = np.full((224, 224), 255, np.uint8)
+    cv2.line(img, (20, 40), (200, 40), 0, 2)
+    for c in range(20, 200, 7):  # a dashed line: 4 px on, 3 off, 1 px wide
+        cv2.line(img, (c, 120), (c + 3, 120), 0, 1)
+    clean = load_sketch(img)
+    noisy = img.copy()
+    rng = np.random.default_rng(0)
+    r, c = rng.integers(150, 220, 40), rng.integers(0, 224, 40)
+    keep = (np.abs(r[:, None] - r[None]) + np.abs(c[:, None] - c[None]) > 2).sum(1) == 39  # lone dots
+    noisy[r[keep], c[keep]] = 0
+    assert np.array_equal(load_sketch(noisy).lines, clean.lines)
+    assert clean.centre_lines[118:123].sum() >= 0.5 * 26 * 4  # the dashes survive
+    dots = np.full((224, 224), 255, np.uint8)
+    dots[r[keep], c[keep]] = 0
+    with pytest.raises(SketchError, match="isolated dots"):
+        load_sketch(dots)
