@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import ctypes
+import functools
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
@@ -27,6 +29,28 @@ ensure_backend()
 import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 
 _OPEN_SCENES: weakref.WeakSet = weakref.WeakSet()
+
+
+@functools.cache
+def _malloc_trim():
+    """glibc's malloc_trim, or None off glibc."""
+    try:
+        return ctypes.CDLL("libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+def release_freed_memory() -> None:
+    """Hand memory freed on the C heap back to the OS (glibc only; elsewhere a no-op).
+
+    A closed scene frees its compiled model, MjvScene and GL buffers, but glibc keeps the freed
+    pages, fragmented, in its arenas: an environment that keeps closing and re-creating scenes
+    grew 543 -> 616 MB over 40k steps (30 procedural tasks, 24 scenes open, 2000 episodes), and
+    519 -> 521 MB with this trim in `Scene.close` (/proc/self/statm).
+    """
+    trim = _malloc_trim()
+    if trim is not None:
+        trim(0)
 
 
 @atexit.register
@@ -145,6 +169,7 @@ class Scene:
             mjr.free()
             ctx.free()
             self._gl = None
+            release_freed_memory()
 
     def __enter__(self) -> Scene:
         return self

@@ -99,10 +99,10 @@ def binarise(grey: np.ndarray, label: str = "sketch") -> np.ndarray:
 
 def despeckle(dark: np.ndarray, max_px: int | None = None) -> np.ndarray:
     """The line mask without specks: 8-connected components of at most `max_px` pixels (default
-    one pixel per (H / 224)^2, so a lone pixel at 224 px) are noise (scan dust, salt); the
-    shortest dash a drawing at that size has (2 px on) survives."""
+    2 (H / 224)^2, at least 1: lone pixels and pairs at 224 px) are noise (scan dust, salt). The
+    shortest dashes (4 px on at 224 px, ours and FreeCAD's: components of 4-6 px) survive."""
     dark = np.asarray(dark, bool)
-    limit = max(1, round((dark.shape[0] / 224.0) ** 2)) if max_px is None else max_px
+    limit = max(1, round(2 * (dark.shape[0] / 224.0) ** 2)) if max_px is None else max_px
     n, labels, stats, _ = cv2.connectedComponentsWithStats(dark.astype(np.uint8), connectivity=8)
     speck = np.zeros(n, bool)
     speck[1:] = stats[1:, cv2.CC_STAT_AREA] <= limit
