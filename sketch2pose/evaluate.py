@@ -41,7 +41,9 @@ def _env_config(model_dir: Path, **overrides) -> EnvConfig:
     action_type = spec.get("action_type", "continuous")
     if yaml.safe_load((model_dir / "config.yaml").read_text())["algo"] == "dqn":
         action_type = "discrete"
-    return EnvConfig.from_dict({**spec, "action_type": action_type, "max_steps": 60, **overrides})
+    # The experiment, not the training config, says where the goals are: assembled unless the
+    # setting samples them (a model trained on sampled goals would otherwise be tested on them).
+    return EnvConfig.from_dict({**spec, "action_type": action_type, "max_steps": 60, "goal_mode": "assembled", **overrides})
 
 
 REFERENCE_PX = 224  # the reference drawing's size in the robustness test (the manuals' size)

@@ -4,6 +4,11 @@
 # one episode in 11 from a pool of 2000 and did 40 % on its pool against 5 % on a new one).
 # v3: goals sampled around the assembled pose (v2 trained on assembled goals only and did 60 %
 # on them but 25 % on new goals of the same assemblies) and a third DAgger round.
+# Result (77 min wall; `sketch2pose evaluate --model runs/ppo_lstm_v3/model.zip --episodes 20
+# --only sec45 fig8 fig9`, results/eval_v3, the same episodes as v2's): worse everywhere, not
+# shipped: seen with new goals 25 % (v2 25 %) but pose ok 0 % (10 %), seen assembled 35 % (65 %),
+# new procedural pairs 35 % (55 %), unseen 5 % (25 %). Goals up to 30 deg off make every episode
+# harder; at this budget the agent learns less of each.
 # Thesis starting point: gamma 0.975, clip 0.2, Adam, lr 1e-4, batch 100 (see README "Training").
 name: ppo_lstm_v3
 algo: recurrent_ppo
