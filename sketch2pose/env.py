@@ -78,6 +78,12 @@ class EnvConfig:
         view_jitter_frac: per-axis random shift of the view box centre from the goal's centre in
             the drawing plane [fraction of size] (at solve time the box is centred on an estimate).
         scene_cache: scenes kept open (each holds a GL context).
+        reference_goal_weight: share of episodes whose goal is drawn the way the solver reads a
+            user's drawing into the agent's view: at 224 px over the view box, with a random
+            nuance (`nuances.PERTURBATIONS`, "clean" included), read by `load_sketch` and
+            redrawn (`nuances.reference_goal`); the rest draw the goal directly at image_size.
+            The agent trained on direct drawings only reads the redrawn ones worse (65 % -> 30 %
+            success on the seen assemblies).
     """
 
     sources: tuple[str, ...] = ("procedural",)
@@ -107,6 +113,7 @@ class EnvConfig:
     motion_range: float = 0.6
     view_jitter_frac: float = 0.15
     scene_cache: int = 24
+    reference_goal_weight: float = 0.0
 
     def __post_init__(self) -> None:
         for name, value, valid in (
@@ -121,6 +128,8 @@ class EnvConfig:
             raise Sketch2PoseError("EnvConfig.sources is empty; give assembly names, splits or 'procedural'")
         if self.procedural_weight is not None and not 0.0 <= self.procedural_weight <= 1.0:
             raise Sketch2PoseError(f"procedural_weight must lie in [0, 1], got {self.procedural_weight}")
+        if not 0.0 <= self.reference_goal_weight <= 1.0:
+            raise Sketch2PoseError(f"reference_goal_weight must lie in [0, 1], got {self.reference_goal_weight}")
         if self.image_size < 32:
             raise Sketch2PoseError(f"image_size must be at least 32 px, got {self.image_size}")
 
@@ -291,6 +300,16 @@ class MatchSketchEnv(gym.Env):
         self._placed_dt = cv2.distanceTransform((~placed).astype(np.uint8), cv2.DIST_L2, 3)
         scene.set_visible(None)
 
+    def _reference_goal(self) -> np.ndarray:
+        """The goal drawn as a user's drawing reaches the agent in the solver (see EnvConfig)."""
+        from sketch2pose.nuances import PERTURBATIONS, reference_goal
+
+        names = list(PERTURBATIONS)
+        nuance = PERTURBATIONS[names[int(self.np_random.integers(len(names)))]]
+        lines = reference_goal(self.task, self.T_goal, self._entry.scene.camera, nuance, self.np_random)
+        # A nuance may wipe a tiny part's lines out of the box: fall back to the direct drawing.
+        return lines if lines.any() else self._draw(self.T_goal).lines
+
     def _sample_goal(self) -> np.ndarray:
         cfg = self.config
         if cfg.goal_mode == "assembled":
@@ -309,6 +328,8 @@ class MatchSketchEnv(gym.Env):
         self._centre_view(options.get("view_center"))
         if "goal_sketch" in options:  # a given drawing (robustness tests, the solver)
             self._goal = self._goal_view(self._check_sketch(options["goal_sketch"]))
+        elif cfg.reference_goal_weight > 0 and self.np_random.random() < cfg.reference_goal_weight:
+            self._goal = self._goal_view(self._reference_goal())
         else:
             self._goal = self._goal_view(self._draw(self.T_goal).lines)
         self._goal_dt = cv2.distanceTransform((~self._goal.lines).astype(np.uint8), cv2.DIST_L2, 3)

@@ -21,10 +21,10 @@ import logging
 from collections.abc import Callable
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.nuances import PERTURBATIONS, reference_goal
 from sketch2pose.rollout import POSE_OK_DEG, POSE_OK_PLANE, EpisodeResult, model_actor, run_episode, summarise
 
 log = logging.getLogger(__name__)
@@ -46,9 +46,6 @@ def _env_config(model_dir: Path, **overrides) -> EnvConfig:
     return EnvConfig.from_dict({**spec, "action_type": action_type, "max_steps": 60, "goal_mode": "assembled", **overrides})
 
 
-REFERENCE_PX = 224  # the reference drawing's size in the robustness test (the manuals' size)
-
-
 def episodes(model, cfg: EnvConfig, n: int, seed: int = 50_000, goal_transform: Callable | None = None) -> list[EpisodeResult]:
     """n deterministic episodes; goal_transform(lines, rng) -> lines perturbs the reference
     drawing (see `reference_goal`)."""
@@ -68,84 +65,6 @@ def episodes(model, cfg: EnvConfig, n: int, seed: int = 50_000, goal_transform: 
     finally:
         env.close()
     return out
-
-
-def reference_goal(task, T_goal: np.ndarray, view, transform: Callable, rng: np.random.Generator) -> np.ndarray:
-    """The goal as the agent gets it from a user's drawing in the solver: the step drawn at
-    REFERENCE_PX over the agent's view box, perturbed there (a nuance of the reference drawing),
-    read by `load_sketch` (binarised, centre lines) and redrawn in the agent's view at its line
-    width (`resample_lines`, as the solver does)."""
-    from dataclasses import replace
-
-    from sketch2pose.render import LineRenderer, LineStyle
-    from sketch2pose.scene import Scene
-    from sketch2pose.sketch import load_sketch
-    from sketch2pose.solve import resample_lines
-
-    upp = view.units_per_px * view.image_size[0] / REFERENCE_PX
-    big = replace(view, image_size=(REFERENCE_PX, REFERENCE_PX), units_per_px=upp)
-    with Scene([*task.placed, task.moved], big, task.units) as scene:
-        lines = LineRenderer(scene).draw({**task.placed_poses, task.moved.name: T_goal}).lines
-    drawn = transform(lines, rng)
-    sketch = load_sketch(np.where(drawn, 0, 255).astype(np.uint8))
-    return resample_lines(sketch.centre_lines, big, view, LineStyle.for_image(view.image_size[0]).visible_width_px)
-
-
-# -- perturbations of the reference drawing ------------------------------------------------------
-def thicken(factor: float) -> Callable:
-    def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        k = max(1, round(factor))
-        return cv2.dilate(lines.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool) if k > 1 else lines
-
-    return f
-
-
-def thin(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    from skimage.morphology import skeletonize
-
-    return skeletonize(lines)
-
-
-def salt(fraction: float) -> Callable:
-    def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return lines | (rng.random(lines.shape) < fraction)
-
-    return f
-
-
-def gaps(every_px: int = 10, gap_px: int = 2) -> Callable:
-    def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        rows, cols = np.nonzero(lines)
-        out = lines.copy()
-        pick = rng.random(len(rows)) < 1.0 / every_px
-        for r, c in zip(rows[pick], cols[pick]):
-            out[
-                max(0, r - gap_px // 2) : r + gap_px - gap_px // 2 + 1, max(0, c - gap_px // 2) : c + gap_px - gap_px // 2 + 1
-            ] = False
-        return out
-
-    return f
-
-
-def jpeg(quality: int) -> Callable:
-    def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        img = np.where(lines, 0, 255).astype(np.uint8)
-        _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, quality])
-        back = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
-        return back < 128
-
-    return f
-
-
-PERTURBATIONS = {
-    "clean": lambda lines, rng: lines,
-    "width x0.5 (1 px skeleton)": thin,
-    "width x2": thicken(2),
-    "width x3": thicken(3),
-    "salt 1%": salt(0.01),
-    "2-px gaps": gaps(),
-    "JPEG q=20": jpeg(20),
-}
 
 
 # -- experiments ----------------------------------------------------------------------------------

@@ -147,3 +147,20 @@ def test_world_frame_without_depth_action_never_moves_along_view_dir():
     c1 = env.T_current[:3, :3] @ env.task.moved.centre + env.T_current[:3, 3]
     env.close()
     assert abs((c1 - c0) @ v) < 1e-6 * np.linalg.norm(c1 - c0)  # float32 actions
+
+
+def test_reference_goals_are_seeded_and_close_to_the_direct_drawing():
+    from sketch2pose.distance import chamfer_distance
+
+    def goal(weight, seed):
+        env = MatchSketchEnv(sources=("seen",), reference_goal_weight=weight)
+        env.reset(seed=seed)
+        lines = env._goal.lines.copy()
+        env.close()
+        return lines
+
+    a, b, direct = goal(1.0, 5), goal(1.0, 5), goal(0.0, 5)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, direct) and chamfer_distance(a, direct) < 0.5
+    with pytest.raises(Sketch2PoseError, match="reference_goal_weight"):
+        EnvConfig(reference_goal_weight=1.5)

@@ -3,7 +3,7 @@ import pytest
 
 from sketch2pose.distance import chamfer_distance
 from sketch2pose.env import MatchSketchEnv
-from sketch2pose.evaluate import PERTURBATIONS, reference_goal
+from sketch2pose.nuances import PERTURBATIONS, reference_goal
 from sketch2pose.rollout import POSE_OK_DEG, POSE_OK_PLANE, EpisodeResult, pose_ok, summarise
 
 
