@@ -133,3 +133,26 @@ def test_negative_solver_margin_is_refused():
 
     with pytest.raises(Sketch2PoseError, match="seat_margin_px must be >= 0"):
         SolverConfig(seat_margin_px=-0.1)
+
+
+def test_coarse_start_finds_a_shaft_hidden_in_its_bore(tmp_path):
+    """The gearbox's shaft shows little more than its ends (the rest runs inside the housing's
+    bore); sliding each orientation's lines over the sketch still puts the best coarse start at
+    the true orientation and within a few mm, where the centroid of the unexplained lines did not
+    (90 deg and 12 mm off)."""
+    from sketch2pose.scene import Scene
+    from sketch2pose.solve import _coarse_starts, _Scorer
+
+    paths = write_manual(load_assembly("gearbox"), tmp_path)
+    problem, truth = load_problem(paths["problem"]), load_poses(paths["truth"])
+    k = [s.adds for s in problem.steps].index("shaft")
+    poses = {**problem.known, **{s.adds: truth[s.adds] for s in problem.steps[:k]}}
+    with Scene(list(problem.parts), problem.camera, problem.units) as scene:
+        scene.set_poses(poses)
+        scorer = _Scorer(scene, list(poses), "shaft", problem.load_sketch(k).lines)
+        pts = np.concatenate([problem.part(n).mesh.vertices @ T[:3, :3].T + T[:3, 3] for n, T in poses.items()])
+        (_, T), *_ = _coarse_starts(scorer, problem.part("shaft"), problem.camera, pts.mean(0), 3)
+        assert scorer(truth["shaft"]) < 0.05  # canonical lines: the true pose draws the sketch
+    part = problem.part("shaft")
+    e = pose_errors(T, truth["shaft"], part.mesh.vertices, symmetry=part.symmetry, units_per_px=problem.camera.units_per_px)
+    assert e.rotation_deg < 1.0 and e.translation_in_plane < 3.0
