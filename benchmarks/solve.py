@@ -3,7 +3,11 @@ training-free baseline (the optimiser alone from the coarse multi-start). Proble
 sample and the manuals of the bundled pairs (seen and unseen) and multi-part assemblies.
 
     python benchmarks/solve.py [--methods agent agent+refine refine] [--assemblies seen unseen multi]
-                               [--refine-renders 200] [--out results/solve.json]
+                               [--refine-renders 120] [--turn DEG] [--out results/solve.json]
+
+--turn DEG turns each bundled assembly as a whole by a seeded random rotation of DEG about a
+random axis through its centre before its manual is drawn: the parts then sit at orientations
+the 24 axis-aligned coarse starts do not contain (the bundled manuals' parts all do).
 
 Prints per method: success (ADD-S < 0.1 d), drawings rendered, wall time per part; writes
 results/solve.json.
@@ -32,13 +36,31 @@ ROOT = Path(__file__).resolve().parents[1]
 FREECAD = ROOT.parent / "shared" / "data" / "freecad_sample" / "problems"
 
 
-def problems(splits: list[str], tmp: Path) -> list[tuple[str, Path, Path]]:
+def turned(asm, deg: float, seed: int):
+    """The assembly turned as a whole by `deg` about a seeded random axis through its centre."""
+    from dataclasses import replace
+
+    from scipy.spatial.transform import Rotation
+
+    if deg == 0:
+        return asm
+    rng = np.random.default_rng(seed)
+    axis = rng.normal(size=3)
+    R = Rotation.from_rotvec(np.radians(deg) * axis / np.linalg.norm(axis)).as_matrix()
+    pts = np.concatenate([p.mesh.vertices @ asm.assembled[p.name][:3, :3].T + asm.assembled[p.name][:3, 3] for p in asm.parts])
+    c = pts.mean(0)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, c - R @ c
+    return replace(asm, assembled={n: T @ P for n, P in asm.assembled.items()})
+
+
+def problems(splits: list[str], tmp: Path, turn: float = 0.0) -> list[tuple[str, Path, Path]]:
     out = []
-    if FREECAD.is_dir():
+    if FREECAD.is_dir() and turn == 0:
         out += [(f"freecad/{p.stem}", p, p.with_suffix(".truth.json")) for p in sorted(FREECAD.glob("goal_??.json"))]
     for split in splits:
-        for name in list_assemblies(split):
-            paths = write_manual(load_assembly(name), tmp / name)
+        for i, name in enumerate(list_assemblies(split)):
+            paths = write_manual(turned(load_assembly(name), turn, seed=i), tmp / name)
             out.append((f"{split}/{name}", paths["problem"], paths["truth"]))
     return out
 
@@ -48,11 +70,12 @@ def main() -> None:
     ap.add_argument("--methods", nargs="+", default=["agent", "agent+refine", "refine"])
     ap.add_argument("--assemblies", nargs="+", default=["seen", "unseen", "multi"])
     ap.add_argument("--refine-renders", type=int, default=SolverConfig.refine_renders)
+    ap.add_argument("--turn", type=float, default=0.0, help="turn each bundled assembly by this [deg] (see above)")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "solve.json")
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        todo = problems(args.assemblies, Path(tmp))
+        todo = problems(args.assemblies, Path(tmp), args.turn)
         for method in args.methods:
             for name, path, truth_path in tqdm(todo, desc=method):
                 problem = load_problem(path)
@@ -92,6 +115,7 @@ def main() -> None:
     out = args.out
     out.parent.mkdir(parents=True, exist_ok=True)
     config = {"refine_renders": args.refine_renders, "methods": args.methods, "assemblies": args.assemblies}
+    config["turn_deg"] = args.turn
     out.write_text(json.dumps({"config": config, "summary": summary, "rows": rows}, indent=1, default=float))
     print(f"wrote {out}")
 
