@@ -235,8 +235,23 @@ def _place(T: np.ndarray, centre: np.ndarray, R_world: np.ndarray, c_world: np.n
     return out
 
 
-def _coarse_starts(scorer: _Scorer, part, cam: CameraSpec, c_depth: np.ndarray, n: int) -> list[tuple[float, np.ndarray]]:
-    """The n best of the 24 axis-aligned orientations, each at its best place in the drawing
+def coarse_orientations(R_frames: list[np.ndarray]) -> list[np.ndarray]:
+    """The 24 quarter-turn orientations in each frame (world and the known parts' frames), the
+    repeats dropped: CAD parts are mostly placed at quarter turns of the product, whose frame the
+    known base part gives even when the drawing does not look along the product's axes."""
+    out: list[np.ndarray] = []
+    for R_f in R_frames:
+        for R in Rotation.create_group("O").as_matrix():
+            R_w = R_f @ R
+            if all(_angle_deg(R_w, Q) > 1.0 for Q in out):
+                out.append(R_w)
+    return out
+
+
+def _coarse_starts(
+    scorer: _Scorer, part, cam: CameraSpec, c_depth: np.ndarray, n: int, R_frames: list[np.ndarray] | None = None
+) -> list[tuple[float, np.ndarray]]:
+    """The n best of the quarter-turn orientations (`coarse_orientations`), each at its best place in the drawing
     plane: drawn alone once at the unexplained lines' centroid, its lines are slid over the
     sketch (`shifted_moved_distance`, every pixel shift at once) and drawn again, with the parts
     placed, where they fit best. The centroid alone misplaces a part whose lines are mostly
@@ -247,7 +262,7 @@ def _coarse_starts(scorer: _Scorer, part, cam: CameraSpec, c_depth: np.ndarray, 
     c = c_plane + v * (v @ (c_depth - c_plane))
     right, up = np.asarray(cam.screen_right, float), np.asarray(cam.screen_up, float)
     scored = []
-    for R in Rotation.create_group("O").as_matrix():
+    for R in coarse_orientations(R_frames or [np.eye(3)]):
         T = _place(np.eye(4), part.centre, R, c)
         alone = scorer.draw_alone(T)
         if alone.any():
@@ -549,7 +564,8 @@ def _solve_step(
     cam = problem.camera
     placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
     c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
-    starts = _coarse_starts(scorer, part, cam, c_depth, cfg.starts)
+    R_frames = [np.eye(3), *(T[:3, :3] for T in problem.known.values())]
+    starts = _coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames)
     task_placed = tuple(problem.part(n) for n in placed)
     candidates = []
     for _, T in starts:
