@@ -156,3 +156,15 @@ def test_coarse_start_finds_a_shaft_hidden_in_its_bore(tmp_path):
     part = problem.part("shaft")
     e = pose_errors(T, truth["shaft"], part.mesh.vertices, symmetry=part.symmetry, units_per_px=problem.camera.units_per_px)
     assert e.rotation_deg < 1.0 and e.translation_in_plane < 3.0
+
+
+def test_coarse_orientations_cover_the_base_frame():
+    from scipy.spatial.transform import Rotation
+
+    from sketch2pose.solve import coarse_orientations
+
+    quarter, tilted = (Rotation.from_euler("z", a, degrees=True).as_matrix() for a in (90, 30))
+    assert len(coarse_orientations([np.eye(3)])) == 24
+    assert len(coarse_orientations([np.eye(3), quarter])) == 24  # the same set
+    both = coarse_orientations([np.eye(3), tilted])
+    assert len(both) == 48 and any(np.allclose(R, tilted) for R in both)
