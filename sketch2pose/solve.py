@@ -1,9 +1,9 @@
 """Algorithm 1 (thesis section 3.4): solve an assembly manual from its drawings.
 
 For each step in order, with the parts placed so far fixed (one whole):
-  1. coarse start: the added part's lines in the sketch (those no placed part explains) give its
-     place in the drawing plane; the 24 axis-aligned orientations of the part frame are drawn
-     there and the best `starts` kept;
+  1. coarse start: the quarter-turn orientations in world axes and in the known parts' frames,
+     each drawn alone and slid over the sketch to where its lines fit best (every pixel shift at
+     once), the best `starts` that look different kept;
   2. agent: the trained policy moves the part from each start in a 64 px view box around it
      until its drawing matches the step's sketch (the environment's stop test: drawings only);
   3. refinement: Nelder-Mead on the full-size drawing distance over the drawing-plane translation
@@ -90,6 +90,10 @@ class SolverConfig:
             raise Sketch2PoseError(choices_message("method", self.method, METHODS))
         if self.polish < 1 or self.starts < 1:
             raise Sketch2PoseError(f"SolverConfig.starts and .polish must be >= 1, got {self.starts} and {self.polish}")
+        if self.refine_renders < 4:
+            raise Sketch2PoseError(
+                f"SolverConfig.refine_renders must be >= 4 (a quarter goes to each short polish), got {self.refine_renders}"
+            )
         for name in ("twin_margin", "seat_margin_px", "clearance_px"):
             if getattr(self, name) < 0:
                 raise Sketch2PoseError(f"SolverConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -147,12 +151,13 @@ class _Scorer:
         placed_lines = np.zeros_like(sketch_lines)
         if placed:
             placed_lines = canonical_lines(self.renderer.draw(parts=placed).lines, width)[0]
-        self.placed_dt = distance_to_lines(placed_lines) if placed else None
+        placed_dt = distance_to_lines(placed_lines)
+        self.placed_dt = placed_dt if placed else None
         scene.set_visible(names)
         self.names = names
         self.width = width
         self.sketch = sketch_lines
-        self.residual = sketch_lines & (distance_to_lines(placed_lines) > 1.5 * width)
+        self.residual = sketch_lines & (placed_dt > 1.5 * width)
         self.sketch_dt = distance_to_lines(sketch_lines)
         self.index = [p.name for p in scene.parts].index(moved)
         self.solid, self.dashed = split_dashed(skeletonize(sketch_lines))
@@ -584,7 +589,7 @@ def _solve_step(
         # agent, has the last word.
         candidates.append((scorer(T), T))
     if cfg.method != "agent":
-        # A short polish of every start first: a start that is wrong end to end (a symmetric
+        # A short polish of the best few first: a start that is wrong end to end (a symmetric
         # silhouette) only shows once the in-plane fit is close.
         candidates.sort(key=lambda x: x[0])
         head = [_refine(scorer, T, part, cam, cfg.refine_renders // 4) for _, T in candidates[: cfg.polish]]

@@ -80,6 +80,10 @@ def test_a_failing_step_keeps_the_steps_before(tmp_path):
 def test_bad_solver_settings_are_explained():
     with pytest.raises(Sketch2PoseError, match="valid choices"):
         SolverConfig(method="guess")
+    with pytest.raises(Sketch2PoseError, match="refine_renders must be >= 4"):
+        SolverConfig(refine_renders=2)
+    with pytest.raises(Sketch2PoseError, match="polish must be >= 1"):
+        SolverConfig(polish=0)
     path = _freecad_problems()[0]
     with pytest.raises(Sketch2PoseError, match="agent model not found"):
         solve(load_problem(path), SolverConfig(model=DEFAULT_MODEL.parent / "nope.zip"), progress=False)
