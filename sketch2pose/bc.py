@@ -19,8 +19,19 @@ import torch
 from tqdm import tqdm
 
 from sketch2pose.env import MatchSketchEnv
+from sketch2pose.errors import Sketch2PoseError, choices_message
 
 log = logging.getLogger(__name__)
+LOSSES = ("mse", "relative")
+
+
+def action_loss(mean: torch.Tensor, expert: torch.Tensor, kind: str, eps: float = 0.1) -> torch.Tensor:
+    """Cloning loss of a batch (N, 6): "mse" = mean_i |a_i - e_i|^2 / 6 (torch's MSE);
+    "relative" = mean_i |a_i - e_i|^2 / (|e_i|^2 + eps^2)."""
+    if kind == "mse":
+        return torch.nn.functional.mse_loss(mean, expert)
+    err = ((mean - expert) ** 2).sum(dim=1)
+    return (err / ((expert**2).sum(dim=1) + eps**2)).mean()
 
 
 @dataclass(frozen=True)
@@ -38,6 +49,12 @@ class BCConfig:
         max_episode_steps: cut rollouts after this many steps.
         value_coef: weight of the value loss.
         log_std: the policy's log std set after cloning (exploration of the fine-tuning).
+        loss: "mse": mean of |a - e|^2 over the batch (a the policy's mean action, e the
+            expert's); "relative": mean of |a - e|^2 / (|e|^2 + relative_eps^2). Repeated steps
+            converge where |a - e| < |e|; under MSE the saturated steps far from the goal dominate
+            and the last few degrees are never learnt (the MSE-trained v2 errs by 1.7 x the
+            expert's step at 3 deg / 3 % offsets, 0.45 x at 12 deg).
+        relative_eps: floor of the relative loss's denominator [action units; 0.1 = 1.5 deg].
     """
 
     steps_per_round: int = 20000
@@ -50,10 +67,23 @@ class BCConfig:
     max_episode_steps: int = 10
     value_coef: float = 0.02
     log_std: float = -1.6
+    loss: str = "mse"
+    relative_eps: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.loss not in LOSSES:
+            raise Sketch2PoseError(choices_message("warm_start.loss", self.loss, LOSSES))
+        if self.relative_eps <= 0:
+            raise Sketch2PoseError(f"warm_start.relative_eps must be positive, got {self.relative_eps}")
 
     @classmethod
     def from_dict(cls, spec: dict | None) -> BCConfig:
-        return cls(**(spec or {}))
+        spec = dict(spec or {})
+        names = set(cls.__dataclass_fields__)
+        unknown = sorted(set(spec) - names)
+        if unknown:
+            raise Sketch2PoseError(f"unknown warm_start settings {unknown}; valid settings: {', '.join(sorted(names))}")
+        return cls(**spec)
 
 
 @dataclass
@@ -166,17 +196,19 @@ def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str
                 starts[:, 0] = 1.0  # each chunk starts from a zero LSTM state
                 starts = starts.reshape(-1)
             mean, value = _mean_and_value(policy, obs, starts, len(idx) // L)
-            a_loss = torch.nn.functional.mse_loss(mean, torch.as_tensor(data.actions[idx]))
+            expert = torch.as_tensor(data.actions[idx])
+            a_loss = torch.nn.functional.mse_loss(mean, expert)
             v_loss = torch.nn.functional.mse_loss(value, torch.as_tensor(data.returns[idx]))
-            loss = a_loss + cfg.value_coef * v_loss
+            fit_loss = a_loss if cfg.loss == "mse" else action_loss(mean, expert, cfg.loss, cfg.relative_eps)
+            loss = fit_loss + cfg.value_coef * v_loss
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
             opt.step()
-            losses.append((a_loss.item(), v_loss.item()))
-        a, v = np.mean(losses, axis=0)
-        stats = {"bc/action_mse": float(a), "bc/value_mse": float(v)}
-        log.info("bc epoch %d: action mse %.4f value mse %.3f", epoch + 1, a, v)
+            losses.append((a_loss.item(), v_loss.item(), fit_loss.item()))
+        a, v, f = np.mean(losses, axis=0)
+        stats = {"bc/action_mse": float(a), "bc/value_mse": float(v), f"bc/action_{cfg.loss}": float(f)}
+        log.info("bc epoch %d: action mse %.4f (%s loss %.4f) value mse %.3f", epoch + 1, a, cfg.loss, f, v)
     policy.set_training_mode(False)
     return stats
 

@@ -17,6 +17,7 @@ when the part leaves the view), with d the configured distance of the second cha
 
 from __future__ import annotations
 
+import zlib
 from collections import OrderedDict
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, ClassVar
@@ -66,6 +67,11 @@ class EnvConfig:
         goal_mode: "assembled" (the assembled pose) or "sampled" (around it within the ranges).
         goal_translation_frac: per-axis goal offset from the assembled pose [fraction of size].
         goal_rotation_deg: per-axis goal rotation from the assembled pose [deg].
+        goal_pool: with goal_mode "sampled", draw each task's goal from this many fixed goals
+            instead of a new one per episode: the assembled pose and goal_pool - 1 sampled ones
+            (seeded by `goal_seed` and the task, the same in every run); the number of trained
+            goals of Fig. 8. None: a new goal every episode.
+        goal_seed: seed of the fixed goals.
         distance: "chamfer" or "thesis" (the thesis's d), on the moved part's lines.
         success_px: success when the distance falls under this [px at 64 px; scales with size].
         time_penalty: subtracted every step.
@@ -102,6 +108,8 @@ class EnvConfig:
     goal_mode: str = "assembled"
     goal_translation_frac: float = 0.2
     goal_rotation_deg: float = 30.0
+    goal_pool: int | None = None
+    goal_seed: int = 0
     distance: str = "chamfer"
     success_px: float = 0.25
     time_penalty: float = 0.05
@@ -130,6 +138,8 @@ class EnvConfig:
             raise Sketch2PoseError(f"procedural_weight must lie in [0, 1], got {self.procedural_weight}")
         if not 0.0 <= self.reference_goal_weight <= 1.0:
             raise Sketch2PoseError(f"reference_goal_weight must lie in [0, 1], got {self.reference_goal_weight}")
+        if self.goal_pool is not None and self.goal_pool < 1:
+            raise Sketch2PoseError(f"goal_pool must be at least 1 (or null for a new goal every episode), got {self.goal_pool}")
         if self.image_size < 32:
             raise Sketch2PoseError(f"image_size must be at least 32 px, got {self.image_size}")
 
@@ -268,9 +278,17 @@ class MatchSketchEnv(gym.Env):
         return obs
 
     # -- sampling -------------------------------------------------------------------------------
-    def _offset(self, T: np.ndarray, trans: tuple[float, float], rot: tuple[float, float], depth: bool) -> np.ndarray:
-        """T moved by random per-axis offsets along the camera axes, magnitudes in the ranges."""
-        rng = self.np_random
+    def _offset(
+        self,
+        T: np.ndarray,
+        trans: tuple[float, float],
+        rot: tuple[float, float],
+        depth: bool,
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
+        """T moved by random per-axis offsets along the camera axes, magnitudes in the ranges
+        (random numbers from rng, by default the env's)."""
+        rng = self.np_random if rng is None else rng
         size = self.task.moved.size
         signs = rng.choice([-1.0, 1.0], size=6)
         mags = np.concatenate([rng.uniform(trans[0], trans[1], 3) * size, np.radians(rng.uniform(rot[0], rot[1], 3))])
@@ -314,7 +332,14 @@ class MatchSketchEnv(gym.Env):
         cfg = self.config
         if cfg.goal_mode == "assembled":
             return self.task.T_goal.copy()
-        return self._offset(self.task.T_goal, (0.0, cfg.goal_translation_frac), (0.0, cfg.goal_rotation_deg), depth=False)
+        rng = None
+        if cfg.goal_pool is not None:
+            # The k-th fixed goal of this task: the same numbers in every run and process.
+            k = int(self.np_random.integers(cfg.goal_pool))
+            if k == 0:
+                return self.task.T_goal.copy()
+            rng = np.random.default_rng([cfg.goal_seed, zlib.crc32(self.task.key.encode()), k])
+        return self._offset(self.task.T_goal, (0.0, cfg.goal_translation_frac), (0.0, cfg.goal_rotation_deg), False, rng)
 
     # -- gym API --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:

@@ -5,13 +5,15 @@ a markdown table and PNG plots under results/.
               (and the warm-start ablations) on the seen assemblies with new goals
   fig7        trajectory length per training episode (TensorBoard charts/episode_length)
   fig8        generalisation across goal configurations (new positions / orientations / both)
+  fig8_sweep  new goals against the number of trained goals (runs/fig8_goals_*: 1, 4, 16 fixed
+              goals per seen pair or a new goal every episode; scripts/train_fig8_sweep.sh)
   fig9        generalisation across work pieces (seen, new procedural pairs, unseen assemblies)
   sec45       the 10 seen assemblies with new goals; the 2 unseen assemblies
   robustness  nuances of the reference drawing (line width, salt noise, gaps, JPEG), drawn at
               224 px and read as the solver reads a user's drawing (`reference_goal`)
   freecad     the FreeCAD-drawn problems solved end to end (agent + refinement, and the optimiser alone)
-Figures 8 and 9 run at reduced scale (one trained model, no sweep over the number of training goals);
-the results say so.
+Figures 8 and 9 run at reduced scale (the shipped model on every setting; the sweep over the number
+of trained goals with small warm starts); the results say so.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ from sketch2pose.nuances import PERTURBATIONS, reference_goal
 from sketch2pose.rollout import POSE_OK_DEG, POSE_OK_PLANE, EpisodeResult, model_actor, run_episode, summarise
 
 log = logging.getLogger(__name__)
-EXPERIMENTS = ("table1", "ablation", "fig7", "fig8", "fig9", "sec45", "robustness", "freecad")
+EXPERIMENTS = ("table1", "ablation", "fig7", "fig8", "fig8_sweep", "fig9", "sec45", "robustness", "freecad")
+SWEEP_GOALS = ("1", "4", "16", "all")
 BASELINE_RUNS = ("dqn", "ppo_discrete", "ppo", "ppo_lstm_scratch", "ppo_lstm_seen", "ppo_lstm_proc_small")
 BENCH_START = {"start_translation_frac": (0.3, 0.3), "start_rotation_deg": (30.0, 30.0)}
 NEW_GOALS = {"goal_mode": "sampled", "goal_translation_frac": 0.2, "goal_rotation_deg": 30.0}
@@ -189,6 +192,55 @@ def run_fig8(model, model_dir: Path, n: int, out: Path) -> dict:
     return res
 
 
+def run_fig8_sweep(runs_dir: Path, n: int, out: Path) -> dict:
+    """Each run of the sweep (runs/fig8_goals_K) on its own training goals and on new goals
+    (sampled afresh every episode, NEW_GOALS), the seen assemblies, benchmark starts."""
+    import yaml
+
+    rows: dict = {}
+    for k in SWEEP_GOALS:
+        path = runs_dir / f"fig8_goals_{k}" / "model.zip"
+        if not path.is_file():
+            rows[f"{k} goals"] = {"missing": str(path)}
+            continue
+        model = _load(path)
+        pool = yaml.safe_load((path.parent / "config.yaml").read_text())["env"].get("goal_pool")
+        own = {**NEW_GOALS, "goal_pool": pool}
+        label = "a new goal per episode" if pool is None else f"{pool} goals"
+        for setting, extra in (("training goals", own), ("new goals", {**NEW_GOALS, "goal_pool": None})):
+            rows[f"{label}; {setting}"] = summarise(
+                episodes(model, _env_config(path.parent, sources=("seen",), **BENCH_START, **extra), n)
+            )
+    done = [k for k in rows if "success_rate" in rows[k]]
+    if done:
+        _sweep_plot(rows, out / "fig8_sweep.png")
+    return rows
+
+
+def _sweep_plot(rows: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [k.split(";")[0] for k in rows if k.endswith("new goals") and "success_rate" in rows[k]]
+    x = np.arange(len(labels))
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for setting, style in (("training goals", "--"), ("new goals", "-")):
+        for metric, color in (("success_rate", "#4a7ab5"), ("pose_ok_rate", "#6b9c55")):
+            y = [rows[f"{lab}; {setting}"][metric] for lab in labels]
+            ax.plot(x, y, style, color=color, marker="o", label=f"{metric.split('_')[0].replace('pose', 'pose ok')}, {setting}")
+    ax.set_xticks(x, labels)
+    ax.set_ylim(0, 1.05)
+    ax.set_xlabel("goals per seen pair during training")
+    ax.set_ylabel("rate")
+    ax.set_title("Fig. 8 (reduced scale): new goals against the number of trained goals")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def run_fig9(model, model_dir: Path, n: int, out: Path) -> dict:
     settings = {
         "seen assemblies": {"sources": ("seen",)},
@@ -292,6 +344,7 @@ def _markdown(results: dict) -> str:
         ("ablation", "Ablations: warm start, training parts"),
         ("sec45", "Section 4.5"),
         ("fig8", "Fig. 8: goal configurations"),
+        ("fig8_sweep", "Fig. 8: new goals against the number of trained goals (small warm starts, seen pairs)"),
         ("fig9", "Fig. 9: work pieces"),
         ("robustness", "Robustness of the reference drawing"),
     ):
@@ -312,8 +365,8 @@ def _markdown(results: dict) -> str:
             lines.append(f"| {m} | {v['adds_pass']}/{v['n']} | {secs:.1f} | {renders:.0f} |")
         lines.append("")
     lines.append(
-        "Figures 8 and 9 are at reduced scale: one trained model evaluated on each setting, "
-        "no sweep over the number of training goals."
+        "Figures 8 and 9 are at reduced scale: the shipped model evaluated on each setting; the sweep over "
+        "the number of trained goals uses warm starts of 15k samples (1 round, 4 epochs, no RL) on the 10 seen pairs."
     )
     return "\n".join(lines) + "\n"
 
@@ -354,6 +407,8 @@ def evaluate(
             results[exp] = run_fig7(model_path, runs_dir, out)
         elif exp == "fig8":
             results[exp] = run_fig8(model, model_dir, n, out)
+        elif exp == "fig8_sweep":
+            results[exp] = run_fig8_sweep(runs_dir, n, out)
         elif exp == "fig9":
             results[exp] = run_fig9(model, model_dir, n, out)
         elif exp == "sec45":

@@ -164,3 +164,27 @@ def test_reference_goals_are_seeded_and_close_to_the_direct_drawing():
     assert not np.array_equal(a, direct) and chamfer_distance(a, direct) < 0.5
     with pytest.raises(Sketch2PoseError, match="reference_goal_weight"):
         EnvConfig(reference_goal_weight=1.5)
+
+
+def test_goal_pool_fixes_the_goals_of_each_task():
+    def goals(pool, seeds):
+        env = MatchSketchEnv(sources=("plate_peg",), goal_mode="sampled", goal_pool=pool)
+        out = []
+        for s in seeds:
+            env.reset(seed=s)
+            out.append(tuple(np.round(env.T_goal, 9).ravel()))
+        assembled = env.task.T_goal
+        env.close()
+        return out, assembled
+
+    three, assembled = goals(3, range(12))
+    assert len(set(three)) == 3
+    assert tuple(np.round(assembled, 9).ravel()) in three  # goal 0 is the assembled pose
+    other_seeds, _ = goals(3, range(100, 112))
+    assert set(other_seeds) <= set(three)  # the same fixed goals in every run
+    one, _ = goals(1, range(4))
+    assert set(one) == {tuple(np.round(assembled, 9).ravel())}
+    free, _ = goals(None, range(6))
+    assert len(set(free)) == 6
+    with pytest.raises(Sketch2PoseError, match="goal_pool"):
+        EnvConfig(goal_pool=0)

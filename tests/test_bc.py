@@ -1,0 +1,33 @@
+import numpy as np
+import pytest
+import torch
+
+from sketch2pose.bc import BCConfig, action_loss
+from sketch2pose.errors import Sketch2PoseError
+
+
+def test_action_losses_follow_their_formulas():
+    rng = np.random.default_rng(0)
+    a, e = (torch.as_tensor(rng.normal(size=(5, 6))) for _ in range(2))
+    mse = ((a - e) ** 2).mean()
+    rel = (((a - e) ** 2).sum(1) / ((e**2).sum(1) + 0.2**2)).mean()
+    assert torch.isclose(action_loss(a, e, "mse"), mse)
+    assert torch.isclose(action_loss(a, e, "relative", eps=0.2), rel)
+
+
+def test_relative_loss_weighs_small_steps_as_much_as_large_ones():
+    e = torch.tensor([[0.05, 0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0, 0]])
+    a = e * 1.5  # both off by half their step
+    per = [action_loss(a[i : i + 1], e[i : i + 1], "relative", eps=1e-3).item() for i in range(2)]
+    assert per[0] == pytest.approx(per[1], rel=1e-3)
+    mse = [action_loss(a[i : i + 1], e[i : i + 1], "mse").item() for i in range(2)]
+    assert mse[0] < mse[1] / 100
+
+
+def test_bad_warm_start_settings_are_explained():
+    with pytest.raises(Sketch2PoseError, match="valid choices"):
+        BCConfig(loss="huber")
+    with pytest.raises(Sketch2PoseError, match="valid settings"):
+        BCConfig.from_dict({"epoch": 3})
+    with pytest.raises(Sketch2PoseError, match="relative_eps"):
+        BCConfig(relative_eps=0.0)
