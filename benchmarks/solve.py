@@ -26,7 +26,7 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 import numpy as np
 from tqdm import tqdm
 
-from sketch2pose.library import list_assemblies, load_assembly
+from sketch2pose.library import list_assemblies, load_assembly, turned
 from sketch2pose.manual import write_manual
 from sketch2pose.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
@@ -34,24 +34,6 @@ from sketch2pose.solve import SolverConfig, solve
 
 ROOT = Path(__file__).resolve().parents[1]
 FREECAD = ROOT.parent / "shared" / "data" / "freecad_sample" / "problems"
-
-
-def turned(asm, deg: float, seed: int):
-    """The assembly turned as a whole by `deg` about a seeded random axis through its centre."""
-    from dataclasses import replace
-
-    from scipy.spatial.transform import Rotation
-
-    if deg == 0:
-        return asm
-    rng = np.random.default_rng(seed)
-    axis = rng.normal(size=3)
-    R = Rotation.from_rotvec(np.radians(deg) * axis / np.linalg.norm(axis)).as_matrix()
-    pts = np.concatenate([p.mesh.vertices @ asm.assembled[p.name][:3, :3].T + asm.assembled[p.name][:3, 3] for p in asm.parts])
-    c = pts.mean(0)
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, c - R @ c
-    return replace(asm, assembled={n: T @ P for n, P in asm.assembled.items()})
 
 
 def problems(splits: list[str], tmp: Path, turn: float = 0.0) -> list[tuple[str, Path, Path]]:

@@ -128,3 +128,24 @@ def load_assembly(name_or_path: str | Path) -> Assembly:
     if not f.is_file():
         raise ProblemError(choices_message("assembly", str(name_or_path), list_assemblies()))
     return load_assembly_file(f)
+
+
+def turned(assembly: Assembly, deg: float, seed: int) -> Assembly:
+    """The assembly turned as a whole by `deg` [deg] about a seeded random axis through the centre
+    of its assembled vertices: the same product, no part at a quarter turn of the world's axes
+    (a stress test of the solver's starts; `benchmarks/solve.py --turn`)."""
+    from dataclasses import replace
+
+    from scipy.spatial.transform import Rotation
+
+    if deg == 0:
+        return assembly
+    rng = np.random.default_rng(seed)
+    axis = rng.normal(size=3)
+    R = Rotation.from_rotvec(np.radians(deg) * axis / np.linalg.norm(axis)).as_matrix()
+    T_parts = assembly.assembled
+    pts = np.concatenate([p.mesh.vertices @ T_parts[p.name][:3, :3].T + T_parts[p.name][:3, 3] for p in assembly.parts])
+    c = pts.mean(0)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, c - R @ c
+    return replace(assembly, assembled={n: T @ P for n, P in T_parts.items()})

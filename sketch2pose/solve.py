@@ -41,7 +41,7 @@ from sketch2pose.poses import pose_to_dict
 from sketch2pose.problem import Problem
 from sketch2pose.render import LineRenderer, LineStyle, _stamp
 from sketch2pose.scene import Scene
-from sketch2pose.sketch import canonical_lines, split_dashed
+from sketch2pose.sketch import canonical_lines, despeckle, split_dashed
 from sketch2pose.tasks import Task
 
 log = logging.getLogger(__name__)
@@ -193,9 +193,14 @@ class _Scorer:
         solid and dashed the same way (`split_dashed` on their centre lines, so that the split's
         own errors, such as dashes merged into a solid line they touch, cancel): over the centre
         pixels of either within 3 px of the other, the fraction whose nearest line in the other
-        is of the other type. The hidden-line evidence that settles depth and mirror twins."""
+        is of the other type. The hidden-line evidence that settles depth and mirror twins.
+        The drawing takes the sketch's own path first (specks dropped, lines redrawn at one
+        width, as `load_sketch` does): redrawn, a dash one pixel from a solid line joins it, and
+        a raw render compared with the redrawn sketch put the gear-and-shaft's true depth behind
+        a wrong one (0.018 against 0.003)."""
         d = self.draw(T)
-        solid, dashed = split_dashed(skeletonize(d.lines))
+        redrawn = canonical_lines(despeckle(d.lines), self.width)[0]
+        solid, dashed = split_dashed(skeletonize(redrawn))
         dt_solid, dt_dashed = distance_to_lines(solid), distance_to_lines(dashed)
         bad = total = 0
         for (s_mine, d_mine), (dt_s, dt_d) in (

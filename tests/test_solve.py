@@ -172,3 +172,26 @@ def test_coarse_orientations_cover_the_base_frame():
     assert len(coarse_orientations([np.eye(3), quarter])) == 24  # the same set
     both = coarse_orientations([np.eye(3), tilted])
     assert len(both) == 48 and any(np.allclose(R, tilted) for R in both)
+
+
+def test_hidden_lines_seat_the_turned_shaft_in_its_gear(tmp_path):
+    """gear_shaft turned 30 deg: the drawing at the true pose has the sketch's line types (the
+    render takes the sketch's path: specks dropped, redrawn at one width) and the depth settles
+    in the seat; compared raw, the true depth scored 0.018 and lost to a contact 40 mm off."""
+    from sketch2pose.library import list_assemblies, turned
+    from sketch2pose.scene import Scene
+    from sketch2pose.solve import _settle_depth, _Scorer
+
+    asm = turned(load_assembly("gear_shaft"), 30.0, seed=list_assemblies("seen").index("gear_shaft"))
+    paths = write_manual(asm, tmp_path)
+    problem, truth = load_problem(paths["problem"]), load_poses(paths["truth"])
+    placed = list(problem.known)
+    with Scene(list(problem.parts), problem.camera, problem.units) as scene:
+        scene.set_poses(problem.known)
+        scorer = _Scorer(scene, placed, "shaft", problem.load_sketch(0).lines)
+        T_true = truth["shaft"]
+        assert scorer.line_type_mismatch(T_true) < 0.002
+        parts = [(problem.part(n), problem.known[n]) for n in placed]
+        T, rule, _, _ = _settle_depth(scorer, T_true, problem.part("shaft"), parts, problem.camera, SolverConfig())
+    assert rule.startswith("seat")
+    assert np.linalg.norm(T[:3, 3] - T_true[:3, 3]) < 1.0
