@@ -201,12 +201,12 @@ def run_fig8_sweep(runs_dir: Path, n: int, out: Path) -> dict:
     for k in SWEEP_GOALS:
         path = runs_dir / f"fig8_goals_{k}" / "model.zip"
         if not path.is_file():
-            rows[f"{k} goals"] = {"missing": str(path)}
+            rows["a new goal per episode" if k == "all" else f"{k} goal{'s' if k != '1' else ''}"] = {"missing": str(path)}
             continue
         model = _load(path)
         pool = yaml.safe_load((path.parent / "config.yaml").read_text())["env"].get("goal_pool")
         own = {**NEW_GOALS, "goal_pool": pool}
-        label = "a new goal per episode" if pool is None else f"{pool} goals"
+        label = "a new goal per episode" if pool is None else f"{pool} goal{'s' if pool != 1 else ''}"
         for setting, extra in (("training goals", own), ("new goals", {**NEW_GOALS, "goal_pool": None})):
             rows[f"{label}; {setting}"] = summarise(
                 episodes(model, _env_config(path.parent, sources=("seen",), **BENCH_START, **extra), n)

@@ -32,3 +32,30 @@ def test_reference_goal_reads_the_drawing_as_the_solver_does(name):
     # Read through the sketch loader, a thick or salted drawing lands near our own 64 px drawing
     # of the goal (the loader keeps centre lines and drops specks); raw, they lie 0.27-0.29 px off.
     assert chamfer_distance(goal, own) < 0.2
+
+
+def test_fig8_sweep_configs_differ_only_in_the_number_of_goals():
+    from sketch2pose.evaluate import SWEEP_GOALS
+    from sketch2pose.train import TrainConfig
+
+    cfgs = {k: TrainConfig.load(f"fig8_goals_{k}") for k in SWEEP_GOALS}
+    pools = {k: c.env.get("goal_pool") for k, c in cfgs.items()}
+    assert pools == {"1": 1, "4": 4, "16": 16, "all": None}
+    strip = [({**c.to_dict(), "name": "", "env": {**c.env, "goal_pool": 0}}) for c in cfgs.values()]
+    assert all(s == strip[0] for s in strip)
+
+
+def test_fig8_sweep_evaluates_the_runs_it_finds(tmp_path):
+    from dataclasses import replace
+
+    from sketch2pose.evaluate import run_fig8_sweep
+    from sketch2pose.train import TrainConfig, train
+
+    cfg = TrainConfig.load("fig8_goals_4")
+    hp = {**cfg.hyperparams, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    env = {**cfg.env, "sources": ["plate_peg"], "max_steps": 10}
+    small = replace(cfg, total_timesteps=64, vec_env="dummy", hyperparams=hp, env=env, warm_start=None, eval_episodes=1)
+    train(small, run=tmp_path / "runs" / "fig8_goals_4")
+    rows = run_fig8_sweep(tmp_path / "runs", 2, tmp_path)
+    assert rows["4 goals; training goals"]["episodes"] == 2 and "success_rate" in rows["4 goals; new goals"]
+    assert "missing" in rows["1 goal"] and (tmp_path / "fig8_sweep.png").is_file()

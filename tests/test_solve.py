@@ -180,7 +180,7 @@ def test_hidden_lines_seat_the_turned_shaft_in_its_gear(tmp_path):
     in the seat; compared raw, the true depth scored 0.018 and lost to a contact 40 mm off."""
     from sketch2pose.library import list_assemblies, turned
     from sketch2pose.scene import Scene
-    from sketch2pose.solve import _settle_depth, _Scorer
+    from sketch2pose.solve import _Scorer, _settle_depth
 
     asm = turned(load_assembly("gear_shaft"), 30.0, seed=list_assemblies("seen").index("gear_shaft"))
     paths = write_manual(asm, tmp_path)

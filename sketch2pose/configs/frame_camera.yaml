@@ -1,4 +1,5 @@
-# Action-frame experiment: the same small warm start (1 round of 5k samples, 3 epochs, no RL)
+# Action-frame experiment: the same small warm start (2 rounds of 8k samples, 4 epochs: expert
+# then DAgger; no RL; was 1 round of 5k, 3 epochs, where the two were indistinguishable)
 # with actions in camera axes; which one learns faster (lower action MSE, better evaluation).
 name: frame_camera
 algo: recurrent_ppo
@@ -8,6 +9,8 @@ n_envs: 2
 vec_env: subproc
 env:
   sources: [procedural, seen]
+  procedural_pool: 20000
+  procedural_weight: 0.6
   image_size: 64
   action_type: continuous
   action_frame: camera
@@ -30,9 +33,9 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 5000
-  rounds: 1
-  epochs: 3
+  steps_per_round: 8000
+  rounds: 2
+  epochs: 4
   batch_size: 128
   chunk: 8
   lr: 5.0e-4
