@@ -144,7 +144,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
     ev.add_argument("--out", default="results", help="output folder (default results/)")
     ev.add_argument("--episodes", type=int, default=50, help="episodes per setting")
-    ev.add_argument("--only", nargs="+", help="experiments: table1 ablation fig7 fig8 fig8_sweep fig9 sec45 robustness freecad")
+    ev.add_argument(
+        "--only", nargs="+", help="experiments: table1 ablation fig7 fig8 fig8_sweep fig9 sec45 step_error robustness freecad"
+    )
     ev.add_argument("--runs", default="runs", help="folder of the baseline training runs (runs/<name>/model.zip)")
     ev.add_argument("--freecad", help="folder of FreeCAD problems (default ../shared/data/freecad_sample/problems)")
     ev.set_defaults(func=cmd_evaluate)

@@ -9,6 +9,9 @@ a markdown table and PNG plots under results/.
               goals per seen pair or a new goal every episode; scripts/train_fig8_sweep.sh)
   fig9        generalisation across work pieces (seen, new procedural pairs, unseen assemblies)
   sec45       the 10 seen assemblies with new goals; the 2 unseen assemblies
+  step_error  the first action's error relative to the expert's, |a - e| / |e|, at start offsets of
+              3, 6, 12 and 24 deg / % per axis (seen assemblies): repeated steps converge only
+              where it is below 1, so this says how close the agent can bring a part
   robustness  nuances of the reference drawing (line width, salt noise, gaps, JPEG), drawn at
               224 px and read as the solver reads a user's drawing (`reference_goal`)
   freecad     the FreeCAD-drawn problems solved end to end (agent + refinement, and the optimiser alone)
@@ -30,7 +33,8 @@ from sketch2pose.nuances import PERTURBATIONS, reference_goal
 from sketch2pose.rollout import POSE_OK_DEG, POSE_OK_PLANE, EpisodeResult, model_actor, run_episode, summarise
 
 log = logging.getLogger(__name__)
-EXPERIMENTS = ("table1", "ablation", "fig7", "fig8", "fig8_sweep", "fig9", "sec45", "robustness", "freecad")
+EXPERIMENTS = ("table1", "ablation", "fig7", "fig8", "fig8_sweep", "fig9", "sec45", "step_error", "robustness", "freecad")
+STEP_ERROR_OFFSETS = (3.0, 6.0, 12.0, 24.0)
 SWEEP_GOALS = ("1", "4", "16", "all")
 BASELINE_RUNS = ("dqn", "ppo_discrete", "ppo", "ppo_lstm_scratch", "ppo_lstm_seen", "ppo_lstm_proc_small")
 BENCH_START = {"start_translation_frac": (0.3, 0.3), "start_rotation_deg": (30.0, 30.0)}
@@ -261,6 +265,36 @@ def run_sec45(model, model_dir: Path, n: int) -> dict:
     }
 
 
+def step_errors(model, cfg: EnvConfig, n: int, seed: int = 7000) -> dict[str, float]:
+    """Medians over n episodes of the first action's error relative to the expert's: all of it,
+    its rotation part and its drawing-plane translation part, each |a - e| / |e| (the expert's
+    depth component is zero without a depth action, and the agent's is dropped the same way)."""
+    env = MatchSketchEnv(cfg)
+    act = model_actor(model)
+    rel: dict[str, list[float]] = {"all": [], "rotation": [], "translation": []}
+    try:
+        for i in range(n):
+            obs, _ = env.reset(seed=seed + i)
+            e = np.asarray(env.expert_action(), float)
+            a, _ = act(obs, None, np.ones((1,), bool))
+            a = np.asarray(env._drop_depth(np.asarray(a, np.float32)), float)
+            for key, sl in (("all", slice(0, 6)), ("rotation", slice(3, 6)), ("translation", slice(0, 3))):
+                rel[key].append(float(np.linalg.norm(a[sl] - e[sl]) / max(np.linalg.norm(e[sl]), 1e-9)))
+    finally:
+        env.close()
+    return {f"median_relative_error_{k}": float(np.median(v)) for k, v in rel.items()} | {"episodes": n}
+
+
+def run_step_error(model, model_dir: Path, n: int) -> dict:
+    rows = {}
+    for off in STEP_ERROR_OFFSETS:
+        cfg = _env_config(
+            model_dir, sources=("seen",), start_translation_frac=(off / 100, off / 100), start_rotation_deg=(off, off)
+        )
+        rows[f"{off:g} deg / {off:g} % per axis"] = step_errors(model, cfg, n)
+    return rows
+
+
 def run_robustness(model, model_dir: Path, n: int, out: Path) -> dict:
     cfg = _env_config(model_dir, sources=("seen",), **BENCH_START)
     res = {k: summarise(episodes(model, cfg, n, goal_transform=f)) for k, f in PERTURBATIONS.items()}
@@ -350,6 +384,22 @@ def _markdown(results: dict) -> str:
     ):
         if key in results:
             table(title, results[key])
+    if "step_error" in results:
+        lines.extend(
+            [
+                "## Step error near the goal",
+                "",
+                "| start offset | median |a - e| / |e| | rotation part | translation part |",
+                "|---|---|---|---|",
+            ]
+        )
+        for k, v in results["step_error"].items():
+            lines.append(
+                f"| {k} | {v['median_relative_error_all']:.2f} | {v['median_relative_error_rotation']:.2f} | "
+                f"{v['median_relative_error_translation']:.2f} |"
+            )
+        lines.append("a: the agent's first action, e: the expert's; repeated steps converge where the ratio is below 1.")
+        lines.append("")
     if "freecad" in results:
         lines.extend(
             [
@@ -413,6 +463,8 @@ def evaluate(
             results[exp] = run_fig9(model, model_dir, n, out)
         elif exp == "sec45":
             results[exp] = run_sec45(model, model_dir, n)
+        elif exp == "step_error":
+            results[exp] = run_step_error(model, model_dir, n)
         elif exp == "robustness":
             results[exp] = run_robustness(model, model_dir, n, out)
         elif exp == "freecad" and freecad_dir is not None and freecad_dir.is_dir():

@@ -59,3 +59,16 @@ def test_fig8_sweep_evaluates_the_runs_it_finds(tmp_path):
     rows = run_fig8_sweep(tmp_path / "runs", 2, tmp_path)
     assert rows["4 goals; training goals"]["episodes"] == 2 and "success_rate" in rows["4 goals; new goals"]
     assert "missing" in rows["1 goal"] and (tmp_path / "fig8_sweep.png").is_file()
+
+
+def test_the_shipped_agent_steps_toward_the_goal_from_far():
+    from sketch2pose.evaluate import _env_config, step_errors
+    from sketch2pose.solve import DEFAULT_MODEL
+    from sketch2pose.train import load_model
+
+    model = load_model(DEFAULT_MODEL)
+    cfg = _env_config(
+        DEFAULT_MODEL.parent, sources=("seen",), start_translation_frac=(0.24, 0.24), start_rotation_deg=(24.0, 24.0)
+    )
+    far = step_errors(model, cfg, 8)
+    assert far["episodes"] == 8 and far["median_relative_error_all"] < 0.8
