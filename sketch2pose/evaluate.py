@@ -389,7 +389,7 @@ def _markdown(results: dict) -> str:
             [
                 "## Step error near the goal",
                 "",
-                "| start offset | median |a - e| / |e| | rotation part | translation part |",
+                "| start offset | median relative error | its rotation part | its translation part |",
                 "|---|---|---|---|",
             ]
         )
@@ -398,7 +398,10 @@ def _markdown(results: dict) -> str:
                 f"| {k} | {v['median_relative_error_all']:.2f} | {v['median_relative_error_rotation']:.2f} | "
                 f"{v['median_relative_error_translation']:.2f} |"
             )
-        lines.append("a: the agent's first action, e: the expert's; repeated steps converge where the ratio is below 1.")
+        lines.append(
+            "Relative error: norm(a - e) / norm(e), a the agent's first action, e the expert's; "
+            "repeated steps converge where it is below 1."
+        )
         lines.append("")
     if "freecad" in results:
         lines.extend(
