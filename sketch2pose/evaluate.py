@@ -378,7 +378,7 @@ def _markdown(results: dict) -> str:
         ("ablation", "Ablations: warm start, training parts"),
         ("sec45", "Section 4.5"),
         ("fig8", "Fig. 8: goal configurations"),
-        ("fig8_sweep", "Fig. 8: new goals against the number of trained goals (small warm starts, seen pairs)"),
+        ("fig8_sweep", "Fig. 8: new goals against the number of trained goals (short fine-tunes, seen pairs)"),
         ("fig9", "Fig. 9: work pieces"),
         ("robustness", "Robustness of the reference drawing"),
     ):
@@ -419,7 +419,8 @@ def _markdown(results: dict) -> str:
         lines.append("")
     lines.append(
         "Figures 8 and 9 are at reduced scale: the shipped model evaluated on each setting; the sweep over "
-        "the number of trained goals uses warm starts of 15k samples (1 round, 4 epochs, no RL) on the 10 seen pairs."
+        "the number of trained goals uses short fine-tunes of the shipped agent (10k expert states, 3 epochs, no RL) "
+        "on the 10 seen pairs."
     )
     return "\n".join(lines) + "\n"
 

@@ -49,6 +49,9 @@ class TrainConfig:
         eval_every: steps between evaluations.
         eval_episodes: episodes per evaluation.
         eval_env: EnvConfig settings of the evaluation environment (over `env`).
+        init_from: a saved model (zip; absolute, or relative to the working directory or the
+            repository) whose weights start the network instead of a random initialisation
+            (fine-tuning; the network settings must match), or None.
     """
 
     name: str
@@ -65,6 +68,7 @@ class TrainConfig:
     eval_every: int = 10_000
     eval_episodes: int = 20
     eval_env: dict = field(default_factory=dict)
+    init_from: str | None = None
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
@@ -174,6 +178,22 @@ def load_model(path: str | Path, env=None):
     return cls.load(p, env=env, device="cpu")
 
 
+def _init_weights(model, init_from: str) -> None:
+    """Start the network from a saved model's weights (loaded with weights_only=True by SB3)."""
+    p = Path(init_from)
+    if not p.is_absolute() and not p.is_file():
+        p = CONFIG_DIR.parents[1] / init_from
+    if not p.is_file():
+        raise Sketch2PoseError(f"init_from: model not found: {init_from}")
+    try:
+        model.set_parameters(str(p), exact_match=True, device="cpu")
+    except (RuntimeError, ValueError, KeyError) as exc:
+        raise Sketch2PoseError(
+            f"init_from: the weights of {p} do not fit this config's network (policy settings must match): {exc}"
+        ) from None
+    print(f"network initialised from {p}")
+
+
 def _latest_checkpoint(folder: Path) -> Path | None:
     ckpts = sorted(folder.glob("model_*_steps.zip"), key=lambda f: int(re.findall(r"_(\d+)_steps", f.name)[0]))
     return ckpts[-1] if ckpts else None
@@ -267,6 +287,8 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
             **cfg.hyperparams,
         )  # fmt: skip
         remaining = total
+        if cfg.init_from:
+            _init_weights(model, cfg.init_from)
         warm = run / "warm_start.zip"
         if cfg.warm_start is not None:
             if resume and warm.is_file():

@@ -89,3 +89,17 @@ def test_ship_refuses_big_models(tmp_path):
     (run / "model.zip").write_bytes(b"0" * (31 * 2**20))
     with pytest.raises(Sketch2PoseError, match="30 MB"):
         ship(run, tmp_path / "dest")
+
+
+def test_init_from_starts_the_network_from_a_saved_model(tmp_path):
+    first = train(_smoke("ppo"), run=tmp_path / "a")
+    model = load_model(first)
+    again = replace(_smoke("ppo"), total_timesteps=0, init_from=str(first))
+    second = load_model(train(again, run=tmp_path / "b"))
+    for (k, v), (_, w) in zip(model.policy.state_dict().items(), second.policy.state_dict().items(), strict=True):
+        assert np.array_equal(v.numpy(), w.numpy()), k
+    with pytest.raises(Sketch2PoseError, match="init_from: model not found"):
+        train(replace(again, init_from=str(tmp_path / "none.zip")), run=tmp_path / "c")
+    other = replace(again, policy={**again.policy, "features_dim": 64})
+    with pytest.raises(Sketch2PoseError, match="do not fit"):
+        train(other, run=tmp_path / "d")

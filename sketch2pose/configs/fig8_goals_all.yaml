@@ -1,8 +1,11 @@
 # Fig. 8 sweep (reduced scale): generalisation to new goals against the number of trained goals.
 # This run: the 10 seen pairs, a new goal every episode, goals within 20 % / 30 deg
-# of the assembled pose; a warm start of 1 round of 15k samples, 4 epochs, no RL (as the
-# ablations). scripts/train_fig8_sweep.sh trains the four runs; `sketch2pose evaluate --only
-# fig8_sweep` tests each on its own goals and on new ones.
+# of the assembled pose. Reduced scale: 1 round of 10k expert states (3 epochs, lr 1e-4, no RL)
+# fine-tuning the shipped agent (`init_from`; it was v2 when these ran, trained on the assembled
+# goals and 60 % procedural pairs). From scratch at this scale (15k states, 4 epochs) every run
+# ended at 0 % with median rotation errors of 37-47 deg: too little to show anything.
+# scripts/train_fig8_sweep.sh trains the four runs; `sketch2pose evaluate --only fig8_sweep`
+# tests each on its own goals and on new ones.
 name: fig8_goals_all
 algo: recurrent_ppo
 seed: 0
@@ -36,18 +39,19 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 15000
+  steps_per_round: 10000
   rounds: 1
-  epochs: 4
+  epochs: 3
   batch_size: 128
   chunk: 8
-  lr: 5.0e-4
+  lr: 1.0e-4
   noise: 0.3
   max_episode_steps: 8
   value_coef: 0.02
 checkpoint_every: 5000
 eval_every: 10000
 eval_episodes: 20
+init_from: assets/models/ppo_lstm/model.zip
 eval_env:
   sources: [seen]
   start_translation_frac: [0.3, 0.3]
