@@ -53,6 +53,12 @@ class EnvConfig:
         procedural_seed: seed of the procedural pool.
         image_size: drawing side [px]. 64 by default: the CNN's cost grows with the pixel count and
             PPO-LSTM on 2 CPU cores needs thousands of steps per minute; 224 works.
+        supersample: the environment draws, compares and tests success at image_size x this
+            (`render_size`) and hands the agent the drawings averaged down to image_size (lines
+            widened by one observation pixel first): grey levels keep where a line lies within a
+            pixel. At 64 px binary, 3 deg moves the part's lines by a median 0.14 px
+            (`benchmarks/stop_test.py`), mostly not at all, and the agent's step near the goal is
+            noise (step error 1.8 x the expert's step at 3 deg). 1: binary drawings at image_size.
         action_type: "continuous" (Box(-1, 1, (6,))) or "discrete" (Discrete(12)).
         action_frame: "camera" (right, up, view_dir: in-plane moves are what the drawing shows) or
             "world" (x, y, z, as in the thesis).
@@ -87,7 +93,7 @@ class EnvConfig:
         reference_goal_weight: share of episodes whose goal is drawn the way the solver reads a
             user's drawing into the agent's view: at 224 px over the view box, with a random
             nuance (`nuances.PERTURBATIONS`, "clean" included), read by `load_sketch` and
-            redrawn (`nuances.reference_goal`); the rest draw the goal directly at image_size.
+            redrawn (`nuances.reference_goal`); the rest draw the goal directly at render_size.
             The agent trained on direct drawings only reads the redrawn ones worse (65 % -> 30 %
             success on the seen assemblies).
     """
@@ -97,6 +103,7 @@ class EnvConfig:
     procedural_weight: float | None = None
     procedural_seed: int = 0
     image_size: int = 64
+    supersample: int = 1
     action_type: str = "continuous"
     action_frame: str = "camera"
     max_translation_frac: float = 0.15
@@ -140,6 +147,8 @@ class EnvConfig:
             raise Sketch2PoseError(f"reference_goal_weight must lie in [0, 1], got {self.reference_goal_weight}")
         if self.goal_pool is not None and self.goal_pool < 1:
             raise Sketch2PoseError(f"goal_pool must be at least 1 (or null for a new goal every episode), got {self.goal_pool}")
+        if not 1 <= self.supersample <= 8:
+            raise Sketch2PoseError(f"supersample must be an integer in [1, 8], got {self.supersample}")
         if self.image_size < 32:
             raise Sketch2PoseError(f"image_size must be at least 32 px, got {self.image_size}")
 
@@ -159,13 +168,31 @@ class EnvConfig:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
 
     @property
+    def render_size(self) -> int:
+        """Side of the drawings the environment makes and compares [px]."""
+        return self.image_size * self.supersample
+
+    @property
     def px_scale(self) -> float:
-        """Pixel thresholds are set for 64 px; this scales them to image_size."""
-        return self.image_size / 64.0
+        """Pixel thresholds are set for 64 px; this scales them to render_size."""
+        return self.render_size / 64.0
 
 
 def _lines_u8(mask: np.ndarray) -> np.ndarray:
     return mask.astype(np.uint8) * 255
+
+
+def observe(mask: np.ndarray, supersample: int) -> np.ndarray:
+    """A channel of the observation from a drawing at render_size [uint8, 255 = line]: the mask
+    itself without supersampling; else its lines widened by one observation pixel (a box of
+    supersample render pixels, so a line's weight centre moves by 1 / supersample of a pixel
+    with each render pixel it moves) and averaged over each supersample x supersample block."""
+    u8 = _lines_u8(mask)
+    if supersample == 1:
+        return u8
+    wide = cv2.dilate(u8, np.ones((supersample, supersample), np.uint8))
+    n = mask.shape[0] // supersample
+    return cv2.resize(wide, (n, n), interpolation=cv2.INTER_AREA)
 
 
 @dataclass(frozen=True, eq=False)
@@ -205,7 +232,7 @@ class MatchSketchEnv(gym.Env):
         self._fixed_tasks = assembly_tasks([s for s in cfg.sources if s != PROCEDURAL])
         self._procedural = PROCEDURAL in cfg.sources
         self._scenes: OrderedDict[str, _SceneEntry] = OrderedDict()
-        self._style = LineStyle.for_image(n)
+        self._style = LineStyle.for_image(cfg.render_size)
         self.task: Task | None = None
         self._entry: _SceneEntry | None = None
         self.T_current = np.eye(4)
@@ -236,7 +263,7 @@ class MatchSketchEnv(gym.Env):
     def _scene_for(self, task: Task) -> _SceneEntry:
         entry = self._scenes.pop(task.key, None)
         if entry is None:
-            cam = task.camera(self.config.image_size, self.config.motion_range)
+            cam = task.camera(self.config.render_size, self.config.motion_range)
             scene = Scene(task.parts, cam, task.units)
             entry = _SceneEntry(scene, LineRenderer(scene, self._style))
             while len(self._scenes) >= self.config.scene_cache:
@@ -252,12 +279,16 @@ class MatchSketchEnv(gym.Env):
         d = entry.renderer.draw({**task.placed_poses, task.moved.name: T_moved}, owners=True)
         lines = d.lines
         moved = d.owners == len(task.placed)
-        return _View(np.stack([_lines_u8(lines), _lines_u8(moved)]), lines, moved)
+        return _View(self._channels(lines, moved), lines, moved)
+
+    def _channels(self, lines: np.ndarray, moved: np.ndarray) -> np.ndarray:
+        k = self.config.supersample
+        return np.stack([observe(lines, k), observe(moved, k)])
 
     def _goal_view(self, lines: np.ndarray) -> _View:
         """A goal sketch: its lines and the lines no placed part explains (the moved part's)."""
         res = lines & (self._placed_dt > self.config.residual_px * self.config.px_scale)
-        return _View(np.stack([_lines_u8(lines), _lines_u8(res)]), lines, res)
+        return _View(self._channels(lines, res), lines, res)
 
     def _distance(self, current: _View) -> float:
         """d(G, C) [px]. "chamfer": the mean of the pooled distances from the current drawing's
@@ -370,9 +401,9 @@ class MatchSketchEnv(gym.Env):
 
     def _check_sketch(self, lines: np.ndarray) -> np.ndarray:
         lines = np.asarray(lines, bool)
-        n = self.config.image_size
+        n = self.config.render_size
         if lines.shape != (n, n):
-            raise Sketch2PoseError(f"goal sketch must be {n}x{n} px (the env's image_size), got {lines.shape}")
+            raise Sketch2PoseError(f"goal sketch must be {n}x{n} px (the env's render_size), got {lines.shape}")
         if not lines.any():
             raise Sketch2PoseError("goal sketch is blank: it has no line pixels")
         return lines

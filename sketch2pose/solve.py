@@ -312,12 +312,12 @@ class _Agent:
         from sketch2pose.rollout import model_actor
 
         env, cfg = self.env, self.env.config
-        view = task.camera(cfg.image_size, cfg.motion_range)
+        view = task.camera(cfg.render_size, cfg.motion_range)
         c = T_start[:3, :3] @ task.moved.centre + T_start[:3, 3]
         from dataclasses import replace
 
         view = replace(view, center_world=tuple(float(x) for x in c))
-        goal = resample_lines(sketch_centre, cam, view, LineStyle.for_image(cfg.image_size).visible_width_px)
+        goal = resample_lines(sketch_centre, cam, view, LineStyle.for_image(cfg.render_size).visible_width_px)
         if not goal.any():
             return T_start, 0
         obs, info = env.reset(

@@ -188,3 +188,31 @@ def test_goal_pool_fixes_the_goals_of_each_task():
     assert len(set(free)) == 6
     with pytest.raises(Sketch2PoseError, match="goal_pool"):
         EnvConfig(goal_pool=0)
+
+
+def test_supersampled_observations_place_lines_within_a_pixel():
+    from sketch2pose.env import observe
+
+    def centroid(row: int) -> float:
+        mask = np.zeros((64, 64), bool)
+        mask[row, 8:56] = True
+        obs = observe(mask, 4).astype(float)
+        return float((obs.sum(1) * np.arange(16)).sum() / obs.sum())
+
+    rows = [centroid(r) for r in range(28, 33)]
+    assert all(b > a for a, b in zip(rows, rows[1:]))  # one render pixel = a quarter observation pixel
+    assert rows[-1] - rows[0] == pytest.approx(1.0, abs=0.1)
+    assert observe(np.eye(8, dtype=bool), 1).max() == 255
+
+
+def test_supersampled_env_passes_the_checkers_and_wants_full_size_sketches():
+    env = MatchSketchEnv(sources=("plate_peg",), supersample=2)
+    gym_check_env(env, skip_render_check=True)
+    sb3_check_env(env, warn=True)
+    obs, _ = env.reset(seed=0)
+    assert obs["goal"].shape == (2, 64, 64) and len(np.unique(obs["current"])) > 2
+    with pytest.raises(Sketch2PoseError, match="128x128"):
+        env.reset(seed=0, options={"goal_sketch": np.ones((64, 64), bool)})
+    env.close()
+    with pytest.raises(Sketch2PoseError, match="supersample"):
+        EnvConfig(supersample=0)
