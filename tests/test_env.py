@@ -1,3 +1,5 @@
+import itertools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -200,7 +202,7 @@ def test_supersampled_observations_place_lines_within_a_pixel():
         return float((obs.sum(1) * np.arange(16)).sum() / obs.sum())
 
     rows = [centroid(r) for r in range(28, 33)]
-    assert all(b > a for a, b in zip(rows, rows[1:]))  # one render pixel = a quarter observation pixel
+    assert all(b > a for a, b in itertools.pairwise(rows))  # one render pixel = a quarter observation pixel
     assert rows[-1] - rows[0] == pytest.approx(1.0, abs=0.1)
     assert observe(np.eye(8, dtype=bool), 1).max() == 255
 
