@@ -11,6 +11,8 @@
 # its action errs by 1.7 x the expert's step at 3 deg / 3 % offsets; under MSE the saturated steps
 # far from the goal dominate. At a small budget (2 x 8k states, 4 epochs) relative vs MSE: 20 %
 # vs 5 % success, median rotation 46 vs 64 deg. v4 itself was not trained on its own.
+# Result (not shipped): warm start 33 % (v2 50 %); seen with new goals 0 % (v2 25 %), unseen 0 %
+# (25 %), reference drawing clean 20 % (30 %), step error worse at every offset (results/eval_v5).
 # Thesis starting point: gamma 0.975, clip 0.2, Adam, lr 1e-4, batch 100 (see README "Training").
 name: ppo_lstm_v5
 algo: recurrent_ppo
