@@ -2,7 +2,9 @@
 # states (expert, then DAgger; 3 epochs, lr 1e-4, no RL) with supersample 4; the pair
 # (supersample_probe_1 / _4) says whether drawings averaged down from 4x (grey levels: where a
 # line lies within a pixel) let the agent step more precisely near the goal
-# (`sketch2pose evaluate --only step_error`).
+# (`sketch2pose evaluate --only step_error`). Result (README, results/eval_ss4): 50 % vs 70 %
+# success at training time, but on v2's evaluation episodes no gain in the true error (pose ok,
+# step error near the goal) from this short fine-tune.
 name: supersample_probe_4
 algo: recurrent_ppo
 seed: 0
