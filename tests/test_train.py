@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 import yaml
 
+from sketch2pose.bc import BCConfig
 from sketch2pose.env import MatchSketchEnv
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.rollout import model_actor, run_episode
 from sketch2pose.solve import DEFAULT_MODEL
-from sketch2pose.train import TrainConfig, load_model, ship, train
+from sketch2pose.train import CONFIG_DIR, TrainConfig, _policy_kwargs, load_model, ship, train
 
 SMOKE = {"n_steps": 32, "batch_size": 32, "n_epochs": 1}
 
@@ -103,3 +104,15 @@ def test_init_from_starts_the_network_from_a_saved_model(tmp_path):
     other = replace(again, policy={**again.policy, "features_dim": 64})
     with pytest.raises(Sketch2PoseError, match="do not fit"):
         train(other, run=tmp_path / "d")
+
+
+@pytest.mark.parametrize("path", sorted(CONFIG_DIR.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_bundled_config_is_valid(path):
+    cfg = TrainConfig.load(path)
+    assert cfg.name == path.stem
+    cfg.env_config, cfg.eval_config  # noqa: B018 (validates the env settings)
+    if cfg.warm_start is not None:
+        BCConfig.from_dict(cfg.warm_start)
+    _policy_kwargs(cfg)
+    if cfg.init_from:
+        assert (CONFIG_DIR.parents[1] / cfg.init_from).is_file()
