@@ -6,6 +6,7 @@
 # reads a user's drawing (224 px, a random nuance, load_sketch, resample_lines): v2 does 65 % on
 # its own goal drawings but 30 % on those (results/eval_model, robustness "clean"). v3's sampled
 # goals made things worse (results/eval_v3), so goals stay assembled here.
+# Not trained on its own (session 5): folded into v5 with the relative loss; see ppo_lstm_v5.yaml.
 # Thesis starting point: gamma 0.975, clip 0.2, Adam, lr 1e-4, batch 100 (see README "Training").
 name: ppo_lstm_v4
 algo: recurrent_ppo
