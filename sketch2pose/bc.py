@@ -51,9 +51,10 @@ class BCConfig:
         log_std: the policy's log std set after cloning (exploration of the fine-tuning).
         loss: "mse": mean of |a - e|^2 over the batch (a the policy's mean action, e the
             expert's); "relative": mean of |a - e|^2 / (|e|^2 + relative_eps^2). Repeated steps
-            converge where |a - e| < |e|; under MSE the saturated steps far from the goal dominate
-            and the last few degrees are never learnt (the MSE-trained v2 errs by 1.7 x the
-            expert's step at 3 deg / 3 % offsets, 0.45 x at 12 deg).
+            converge where |a - e| < |e|, and under MSE the saturated steps far from the goal
+            dominate (the MSE-trained v2 errs by 1.8 x the expert's step at 3 deg / 3 % offsets,
+            0.34 x at 12 deg). Tried in v5: worse at every offset (results/eval_v5), as the 64 px
+            drawings hardly show those last degrees; kept for drawings that do.
         relative_eps: floor of the relative loss's denominator [action units; 0.1 = 1.5 deg].
     """
 
