@@ -147,7 +147,7 @@ class EnvConfig:
             raise Sketch2PoseError(f"reference_goal_weight must lie in [0, 1], got {self.reference_goal_weight}")
         if self.goal_pool is not None and self.goal_pool < 1:
             raise Sketch2PoseError(f"goal_pool must be at least 1 (or null for a new goal every episode), got {self.goal_pool}")
-        if not 1 <= self.supersample <= 8:
+        if not isinstance(self.supersample, int) or not 1 <= self.supersample <= 8:
             raise Sketch2PoseError(f"supersample must be an integer in [1, 8], got {self.supersample}")
         if self.image_size < 32:
             raise Sketch2PoseError(f"image_size must be at least 32 px, got {self.image_size}")

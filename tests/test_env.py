@@ -216,5 +216,6 @@ def test_supersampled_env_passes_the_checkers_and_wants_full_size_sketches():
     with pytest.raises(Sketch2PoseError, match="128x128"):
         env.reset(seed=0, options={"goal_sketch": np.ones((64, 64), bool)})
     env.close()
-    with pytest.raises(Sketch2PoseError, match="supersample"):
-        EnvConfig(supersample=0)
+    for bad in (0, 2.5):
+        with pytest.raises(Sketch2PoseError, match="supersample"):
+            EnvConfig(supersample=bad)
