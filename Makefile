@@ -23,6 +23,7 @@ bench: setup
 	$(PY) benchmarks/env.py
 	$(PY) benchmarks/ik.py
 	$(PY) benchmarks/solve.py
+	$(PY) benchmarks/stop_test.py
 
 lint: setup
 	$(VENV)/bin/ruff check sketch2pose robot_sim tests benchmarks scripts
