@@ -6,6 +6,8 @@
 # compared at 256 px, observed averaged down to 64 px) with the same warm start and no RL (v2's
 # 10k PPO steps changed nothing measurable); a short fine-tune of v2 on such drawings
 # (supersample_probe_4) did not learn to use the grey levels.
+# Result (not shipped): action MSE 0.096 (v2 0.039); training-time evaluation 30 % success, pose
+# ok 0 %, median rotation 42 deg (v2 50 %, 8.7 deg).
 # Thesis starting point: gamma 0.975, clip 0.2, Adam, lr 1e-4, batch 100 (see README "Training").
 name: ppo_lstm_v6
 algo: recurrent_ppo
