@@ -205,12 +205,12 @@ def run_fig8_sweep(runs_dir: Path, n: int, out: Path) -> dict:
     for k in SWEEP_GOALS:
         path = runs_dir / f"fig8_goals_{k}" / "model.zip"
         if not path.is_file():
-            rows["a new goal per episode" if k == "all" else f"{k} goal{'s' if k != '1' else ''}"] = {"missing": str(path)}
+            rows[_sweep_label(None if k == "all" else int(k))] = {"missing": str(path)}
             continue
         model = _load(path)
         pool = yaml.safe_load((path.parent / "config.yaml").read_text())["env"].get("goal_pool")
         own = {**NEW_GOALS, "goal_pool": pool}
-        label = "a new goal per episode" if pool is None else f"{pool} goal{'s' if pool != 1 else ''}"
+        label = _sweep_label(pool)
         for setting, extra in (("training goals", own), ("new goals", {**NEW_GOALS, "goal_pool": None})):
             rows[f"{label}; {setting}"] = summarise(
                 episodes(model, _env_config(path.parent, sources=("seen",), **BENCH_START, **extra), n)
@@ -219,6 +219,10 @@ def run_fig8_sweep(runs_dir: Path, n: int, out: Path) -> dict:
     if done:
         _sweep_plot(rows, out / "fig8_sweep.png")
     return rows
+
+
+def _sweep_label(pool: int | None) -> str:
+    return "a new goal per episode" if pool is None else f"{pool} goal{'s' if pool != 1 else ''}"
 
 
 def _sweep_plot(rows: dict, path: Path) -> None:

@@ -1,6 +1,6 @@
 # Fig. 8 sweep (reduced scale): generalisation to new goals against the number of trained goals.
-# This run: the 10 seen pairs, 1 fixed goals per pair (the assembled pose and 0 sampled), goals within 20 % / 30 deg
-# of the assembled pose. Reduced scale: 1 round of 10k expert states (3 epochs, lr 1e-4, no RL)
+# This run: the 10 seen pairs, 1 fixed goal per pair (the assembled pose only; sampled goals lie within 20 % / 30 deg
+# of the assembled pose in the other runs). Reduced scale: 1 round of 10k expert states (3 epochs, lr 1e-4, no RL)
 # fine-tuning the shipped agent (`init_from`; it was v2 when these ran, trained on the assembled
 # goals and 60 % procedural pairs). From scratch at this scale (15k states, 4 epochs) every run
 # ended at 0 % with median rotation errors of 37-47 deg: too little to show anything.
