@@ -1,0 +1,161 @@
+"""Probe: a feed-forward copy of the agent's network cloned on independent states.
+
+Each training state is a fresh reset (start offsets uniform in [0, 35] deg and [0, 35] % per
+axis), labelled by the expert; the network is the agent's shared-weight CNN plus one dense tanh
+layer, no LSTM, no DAgger, no RL. It separates what the drawings allow from what the agent's
+training recipe reaches: the step error near the goal (as `sketch2pose evaluate --only
+step_error`) and closed-loop episodes (30 steps, benchmark starts 30 % / 30 deg) on the seen
+pairs with assembled and with new goals and on the unseen pairs.
+
+    python scripts/bc_probe.py --sources seen --n 20000 --epochs 8 --image-size 128
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+from tqdm import tqdm
+
+from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.policies import SiameseCnn
+
+BENCH = {"start_translation_frac": [0.3, 0.3], "start_rotation_deg": [30.0, 30.0]}
+SETTINGS = {
+    "seen assembled": {"sources": ["seen"]},
+    "seen new goals": {"sources": ["seen"], "goal_mode": "sampled"},
+    "unseen": {"sources": ["unseen"]},
+}
+
+
+class Probe(nn.Module):
+    def __init__(self, space) -> None:
+        super().__init__()
+        self.cnn = SiameseCnn(space, 32, 256)
+        self.head = nn.Sequential(nn.Linear(256, 256), nn.Tanh(), nn.Linear(256, 6))
+
+    def forward(self, goal: torch.Tensor, current: torch.Tensor) -> torch.Tensor:
+        return self.head(self.cnn({"goal": goal.float() / 255, "current": current.float() / 255}))
+
+    @torch.no_grad()
+    def act(self, obs: dict) -> np.ndarray:
+        return np.clip(self(torch.as_tensor(obs["goal"][None]), torch.as_tensor(obs["current"][None]))[0].numpy(), -1, 1)
+
+
+def collect(cfg: EnvConfig, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    env = MatchSketchEnv(cfg)
+    goals, currents, actions = [], [], []
+    for i in tqdm(range(n), desc="collect", mininterval=2.0):
+        obs, _ = env.reset(seed=i)
+        goals.append(obs["goal"])
+        currents.append(obs["current"])
+        actions.append(env.expert_action())
+    env.close()
+    actions_t = torch.as_tensor(np.stack(actions), dtype=torch.float32)
+    return torch.as_tensor(np.stack(goals)), torch.as_tensor(np.stack(currents)), actions_t
+
+
+def fit(probe: Probe, data, epochs: int, seed: int) -> list[float]:
+    goals, currents, actions = data
+    opt = torch.optim.Adam(probe.parameters(), lr=5e-4)
+    gen = torch.Generator().manual_seed(seed)
+    history = []
+    for epoch in range(epochs):
+        order, total = torch.randperm(len(actions), generator=gen), 0.0
+        for b in tqdm(range(0, len(actions), 128), desc=f"epoch {epoch + 1}/{epochs}", leave=False, mininterval=2.0):
+            idx = order[b : b + 128]
+            loss = nn.functional.mse_loss(probe(goals[idx], currents[idx]), actions[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += loss.item() * len(idx)
+        history.append(total / len(actions))
+        print(f"epoch {epoch + 1}: action mse {history[-1]:.4f}", flush=True)
+    return history
+
+
+def step_error(probe: Probe, base: dict, off: float, n: int) -> float:
+    """Median |a - e| / |e| of the first action at offsets of off deg and off % per axis."""
+    offsets = {"start_translation_frac": [off / 100] * 2, "start_rotation_deg": [off] * 2}
+    env = MatchSketchEnv(EnvConfig.from_dict({**base, "sources": ["seen"], **offsets}))
+    rel = []
+    for i in range(n):
+        obs, _ = env.reset(seed=7000 + i)
+        e = np.asarray(env.expert_action(), float)
+        a = np.asarray(env._drop_depth(probe.act(obs)), float)
+        rel.append(np.linalg.norm(a - e) / max(np.linalg.norm(e), 1e-9))
+    env.close()
+    return float(np.median(rel))
+
+
+def closed_loop(probe: Probe, base: dict, setting: dict, n: int, steps: int = 30) -> dict:
+    env = MatchSketchEnv(EnvConfig.from_dict({**base, **BENCH, **setting}))
+    rot, plane, success, used = [], [], [], []
+    for i in range(n):
+        obs, _ = env.reset(seed=9000 + i)
+        info: dict = {}
+        n_steps = 0
+        while n_steps < steps:
+            obs, _, term, trunc, info = env.step(probe.act(obs))
+            n_steps += 1
+            if term or trunc:
+                break
+        err = env.pose_error()
+        rot.append(err["rotation_error_deg"])
+        plane.append(err["translation_error_plane_frac"])
+        success.append(bool(info.get("success", False)))
+        used.append(n_steps)
+    env.close()
+    rot_a, plane_a = np.asarray(rot), np.asarray(plane)
+    return {
+        "success": float(np.mean(success)),
+        "pose_ok": float(np.mean((rot_a < 5.0) & (plane_a < 0.05))),
+        "mean_steps": float(np.mean(used)),
+        "median_rotation_error_deg": float(np.median(rot_a)),
+        "median_translation_error_plane_frac": float(np.median(plane_a)),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sources", default="seen", help="comma-separated task sources of the training states")
+    ap.add_argument("--n", type=int, default=20000, help="training states")
+    ap.add_argument("--epochs", type=int, default=8)
+    ap.add_argument("--image-size", type=int, default=64)
+    ap.add_argument("--env", default="{}", help="further EnvConfig settings as JSON")
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=None, help="JSON file (default results/bc_probe_<sources>_<size>.json)")
+    args = ap.parse_args()
+    torch.manual_seed(args.seed)
+    base = {"image_size": args.image_size, **json.loads(args.env)}
+    starts = {"start_translation_frac": [0.0, 0.35], "start_rotation_deg": [0.0, 35.0]}
+    train_cfg = EnvConfig.from_dict({**base, "sources": args.sources.split(","), **starts})
+    t0 = time.time()
+    data = collect(train_cfg, args.n)
+    t1 = time.time()
+    probe = Probe(MatchSketchEnv(train_cfg).observation_space)
+    history = fit(probe, data, args.epochs, args.seed)
+    probe.eval()
+    t2 = time.time()
+    res = {
+        "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+        "action_mse_by_epoch": history,
+        "seconds": {"collect": t1 - t0, "fit": t2 - t1},
+        "step_error": {f"{o} deg / {o} % per axis": step_error(probe, base, o, args.episodes) for o in (3, 6, 12, 24)},
+        "closed_loop_30_steps": {k: closed_loop(probe, base, s, args.episodes) for k, s in SETTINGS.items()},
+    }
+    print(json.dumps({k: res[k] for k in ("step_error", "closed_loop_30_steps")}, indent=1))
+    out = args.out or Path("results") / f"bc_probe_{args.sources.replace(',', '+')}_{args.image_size}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=1))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
