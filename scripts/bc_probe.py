@@ -23,6 +23,7 @@ from torch import nn
 from tqdm import tqdm
 
 from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.policies import SiameseCnn
 
 BENCH = {"start_translation_frac": [0.3, 0.3], "start_rotation_deg": [30.0, 30.0]}
@@ -132,14 +133,28 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None, help="JSON file (default results/bc_probe_<sources>_<size>.json)")
     args = ap.parse_args()
+    if args.n < 1 or args.epochs < 1 or args.episodes < 1:
+        ap.error("--n, --epochs and --episodes must be at least 1")
+    try:
+        env_extra = json.loads(args.env)
+    except json.JSONDecodeError as e:
+        ap.error(f"--env must be a JSON object of EnvConfig settings, e.g. '{{\"procedural_pool\": 2000}}': {e}")
+    if not isinstance(env_extra, dict):
+        ap.error("--env must be a JSON object of EnvConfig settings")
     torch.manual_seed(args.seed)
-    base = {"image_size": args.image_size, **json.loads(args.env)}
+    base = {"image_size": args.image_size, **env_extra}
     starts = {"start_translation_frac": [0.0, 0.35], "start_rotation_deg": [0.0, 35.0]}
-    train_cfg = EnvConfig.from_dict({**base, "sources": args.sources.split(","), **starts})
+    try:
+        train_cfg = EnvConfig.from_dict({**base, "sources": args.sources.split(","), **starts})
+        env = MatchSketchEnv(train_cfg)  # checks the sources before the long collection
+        env.reset(seed=0)
+    except Sketch2PoseError as e:
+        ap.error(str(e))
+    probe = Probe(env.observation_space)
+    env.close()
     t0 = time.time()
     data = collect(train_cfg, args.n)
     t1 = time.time()
-    probe = Probe(MatchSketchEnv(train_cfg).observation_space)
     history = fit(probe, data, args.epochs, args.seed)
     probe.eval()
     t2 = time.time()
