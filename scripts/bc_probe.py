@@ -28,9 +28,9 @@ from sketch2pose.policies import SiameseCnn
 
 BENCH = {"start_translation_frac": [0.3, 0.3], "start_rotation_deg": [30.0, 30.0]}
 SETTINGS = {
-    "seen assembled": {"sources": ["seen"]},
+    "seen assembled": {"sources": ["seen"], "goal_mode": "assembled"},
     "seen new goals": {"sources": ["seen"], "goal_mode": "sampled"},
-    "unseen": {"sources": ["unseen"]},
+    "unseen": {"sources": ["unseen"], "goal_mode": "assembled"},
 }
 
 
@@ -83,7 +83,7 @@ def fit(probe: Probe, data, epochs: int, seed: int) -> list[float]:
 def step_error(probe: Probe, base: dict, off: float, n: int) -> float:
     """Median |a - e| / |e| of the first action at offsets of off deg and off % per axis."""
     offsets = {"start_translation_frac": [off / 100] * 2, "start_rotation_deg": [off] * 2}
-    env = MatchSketchEnv(EnvConfig.from_dict({**base, "sources": ["seen"], **offsets}))
+    env = MatchSketchEnv(EnvConfig.from_dict({**base, "sources": ["seen"], "goal_mode": "assembled", **offsets}))
     rel = []
     for i in range(n):
         obs, _ = env.reset(seed=7000 + i)
