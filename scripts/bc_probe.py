@@ -141,6 +141,9 @@ def main() -> None:
         ap.error(f"--env must be a JSON object of EnvConfig settings, e.g. '{{\"procedural_pool\": 2000}}': {e}")
     if not isinstance(env_extra, dict):
         ap.error("--env must be a JSON object of EnvConfig settings")
+    # The probe regresses the continuous expert action from the two drawings only.
+    if env_extra.get("action_type", "continuous") != "continuous" or env_extra.get("diff", False):
+        ap.error("the probe needs action_type 'continuous' and no diff image; drop those settings from --env")
     torch.manual_seed(args.seed)
     base = {"image_size": args.image_size, **env_extra}
     starts = {"start_translation_frac": [0.0, 0.35], "start_rotation_deg": [0.0, 35.0]}
