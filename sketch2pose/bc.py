@@ -3,7 +3,12 @@
 The simulator knows the true pose, so the expert action (the pose difference clipped to the
 action bounds, symmetry-aware; `sketch2pose.actions.expert_action`) exists in every state.
 Round 0 follows the expert with action noise (states near its path); later rounds follow the
-policy being trained (DAgger: the states the policy visits, labelled by the expert). The policy's
+policy being trained (DAgger: the states the policy visits, labelled by the expert). The first
+`independent_rounds` rounds instead collect independent states: every state a fresh reset (its
+start offset drawn anew), labelled by the expert, with no trajectory; a feed-forward probe cloned
+on such states read new goals twice as often as the trajectory recipe at a third of its CPU time
+(`scripts/bc_probe.py`, README). They carry no return, so the value head learns from the later
+rounds only. The policy's
 mean action regresses the expert's (MSE); the value head regresses the discounted return of the
 rollouts. Recurrent policies train on chunks of the rollout stream, the LSTM reset at episode
 starts as in PPO-LSTM's own updates.
@@ -56,6 +61,10 @@ class BCConfig:
             0.34 x at 12 deg). Tried in v5: worse at every offset (results/eval_v5), as the 64 px
             drawings hardly show those last degrees; kept for drawings that do.
         relative_eps: floor of the relative loss's denominator [action units; 0.1 = 1.5 deg].
+        independent_rounds: the first this many rounds collect independent states (see the
+            module docstring) instead of rollouts.
+        workers: processes collecting independent states (one environment each, seeded
+            seed + worker); 1 collects in this process.
     """
 
     steps_per_round: int = 20000
@@ -70,8 +79,16 @@ class BCConfig:
     log_std: float = -1.6
     loss: str = "mse"
     relative_eps: float = 0.1
+    independent_rounds: int = 0
+    workers: int = 1
 
     def __post_init__(self) -> None:
+        if not 0 <= self.independent_rounds <= self.rounds:
+            raise Sketch2PoseError(
+                f"warm_start.independent_rounds must lie in [0, rounds={self.rounds}], got {self.independent_rounds}"
+            )
+        if self.workers < 1:
+            raise Sketch2PoseError(f"warm_start.workers must be at least 1, got {self.workers}")
         if self.loss not in LOSSES:
             raise Sketch2PoseError(choices_message("warm_start.loss", self.loss, LOSSES))
         if self.relative_eps <= 0:
@@ -92,7 +109,7 @@ class _Data:
     obs: dict[str, np.ndarray]
     actions: np.ndarray
     starts: np.ndarray
-    returns: np.ndarray
+    returns: np.ndarray  # NaN where the sample has no return (independent states)
 
 
 def _policy_actor(model):
@@ -136,6 +153,47 @@ def collect(env: MatchSketchEnv, model, n_steps: int, cfg: BCConfig, gamma: floa
         g = rewards_a[i] + (0.0 if ends_a[i] else gamma * g)
         returns[i] = g
     return _Data({k: np.stack(v) for k, v in obs_buf.items()}, np.stack(acts), np.asarray(starts, bool), returns)
+
+
+def _independent(env: MatchSketchEnv, n: int, seed: int, bar: bool = True) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """n fresh resets and the expert's action in each (the first seeded, the rest following)."""
+    keys = list(env.observation_space.spaces)
+    obs_buf: dict[str, list] = {k: [] for k in keys}
+    acts = []
+    for i in tqdm(range(n), desc="collect independent", leave=False, mininterval=2.0, disable=not bar):
+        obs, _ = env.reset(seed=seed if i == 0 else None)
+        for k in keys:
+            obs_buf[k].append(obs[k])
+        acts.append(np.asarray(env.expert_action(), np.float32))
+    return {k: np.stack(v) for k, v in obs_buf.items()}, np.stack(acts)
+
+
+def _independent_worker(args: tuple) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    env_config, n, seed, bar = args
+    env = MatchSketchEnv(env_config)
+    try:
+        return _independent(env, n, seed, bar)
+    finally:
+        env.close()
+
+
+def collect_independent(env: MatchSketchEnv, n_steps: int, workers: int, seed: int) -> _Data:
+    """Independent states (see the module docstring), in `workers` processes: worker w collects
+    its share with its own environment seeded seed + w, so the data depend only on the seed."""
+    if workers == 1:
+        obs, acts = _independent(env, n_steps, seed)
+    else:
+        import multiprocessing as mp
+
+        shares = [n_steps // workers + (1 if w < n_steps % workers else 0) for w in range(workers)]
+        jobs = [(env.config, k, seed + w, w == 0) for w, k in enumerate(shares)]
+        # forkserver: the workers must not inherit this process's GL contexts
+        with mp.get_context("forkserver").Pool(workers) as pool:
+            parts = pool.map(_independent_worker, jobs)
+        obs = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
+        acts = np.concatenate([p[1] for p in parts])
+    n = len(acts)
+    return _Data(obs, acts, np.ones(n, bool), np.full(n, np.nan, np.float32))
 
 
 def _concat(a: _Data | None, b: _Data) -> _Data:
@@ -199,16 +257,24 @@ def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str
             mean, value = _mean_and_value(policy, obs, starts, len(idx) // L)
             expert = torch.as_tensor(data.actions[idx])
             a_loss = torch.nn.functional.mse_loss(mean, expert)
-            v_loss = torch.nn.functional.mse_loss(value, torch.as_tensor(data.returns[idx]))
+            returns = torch.as_tensor(data.returns[idx])
+            has_return = torch.isfinite(returns)
+            v_loss = (
+                torch.nn.functional.mse_loss(value[has_return], returns[has_return]) if has_return.any() else value.sum() * 0.0
+            )
             fit_loss = a_loss if cfg.loss == "mse" else action_loss(mean, expert, cfg.loss, cfg.relative_eps)
             loss = fit_loss + cfg.value_coef * v_loss
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
             opt.step()
-            losses.append((a_loss.item(), v_loss.item(), fit_loss.item()))
-        a, v, f = np.mean(losses, axis=0)
-        stats = {"bc/action_mse": float(a), "bc/value_mse": float(v), f"bc/action_{cfg.loss}": float(f)}
+            losses.append((a_loss.item(), v_loss.item() if has_return.any() else np.nan, fit_loss.item()))
+        cols = np.asarray(losses)
+        a, f = cols[:, 0].mean(), cols[:, 2].mean()
+        v = float(np.nanmean(cols[:, 1])) if np.isfinite(cols[:, 1]).any() else float("nan")
+        stats = {"bc/action_mse": float(a), f"bc/action_{cfg.loss}": float(f)}
+        if np.isfinite(v):  # no value target when every sample is an independent state
+            stats["bc/value_mse"] = v
         log.info("bc epoch %d: action mse %.4f (%s loss %.4f) value mse %.3f", epoch + 1, a, cfg.loss, f, v)
     policy.set_training_mode(False)
     return stats
@@ -219,7 +285,11 @@ def warm_start(model, env: MatchSketchEnv, cfg: BCConfig, seed: int, logger=None
     rng = np.random.default_rng(seed)
     data, history = None, []
     for k in range(cfg.rounds):
-        new = collect(env, None if k == 0 else model, cfg.steps_per_round, cfg, model.gamma, rng, seed + 1000 * k)
+        if k < cfg.independent_rounds:
+            new = collect_independent(env, cfg.steps_per_round, cfg.workers, seed + 1000 * k)
+        else:
+            expert_only = k == 0
+            new = collect(env, None if expert_only else model, cfg.steps_per_round, cfg, model.gamma, rng, seed + 1000 * k)
         data = _concat(data, new)
         stats = fit(model, data, cfg, rng)
         stats["bc/samples"] = float(len(data.actions))

@@ -90,6 +90,11 @@ class EnvConfig:
         view_jitter_frac: per-axis random shift of the view box centre from the goal's centre in
             the drawing plane [fraction of size] (at solve time the box is centred on an estimate).
         scene_cache: scenes kept open (each holds a GL context).
+        task_repeats: draw a new task every this many resets; the resets between keep the task
+            (and its scene) and draw a new goal, start and view jitter. Building a procedural
+            pair's scene costs ~80 ms against ~17 ms for the rest of a reset, so with a pool far
+            larger than `scene_cache` nearly every reset builds one; repeats cut that cost for
+            data that wants many independent states (`BCConfig.independent_rounds`).
         reference_goal_weight: share of episodes whose goal is drawn the way the solver reads a
             user's drawing into the agent's view: at 224 px over the view box, with a random
             nuance (`nuances.PERTURBATIONS`, "clean" included), read by `load_sketch` and
@@ -128,6 +133,7 @@ class EnvConfig:
     motion_range: float = 0.6
     view_jitter_frac: float = 0.15
     scene_cache: int = 24
+    task_repeats: int = 1
     reference_goal_weight: float = 0.0
 
     def __post_init__(self) -> None:
@@ -149,6 +155,8 @@ class EnvConfig:
             raise Sketch2PoseError(f"goal_pool must be at least 1 (or null for a new goal every episode), got {self.goal_pool}")
         if not isinstance(self.supersample, int) or not 1 <= self.supersample <= 8:
             raise Sketch2PoseError(f"supersample must be an integer in [1, 8], got {self.supersample}")
+        if not isinstance(self.task_repeats, int) or self.task_repeats < 1:
+            raise Sketch2PoseError(f"task_repeats must be a positive integer, got {self.task_repeats}")
         if self.image_size < 32:
             raise Sketch2PoseError(f"image_size must be at least 32 px, got {self.image_size}")
 
@@ -238,6 +246,7 @@ class MatchSketchEnv(gym.Env):
         self.T_current = np.eye(4)
         self.T_goal = np.eye(4)
         self._steps = 0
+        self._repeats_left = 0
         self._last_distance = 0.0
         self._goal: _View | None = None
         self._goal_dt: np.ndarray | None = None
@@ -377,7 +386,13 @@ class MatchSketchEnv(gym.Env):
         super().reset(seed=seed)
         options = options or {}
         forced = options.get("task") or getattr(self, "_forced_task", None)
-        self.task = forced if forced is not None else self._pick_task()
+        if forced is not None:
+            self.task = forced
+        else:
+            if seed is not None or self.task is None or self._repeats_left <= 0:
+                self.task = self._pick_task()
+                self._repeats_left = self.config.task_repeats
+            self._repeats_left -= 1
         self._entry = self._scene_for(self.task)
         cfg = self.config
         self.T_goal = options["T_goal"] if "T_goal" in options else self._sample_goal()

@@ -31,3 +31,38 @@ def test_bad_warm_start_settings_are_explained():
         BCConfig.from_dict({"epoch": 3})
     with pytest.raises(Sketch2PoseError, match="relative_eps"):
         BCConfig(relative_eps=0.0)
+
+
+def test_independent_states_are_fresh_resets_labelled_by_the_expert_and_seeded():
+    from sketch2pose.bc import collect_independent
+    from sketch2pose.env import MatchSketchEnv
+
+    cfg = {"sources": ["plate_peg", "hinge"], "goal_mode": "sampled"}
+    env = MatchSketchEnv(cfg)
+    data = collect_independent(env, 6, workers=1, seed=3)
+    again = collect_independent(env, 6, workers=1, seed=3)
+    assert np.array_equal(data.obs["current"], again.obs["current"]) and np.array_equal(data.actions, again.actions)
+    assert data.starts.all() and np.isnan(data.returns).all()  # no trajectory, no return
+    # each state is a new reset: its expert action is the one the environment gives at that reset
+    env.reset(seed=3)
+    assert np.allclose(env.expert_action(), data.actions[0])
+    assert len({a.tobytes() for a in data.actions}) == 6
+    env.close()
+
+
+def test_two_workers_collect_the_same_data_every_run():
+    from sketch2pose.bc import collect_independent
+    from sketch2pose.env import MatchSketchEnv
+
+    env = MatchSketchEnv({"sources": ["plate_peg"]})
+    a, b = (collect_independent(env, 5, workers=2, seed=1) for _ in range(2))
+    env.close()
+    assert len(a.actions) == 5 and np.array_equal(a.actions, b.actions)
+    assert np.array_equal(a.obs["goal"], b.obs["goal"])
+
+
+def test_independent_rounds_must_fit_the_rounds():
+    with pytest.raises(Sketch2PoseError, match="independent_rounds"):
+        BCConfig(rounds=2, independent_rounds=3)
+    with pytest.raises(Sketch2PoseError, match="workers"):
+        BCConfig(workers=0)

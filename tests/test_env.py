@@ -135,6 +135,21 @@ def test_procedural_weight_sets_the_share_of_procedural_episodes(weight):
     assert all(procedural) if weight == 1.0 else not any(procedural)
 
 
+def test_task_repeats_keep_the_task_and_draw_new_goals_and_starts():
+    env = MatchSketchEnv(EnvConfig(sources=("procedural",), procedural_pool=1000, goal_mode="sampled", task_repeats=3))
+    resets = [env.reset(seed=5 if i == 0 else None) for i in range(6)]
+    keys = [info["task"] for _, info in resets]
+    assert keys[0] == keys[1] == keys[2] and keys[3] == keys[4] == keys[5] and keys[0] != keys[3]
+    goals = {obs["goal"].tobytes() for obs, _ in resets[:3]}
+    assert len(goals) == 3
+    # a seeded reset draws a new task: the same seed gives the same episode
+    again = env.reset(seed=5)
+    assert again[1]["task"] == keys[0] and np.array_equal(again[0]["current"], resets[0][0]["current"])
+    env.close()
+    with pytest.raises(Sketch2PoseError, match="task_repeats"):
+        EnvConfig(task_repeats=0)
+
+
 def test_procedural_weight_out_of_range_is_refused():
     with pytest.raises(Sketch2PoseError, match="procedural_weight"):
         EnvConfig(procedural_weight=1.5)

@@ -50,11 +50,15 @@ def test_resume_continues_from_the_last_checkpoint(tmp_path):
     assert summary["sessions"] == 2
 
 
-def test_warm_start_lowers_the_cloning_loss(tmp_path):
-    cfg = replace(_smoke("ppo_lstm"), warm_start={"steps_per_round": 96, "rounds": 2, "epochs": 2, "chunk": 8, "batch_size": 32})
+@pytest.mark.parametrize("independent_rounds", [0, 1])
+def test_warm_start_lowers_the_cloning_loss(tmp_path, independent_rounds):
+    bc = {"steps_per_round": 96, "rounds": 2, "epochs": 2, "chunk": 8, "batch_size": 32, "independent_rounds": independent_rounds}
+    cfg = replace(_smoke("ppo_lstm"), warm_start=bc)
     train(cfg, run=tmp_path / "w", timesteps=0)
     ws = json.loads((tmp_path / "w" / "warm_start.json").read_text())
     assert len(ws["history"]) == 2 and all(np.isfinite(h["bc/action_mse"]) for h in ws["history"])
+    # independent states carry no return: the value head learns from the rollout rounds only
+    assert ("bc/value_mse" in ws["history"][0]) == (independent_rounds == 0) and "bc/value_mse" in ws["history"][1]
     assert (tmp_path / "w" / "warm_start.zip").is_file()
 
 
