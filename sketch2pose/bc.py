@@ -16,8 +16,10 @@ starts as in PPO-LSTM's own updates.
 
 from __future__ import annotations
 
+import json
 import logging
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -280,11 +282,51 @@ def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str
     return stats
 
 
-def warm_start(model, env: MatchSketchEnv, cfg: BCConfig, seed: int, logger=None) -> list[dict[str, float]]:
-    """Behaviour cloning, then DAgger rounds; sets the policy's log std afterwards (continuous)."""
+def _save_round(folder: Path, k: int, new: _Data, model, history: list, rng: np.random.Generator, spec: dict) -> None:
+    """Round k's data and model, then `rounds.json` (written last: it marks the round done)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    arrays = {"actions": new.actions, "starts": new.starts, "returns": new.returns}
+    np.savez_compressed(folder / f"round_{k}_data.npz", **arrays, **{f"obs_{key}": v for key, v in new.obs.items()})
+    model.save(folder / f"round_{k}_model.zip")
+    tmp = folder / "rounds.json.tmp"
+    tmp.write_text(json.dumps({"config": spec, "history": history, "rng": rng.bit_generator.state}))
+    tmp.replace(folder / "rounds.json")
+
+
+def _load_rounds(folder: Path, model, rng: np.random.Generator, spec: dict) -> tuple[_Data | None, list]:
+    """The rounds a stopped warm start finished: their data, the model after the last, the rng."""
+    state_file = folder / "rounds.json"
+    if not state_file.is_file():
+        return None, []
+    state = json.loads(state_file.read_text())
+    if state["config"] != spec:
+        raise Sketch2PoseError(
+            f"{folder} holds the rounds of a warm start with other settings ({state['config']}); "
+            "delete the folder or train without --resume"
+        )
+    data = None
+    for k in range(len(state["history"])):
+        with np.load(folder / f"round_{k}_data.npz") as z:
+            obs = {key[4:]: z[key] for key in z.files if key.startswith("obs_")}
+            data = _concat(data, _Data(obs, z["actions"], z["starts"], z["returns"]))
+    model.set_parameters(str(folder / f"round_{len(state['history']) - 1}_model.zip"), device="cpu")
+    rng.bit_generator.state = state["rng"]
+    print(f"warm start: resuming after round {len(state['history'])} from {folder}")
+    return data, state["history"]
+
+
+def warm_start(
+    model, env: MatchSketchEnv, cfg: BCConfig, seed: int, logger=None, folder: Path | None = None
+) -> list[dict[str, float]]:
+    """Behaviour cloning, then DAgger rounds; sets the policy's log std afterwards (continuous).
+
+    With `folder`, each finished round's data and model are saved there, and a warm start stopped
+    midway resumes after its last finished round (the same result as an uninterrupted run).
+    """
     rng = np.random.default_rng(seed)
-    data, history = None, []
-    for k in range(cfg.rounds):
+    spec = {**asdict(cfg), "seed": seed}
+    data, history = (None, []) if folder is None else _load_rounds(folder, model, rng, spec)
+    for k in range(len(history), cfg.rounds):
         if k < cfg.independent_rounds:
             new = collect_independent(env, cfg.steps_per_round, cfg.workers, seed + 1000 * k)
         else:
@@ -294,6 +336,8 @@ def warm_start(model, env: MatchSketchEnv, cfg: BCConfig, seed: int, logger=None
         stats = fit(model, data, cfg, rng)
         stats["bc/samples"] = float(len(data.actions))
         history.append(stats)
+        if folder is not None:
+            _save_round(folder, k, new, model, history, rng, spec)
         if logger is not None:
             for key, v in stats.items():
                 logger.record(key, v)

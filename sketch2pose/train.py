@@ -295,10 +295,14 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
                 print(f"warm start found: {warm}")
                 model.set_parameters(str(warm), device="cpu")
             else:
+                rounds = run / "warm_start_rounds"
+                if not resume and rounds.exists():
+                    shutil.rmtree(rounds)
                 bc_env = MatchSketchEnv(cfg.env_config)
-                history = warm_start(model, bc_env, BCConfig.from_dict(cfg.warm_start), cfg.seed)
+                history = warm_start(model, bc_env, BCConfig.from_dict(cfg.warm_start), cfg.seed, folder=rounds)
                 bc_env.close()
                 model.save(warm)
+                shutil.rmtree(rounds, ignore_errors=True)  # warm_start.zip is the resume point now
                 stats = evaluate_model(model, cfg.eval_config, cfg.eval_episodes, seed=10_000)
                 (run / "warm_start.json").write_text(
                     json.dumps({"history": history, "eval": stats, "seconds": time.time() - t0}, indent=1)

@@ -62,6 +62,39 @@ def test_warm_start_lowers_the_cloning_loss(tmp_path, independent_rounds):
     assert (tmp_path / "w" / "warm_start.zip").is_file()
 
 
+def test_a_warm_start_stopped_midway_resumes_after_its_last_round(tmp_path, monkeypatch):
+    import torch
+
+    import sketch2pose.bc as bc
+
+    spec = {"steps_per_round": 64, "rounds": 2, "epochs": 1, "chunk": 8, "batch_size": 32}
+    cfg = replace(_smoke("ppo_lstm"), warm_start=spec)
+    train(cfg, run=tmp_path / "whole", timesteps=0)
+
+    calls, collect = [], bc.collect
+
+    def stop_in_round_two(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # the run is stopped during round 2's collection
+        return collect(*args, **kwargs)
+
+    monkeypatch.setattr(bc, "collect", stop_in_round_two)
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, run=tmp_path / "stopped", timesteps=0)
+    rounds = tmp_path / "stopped" / "warm_start_rounds"
+    assert (rounds / "rounds.json").is_file()
+    with pytest.raises(Sketch2PoseError, match="other settings"):
+        bc._load_rounds(rounds, load_model(tmp_path / "whole" / "warm_start.zip"), np.random.default_rng(0), {"rounds": 3})
+    monkeypatch.setattr(bc, "collect", collect)
+    train(cfg, run=tmp_path / "stopped", resume=True, timesteps=0)
+    assert not (tmp_path / "stopped" / "warm_start_rounds").exists()
+    whole, resumed = (json.loads((tmp_path / r / "warm_start.json").read_text())["history"] for r in ("whole", "stopped"))
+    assert resumed == whole
+    a, b = (load_model(tmp_path / r / "warm_start.zip").policy.state_dict() for r in ("whole", "stopped"))
+    assert all(torch.allclose(a[k], b[k]) for k in a)
+
+
 def test_bad_configs_are_explained(tmp_path):
     with pytest.raises(Sketch2PoseError, match="bundled configs"):
         TrainConfig.load("no_such_config")
