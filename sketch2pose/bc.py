@@ -216,7 +216,7 @@ def _mean_and_value(policy, obs: dict[str, torch.Tensor], starts: torch.Tensor, 
 
         def zeros(lstm):
             shape = (lstm.num_layers, n_seq, lstm.hidden_size)
-            return (torch.zeros(shape), torch.zeros(shape))
+            return (torch.zeros(shape, device=policy.device), torch.zeros(shape, device=policy.device))
 
         states = RNNStates(zeros(policy.lstm_actor), zeros(policy.lstm_critic or policy.lstm_actor))
         features = policy.extract_features(obs)
@@ -250,16 +250,17 @@ def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str
         losses = []
         for b in tqdm(range(0, n_chunks, per_batch), desc=f"bc epoch {epoch + 1}/{cfg.epochs}", leave=False, mininterval=2.0):
             idx = (order[b : b + per_batch, None] * L + np.arange(L)[None]).ravel()
-            obs = {k: torch.as_tensor(v[idx]).float() / 255.0 for k, v in data.obs.items()}
-            starts = torch.as_tensor(data.starts[idx], dtype=torch.float32)
+            dev = policy.device
+            obs = {k: torch.as_tensor(v[idx], device=dev).float() / 255.0 for k, v in data.obs.items()}
+            starts = torch.as_tensor(data.starts[idx], dtype=torch.float32, device=dev)
             if recurrent:
                 starts = starts.reshape(-1, L)
                 starts[:, 0] = 1.0  # each chunk starts from a zero LSTM state
                 starts = starts.reshape(-1)
             mean, value = _mean_and_value(policy, obs, starts, len(idx) // L)
-            expert = torch.as_tensor(data.actions[idx])
+            expert = torch.as_tensor(data.actions[idx], device=dev)
             a_loss = torch.nn.functional.mse_loss(mean, expert)
-            returns = torch.as_tensor(data.returns[idx])
+            returns = torch.as_tensor(data.returns[idx], device=dev)
             has_return = torch.isfinite(returns)
             v_loss = (
                 torch.nn.functional.mse_loss(value[has_return], returns[has_return]) if has_return.any() else value.sum() * 0.0
@@ -309,7 +310,7 @@ def _load_rounds(folder: Path, model, rng: np.random.Generator, spec: dict) -> t
         with np.load(folder / f"round_{k}_data.npz") as z:
             obs = {key[4:]: z[key] for key in z.files if key.startswith("obs_")}
             data = _concat(data, _Data(obs, z["actions"], z["starts"], z["returns"]))
-    model.set_parameters(str(folder / f"round_{len(state['history']) - 1}_model.zip"), device="cpu")
+    model.set_parameters(str(folder / f"round_{len(state['history']) - 1}_model.zip"), device=model.device)
     rng.bit_generator.state = state["rng"]
     print(f"warm start: resuming after round {len(state['history'])} from {folder}")
     return data, state["history"]

@@ -130,6 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--run", help="run folder (default runs/<name>)")
     t.add_argument("--resume", action="store_true", help="continue from the run folder's last checkpoint")
     t.add_argument("--timesteps", type=int, help="total reinforcement-learning steps (overrides the config)")
+    t.add_argument("--device", choices=("auto", "cpu", "cuda"), help="where the network trains (overrides the config)")
     t.add_argument("--ship", help="copy the finished model, config and logs into this folder (e.g. assets/models/ppo_lstm)")
     t.set_defaults(func=cmd_train)
     so = sub.add_parser("solve", help="find the pose of every part a problem's steps add (Algorithm 1)")
@@ -239,6 +240,10 @@ def cmd_train(args: argparse.Namespace) -> int:
     from sketch2pose.train import TrainConfig, ship, train
 
     cfg = TrainConfig.load(args.config)
+    if args.device:
+        from dataclasses import replace
+
+        cfg = replace(cfg, device=args.device)
     model = train(cfg, run=args.run, resume=args.resume, timesteps=args.timesteps)
     print(f"model: {model}")
     if args.ship:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import re
 import shutil
 import time
@@ -26,6 +27,7 @@ from sketch2pose.rollout import model_actor, run_episode, summarise
 
 log = logging.getLogger(__name__)
 ALGOS = ("recurrent_ppo", "ppo", "dqn")
+DEVICES = ("auto", "cpu", "cuda")
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 ENV_ID = "sketch2pose/MatchSketch-v0"
 
@@ -52,6 +54,8 @@ class TrainConfig:
         init_from: a saved model (zip; absolute, or relative to the working directory or the
             repository) whose weights start the network instead of a random initialisation
             (fine-tuning; the network settings must match), or None.
+        device: where the network trains: "cpu", "cuda", or "auto" (cuda when torch sees a GPU).
+            The drawings render on the GL backend MUJOCO_GL names (osmesa on CPU, egl on a GPU).
     """
 
     name: str
@@ -69,10 +73,13 @@ class TrainConfig:
     eval_episodes: int = 20
     eval_env: dict = field(default_factory=dict)
     init_from: str | None = None
+    device: str = "auto"
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
             raise Sketch2PoseError(choices_message("algo", self.algo, ALGOS))
+        if self.device not in DEVICES:
+            raise Sketch2PoseError(choices_message("device", self.device, DEVICES))
         if self.vec_env not in ("subproc", "dummy"):
             raise Sketch2PoseError(choices_message("vec_env", self.vec_env, ("subproc", "dummy")))
         EnvConfig.from_dict(self.env)  # fail early on bad env settings
@@ -113,6 +120,22 @@ class TrainConfig:
     @property
     def eval_config(self) -> EnvConfig:
         return EnvConfig.from_dict({**self.env_config.to_dict(), **self.eval_env})
+
+
+def resolve_device(name: str) -> str:
+    """ "cpu" or "cuda" for a config's device ("auto": cuda when torch sees a GPU)."""
+    import torch
+
+    if name not in DEVICES:
+        raise Sketch2PoseError(choices_message("device", name, DEVICES))
+    if name == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if name == "cuda" and not torch.cuda.is_available():
+        raise Sketch2PoseError(
+            "device cuda was asked for but torch sees no GPU (torch.cuda.is_available() is False; a CPU "
+            "build of torch or no driver); use device: cpu or auto"
+        )
+    return name
 
 
 def _policy_kwargs(cfg: TrainConfig) -> dict:
@@ -186,7 +209,7 @@ def _init_weights(model, init_from: str) -> None:
     if not p.is_file():
         raise Sketch2PoseError(f"init_from: model not found: {init_from}")
     try:
-        model.set_parameters(str(p), exact_match=True, device="cpu")
+        model.set_parameters(str(p), exact_match=True, device=model.device)
     except (RuntimeError, ValueError, KeyError) as exc:
         raise Sketch2PoseError(
             f"init_from: the weights of {p} do not fit this config's network (policy settings must match): {exc}"
@@ -272,6 +295,8 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
     log_file = run / "log.jsonl"
     set_random_seed(cfg.seed)
     torch.set_num_threads(max(1, torch.get_num_threads()))
+    device = resolve_device(cfg.device)
+    print(f"training on {device} (MUJOCO_GL={os.environ.get('MUJOCO_GL')})")
     env = make_vec_env(cfg, cfg.seed)
     cls, policy = _algo_class(cfg.algo)
     total = timesteps if timesteps is not None else cfg.total_timesteps
@@ -279,11 +304,11 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
     t0 = time.time()
     if ckpt is not None:
         print(f"resuming from {ckpt}")
-        model = cls.load(ckpt, env=env, device="cpu", tensorboard_log=str(run / "tb"))
+        model = cls.load(ckpt, env=env, device=device, tensorboard_log=str(run / "tb"))
         remaining = max(0, total - model.num_timesteps)
     else:
         model = cls(
-            policy, env, seed=cfg.seed, device="cpu", tensorboard_log=str(run / "tb"), policy_kwargs=_policy_kwargs(cfg),
+            policy, env, seed=cfg.seed, device=device, tensorboard_log=str(run / "tb"), policy_kwargs=_policy_kwargs(cfg),
             **cfg.hyperparams,
         )  # fmt: skip
         remaining = total
@@ -293,7 +318,7 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
         if cfg.warm_start is not None:
             if resume and warm.is_file():
                 print(f"warm start found: {warm}")
-                model.set_parameters(str(warm), device="cpu")
+                model.set_parameters(str(warm), device=device)
             else:
                 rounds = run / "warm_start_rounds"
                 if not resume and rounds.exists():
@@ -318,7 +343,7 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
     with log_file.open("a") as f:
         f.write(json.dumps({"timesteps": int(model.num_timesteps), "phase": "final", "time": time.time(), **final}) + "\n")
     _select_best(run, final)
-    _write_summary(cfg, run, time.time() - t0, model.num_timesteps)
+    _write_summary(cfg, run, time.time() - t0, model.num_timesteps, device)
     return run / "model.zip"
 
 
@@ -340,7 +365,7 @@ def _select_best(run: Path, final: dict) -> None:
     print(f"best model: {name} (success {candidates[name].get('success_rate', 0):.2f})")
 
 
-def _write_summary(cfg: TrainConfig, run: Path, seconds: float, steps: int) -> None:
+def _write_summary(cfg: TrainConfig, run: Path, seconds: float, steps: int, device: str) -> None:
     evals = [json.loads(line) for line in (run / "log.jsonl").read_text().splitlines()] if (run / "log.jsonl").is_file() else []
     prev = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else {}
     summary = {
@@ -349,6 +374,7 @@ def _write_summary(cfg: TrainConfig, run: Path, seconds: float, steps: int) -> N
         "timesteps": int(steps),
         "wall_seconds_total": prev.get("wall_seconds_total", 0.0) + seconds,
         "sessions": prev.get("sessions", 0) + 1,
+        "devices": [*prev.get("devices", []), f"{device}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}"],
         "evaluations": evals,
     }
     (run / "summary.json").write_text(json.dumps(summary, indent=1))

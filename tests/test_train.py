@@ -47,7 +47,7 @@ def test_resume_continues_from_the_last_checkpoint(tmp_path):
     path = train(cfg, run=tmp_path / "r", resume=True, timesteps=192)
     assert load_model(path).num_timesteps >= 192
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
-    assert summary["sessions"] == 2
+    assert summary["sessions"] == 2 and len(summary["devices"]) == 2
 
 
 @pytest.mark.parametrize("independent_rounds", [0, 1])
@@ -93,6 +93,20 @@ def test_a_warm_start_stopped_midway_resumes_after_its_last_round(tmp_path, monk
     assert resumed == whole
     a, b = (load_model(tmp_path / r / "warm_start.zip").policy.state_dict() for r in ("whole", "stopped"))
     assert all(torch.allclose(a[k], b[k]) for k in a)
+
+
+def test_the_training_device_is_checked():
+    import torch
+
+    from sketch2pose.train import resolve_device
+
+    with pytest.raises(Sketch2PoseError, match="valid choices"):
+        replace(_smoke("ppo"), device="tpu")
+    assert resolve_device("auto") == ("cuda" if torch.cuda.is_available() else "cpu")
+    assert resolve_device("cpu") == "cpu"
+    if not torch.cuda.is_available():
+        with pytest.raises(Sketch2PoseError, match="sees no GPU"):
+            resolve_device("cuda")
 
 
 def test_bad_configs_are_explained(tmp_path):

@@ -4,7 +4,7 @@
 # one episode in 11 from a pool of 2000 and did 40 % on its pool against 5 % on a new one).
 # v8: the probe's recipe (scripts/bc_probe.py: independent states, sampled goals) in the agent:
 # round 0 clones 40k independent states (fresh resets, goals sampled around the assembled pose,
-# half of them procedural, 4 resets per procedural scene), round 1 is DAgger on 20k rollout steps
+# half of them procedural, 4 resets per procedural scene), round 1 is DAgger on 40k rollout steps
 # (the LSTM sees its own hidden states), 10 epochs each; then v2's short RL fine-tune.
 # Thesis starting point: gamma 0.975, clip 0.2, Adam, lr 1e-4, batch 100 (see README "Training").
 name: ppo_lstm_v8
