@@ -49,8 +49,10 @@ def _env_config(model_dir: Path, **overrides) -> EnvConfig:
     if yaml.safe_load((model_dir / "config.yaml").read_text())["algo"] == "dqn":
         action_type = "discrete"
     # The experiment, not the training config, says where the goals are: assembled unless the
-    # setting samples them (a model trained on sampled goals would otherwise be tested on them).
-    return EnvConfig.from_dict({**spec, "action_type": action_type, "max_steps": 60, "goal_mode": "assembled", **overrides})
+    # setting samples them (a model trained on sampled goals would otherwise be tested on them);
+    # every episode draws its own task (task_repeats is a training-data setting).
+    base = {"action_type": action_type, "max_steps": 60, "goal_mode": "assembled", "task_repeats": 1}
+    return EnvConfig.from_dict({**spec, **base, **overrides})
 
 
 def episodes(model, cfg: EnvConfig, n: int, seed: int = 50_000, goal_transform: Callable | None = None) -> list[EpisodeResult]:
