@@ -52,7 +52,8 @@ def collect(cfg: EnvConfig, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.T
     env = MatchSketchEnv(cfg)
     goals, currents, actions = [], [], []
     for i in tqdm(range(n), desc="collect", mininterval=2.0):
-        obs, _ = env.reset(seed=i)
+        # a seeded reset draws a new task; with task_repeats k the k - 1 resets after it keep it
+        obs, _ = env.reset(seed=i if i % cfg.task_repeats == 0 else None)
         goals.append(obs["goal"])
         currents.append(obs["current"])
         actions.append(env.expert_action())
