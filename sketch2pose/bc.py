@@ -209,6 +209,14 @@ def _concat(a: _Data | None, b: _Data) -> _Data:
     )
 
 
+def batch_obs(obs: dict[str, np.ndarray], idx: np.ndarray, device: torch.device | str = "cpu") -> dict[str, torch.Tensor]:
+    """A batch of stored uint8 observations as the policy's forward pass takes them: raw values
+    as floats, since SB3's `extract_features` scales images to [0, 1] itself (`predict` feeds the
+    same). Before session 7 the warm start divided by 255 here as well, so every warm-started
+    agent up to v8 was cloned on drawings 255 x fainter than those it saw when acting."""
+    return {k: torch.as_tensor(v[idx], device=device).float() for k, v in obs.items()}
+
+
 def _mean_and_value(policy, obs: dict[str, torch.Tensor], starts: torch.Tensor, n_seq: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Mean action and value of a batch (recurrent: n_seq chunks laid end to end)."""
     if hasattr(policy, "lstm_actor"):
@@ -251,7 +259,7 @@ def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str
         for b in tqdm(range(0, n_chunks, per_batch), desc=f"bc epoch {epoch + 1}/{cfg.epochs}", leave=False, mininterval=2.0):
             idx = (order[b : b + per_batch, None] * L + np.arange(L)[None]).ravel()
             dev = policy.device
-            obs = {k: torch.as_tensor(v[idx], device=dev).float() / 255.0 for k, v in data.obs.items()}
+            obs = batch_obs(data.obs, idx, dev)
             starts = torch.as_tensor(data.starts[idx], dtype=torch.float32, device=dev)
             if recurrent:
                 starts = starts.reshape(-1, L)

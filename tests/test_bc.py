@@ -66,3 +66,29 @@ def test_independent_rounds_must_fit_the_rounds():
         BCConfig(rounds=2, independent_rounds=3)
     with pytest.raises(Sketch2PoseError, match="workers"):
         BCConfig(workers=0)
+
+
+def test_cloning_sees_the_observations_as_the_acting_policy_does():
+    """The loss's forward pass must give the action `predict` gives on the same stored states."""
+    from sb3_contrib import RecurrentPPO
+
+    from sketch2pose.bc import _mean_and_value, batch_obs, collect_independent
+    from sketch2pose.env import MatchSketchEnv
+    from sketch2pose.policies import SiameseCnn
+
+    env = MatchSketchEnv({"sources": ["plate_peg"]})
+    kwargs = {
+        "features_extractor_class": SiameseCnn,
+        "features_extractor_kwargs": {"width": 8, "features_dim": 32},
+        "lstm_hidden_size": 16,
+    }
+    model = RecurrentPPO("MultiInputLstmPolicy", env, policy_kwargs=kwargs, n_steps=16, batch_size=16, seed=0, device="cpu")
+    data = collect_independent(env, 4, workers=1, seed=0)
+    idx = np.arange(4)
+    with torch.no_grad():
+        mean, _ = _mean_and_value(model.policy, batch_obs(data.obs, idx), torch.ones(4), 4)
+    acted = [
+        model.predict({k: v[i] for k, v in data.obs.items()}, episode_start=np.ones(1, bool), deterministic=True)[0] for i in idx
+    ]
+    env.close()
+    assert np.allclose(np.clip(mean.numpy(), -1, 1), np.stack(acted), atol=1e-5)
