@@ -128,7 +128,8 @@ def test_the_shipped_model_solves_a_seen_episode():
         assert (DEFAULT_MODEL.parent / f).is_file()
     model = load_model(DEFAULT_MODEL)
     cfg = yaml.safe_load((DEFAULT_MODEL.parent / "config.yaml").read_text())["env"]
-    env = MatchSketchEnv({**cfg, "sources": ["seen"], "start_translation_frac": [0.3, 0.3], "start_rotation_deg": [30, 30]})
+    bench = {"sources": ["seen"], "goal_mode": "assembled", "start_translation_frac": [0.3, 0.3], "start_rotation_deg": [30, 30]}
+    env = MatchSketchEnv({**cfg, **bench})
     results = [run_episode(env, model_actor(model), seed) for seed in range(5)]
     env.close()
     assert any(r.success for r in results)

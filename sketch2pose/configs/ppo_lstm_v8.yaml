@@ -9,7 +9,8 @@
 # Result (51 min wall, the warm start 47 of them; action MSE 0.101 after round 0, 0.061 after round 1): worse than v2 on
 # every setting of `sketch2pose evaluate --model runs/ppo_lstm_v8/best_model.zip --episodes 20
 # --only sec45 fig8 step_error fig9 --out results/eval_v8`: seen assemblies 20 % (v2 65 %), new
-# goals 20 % (25 %), unseen 0 % (25 %). Not shipped.
+# goals 20 % (25 %), unseen 0 % (25 %). Not shipped. Trained before the fix of the warm start's
+# image scaling (see ppo_lstm_v9.yaml).
 # Thesis starting point: gamma 0.975, clip 0.2, Adam, lr 1e-4, batch 100 (see README "Training").
 name: ppo_lstm_v8
 algo: recurrent_ppo
