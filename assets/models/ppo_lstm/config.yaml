@@ -1,4 +1,4 @@
-name: ppo_lstm_v2
+name: ppo_lstm_v9
 algo: recurrent_ppo
 seed: 0
 total_timesteps: 10000
@@ -9,7 +9,9 @@ env:
   - procedural
   - seen
   procedural_pool: 20000
-  procedural_weight: 0.6
+  procedural_weight: 0.5
+  goal_mode: sampled
+  task_repeats: 4
   image_size: 64
   action_type: continuous
   start_translation_frac:
@@ -36,9 +38,11 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 30000
+  steps_per_round: 40000
   rounds: 2
-  epochs: 6
+  independent_rounds: 1
+  workers: 2
+  epochs: 8
   batch_size: 128
   chunk: 8
   lr: 0.0005
@@ -57,3 +61,5 @@ eval_env:
   start_rotation_deg:
   - 30.0
   - 30.0
+init_from: null
+device: auto
