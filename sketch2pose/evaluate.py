@@ -425,8 +425,8 @@ def _markdown(results: dict) -> str:
         lines.append("")
     lines.append(
         "Figures 8 and 9 are at reduced scale: the shipped model evaluated on each setting; the sweep over "
-        "the number of trained goals uses short fine-tunes of the shipped agent (10k expert states, 3 epochs, no RL) "
-        "on the 10 seen pairs."
+        "the number of trained goals uses short fine-tunes (10k expert states, 3 epochs, no RL) on the 10 seen pairs "
+        "of the agent their configs' init_from named when they were trained (runs/fig8_goals_*/config.yaml)."
     )
     return "\n".join(lines) + "\n"
 
