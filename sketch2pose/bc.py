@@ -7,10 +7,11 @@ policy being trained (DAgger: the states the policy visits, labelled by the expe
 `independent_rounds` rounds instead collect independent states: every state a fresh reset (its
 start offset drawn anew), labelled by the expert, with no trajectory; a feed-forward probe cloned
 on such states read new goals twice as often as the trajectory recipe at a third of its CPU time
-(`scripts/bc_probe.py`, README). They carry no return, so the value head learns from the later
-rounds only. The policy's
-mean action regresses the expert's (MSE); the value head regresses the discounted return of the
-rollouts. Recurrent policies train on chunks of the rollout stream, the LSTM reset at episode
+(`scripts/bc_probe.py`, README; part of that gap was the image scaling of `batch_obs`, fixed
+since; v9, the shipped agent, clones 40k independent states, then DAgger). They carry no return,
+so the value head learns from the later rounds only. The policy's mean action regresses the
+expert's (MSE); the value head regresses the discounted return of the rollouts. Recurrent
+policies train on chunks of the rollout stream, the LSTM reset at episode
 starts as in PPO-LSTM's own updates.
 """
 
