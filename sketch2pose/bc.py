@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import logging
+import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -315,11 +316,17 @@ def _load_rounds(folder: Path, model, rng: np.random.Generator, spec: dict) -> t
             "delete the folder or train without --resume"
         )
     data = None
-    for k in range(len(state["history"])):
-        with np.load(folder / f"round_{k}_data.npz") as z:
-            obs = {key[4:]: z[key] for key in z.files if key.startswith("obs_")}
-            data = _concat(data, _Data(obs, z["actions"], z["starts"], z["returns"]))
-    model.set_parameters(str(folder / f"round_{len(state['history']) - 1}_model.zip"), device=model.device)
+    try:
+        for k in range(len(state["history"])):
+            with np.load(folder / f"round_{k}_data.npz") as z:
+                obs = {key[4:]: z[key] for key in z.files if key.startswith("obs_")}
+                data = _concat(data, _Data(obs, z["actions"], z["starts"], z["returns"]))
+        model.set_parameters(str(folder / f"round_{len(state['history']) - 1}_model.zip"), device=model.device)
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise Sketch2PoseError(
+            f"{folder} holds an unreadable round of a stopped warm start ({exc}); delete the folder to start the "
+            "warm start afresh"
+        ) from None
     rng.bit_generator.state = state["rng"]
     print(f"warm start: resuming after round {len(state['history'])} from {folder}")
     return data, state["history"]

@@ -1,5 +1,5 @@
 import json
-from dataclasses import replace
+from dataclasses import asdict, replace
 
 import numpy as np
 import pytest
@@ -86,6 +86,13 @@ def test_a_warm_start_stopped_midway_resumes_after_its_last_round(tmp_path, monk
     assert (rounds / "rounds.json").is_file()
     with pytest.raises(Sketch2PoseError, match="other settings"):
         bc._load_rounds(rounds, load_model(tmp_path / "whole" / "warm_start.zip"), np.random.default_rng(0), {"rounds": 3})
+    done = {**asdict(BCConfig.from_dict(spec)), "seed": cfg.seed}  # the stopped run's settings
+    data_file = rounds / "round_0_data.npz"
+    good = data_file.read_bytes()
+    data_file.write_bytes(b"not an npz")
+    with pytest.raises(Sketch2PoseError, match="unreadable round"):
+        bc._load_rounds(rounds, load_model(tmp_path / "whole" / "warm_start.zip"), np.random.default_rng(0), done)
+    data_file.write_bytes(good)
     monkeypatch.setattr(bc, "collect", collect)
     train(cfg, run=tmp_path / "stopped", resume=True, timesteps=0)
     assert not (tmp_path / "stopped" / "warm_start_rounds").exists()
