@@ -35,9 +35,9 @@ SETTINGS = {
 
 
 class Probe(nn.Module):
-    def __init__(self, space) -> None:
+    def __init__(self, space, fuse_after: int = 3) -> None:
         super().__init__()
-        self.cnn = SiameseCnn(space, 32, 256)
+        self.cnn = SiameseCnn(space, 32, 256, fuse_after)
         self.head = nn.Sequential(nn.Linear(256, 256), nn.Tanh(), nn.Linear(256, 6))
 
     def forward(self, goal: torch.Tensor, current: torch.Tensor) -> torch.Tensor:
@@ -60,6 +60,22 @@ def collect(cfg: EnvConfig, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.T
     env.close()
     actions_t = torch.as_tensor(np.stack(actions), dtype=torch.float32)
     return torch.as_tensor(np.stack(goals)), torch.as_tensor(np.stack(currents)), actions_t
+
+
+def cached_collect(cfg: EnvConfig, n: int, cache: Path | None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """collect(), kept in (or read from) an npz file so variants of the network share the states;
+    the file records the settings it was collected with and is refused for others."""
+    key = json.dumps({"env": cfg.to_dict(), "n": n}, sort_keys=True)
+    if cache is not None and cache.exists():
+        with np.load(cache) as z:
+            if str(z["key"]) != key:
+                raise Sketch2PoseError(f"{cache} holds states collected with other settings; delete it or name another --cache")
+            return torch.as_tensor(z["goals"]), torch.as_tensor(z["currents"]), torch.as_tensor(z["actions"])
+    data = collect(cfg, n)
+    if cache is not None:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(cache, key=key, goals=data[0].numpy(), currents=data[1].numpy(), actions=data[2].numpy())
+    return data
 
 
 def fit(probe: Probe, data, epochs: int, seed: int) -> list[float]:
@@ -132,6 +148,8 @@ def main() -> None:
     ap.add_argument("--env", default="{}", help="further EnvConfig settings as JSON")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--fuse-after", type=int, default=3, help="shared convolutions before the two drawings' maps meet (1-3)")
+    ap.add_argument("--cache", type=Path, default=None, help="npz file of the training states, written once, read after")
     ap.add_argument("--out", type=Path, default=None, help="JSON file (default results/bc_probe_<sources>_<size>.json)")
     args = ap.parse_args()
     if args.n < 1 or args.epochs < 1 or args.episodes < 1:
@@ -152,12 +170,15 @@ def main() -> None:
         train_cfg = EnvConfig.from_dict({**base, "sources": args.sources.split(","), **starts})
         env = MatchSketchEnv(train_cfg)  # checks the sources before the long collection
         env.reset(seed=0)
+        probe = Probe(env.observation_space, args.fuse_after)
     except Sketch2PoseError as e:
         ap.error(str(e))
-    probe = Probe(env.observation_space)
     env.close()
     t0 = time.time()
-    data = collect(train_cfg, args.n)
+    try:
+        data = cached_collect(train_cfg, args.n, args.cache)
+    except Sketch2PoseError as e:
+        ap.error(str(e))
     t1 = time.time()
     history = fit(probe, data, args.epochs, args.seed)
     probe.eval()

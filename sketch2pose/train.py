@@ -44,7 +44,7 @@ class TrainConfig:
         n_envs: environments collecting in parallel.
         vec_env: "subproc" (one process each) or "dummy" (in this process).
         env: EnvConfig settings of the training environments.
-        policy: network settings (features_width, features_dim, net_arch, lstm_hidden_size).
+        policy: network settings (features_width, features_dim, fuse_after, net_arch, lstm_hidden_size).
         hyperparams: keyword arguments of the SB3 algorithm.
         warm_start: BCConfig settings, or None for none.
         checkpoint_every: steps between checkpoints.
@@ -146,7 +146,11 @@ def _policy_kwargs(cfg: TrainConfig) -> dict:
     p = dict(cfg.policy)
     kwargs = {
         "features_extractor_class": SiameseCnn,
-        "features_extractor_kwargs": {"width": p.pop("features_width", 32), "features_dim": p.pop("features_dim", 256)},
+        "features_extractor_kwargs": {
+            "width": p.pop("features_width", 32),
+            "features_dim": p.pop("features_dim", 256),
+            "fuse_after": p.pop("fuse_after", 3),
+        },
         "activation_fn": torch.nn.Tanh,
         "net_arch": p.pop("net_arch", [256]),
         "normalize_images": True,
@@ -160,7 +164,7 @@ def _policy_kwargs(cfg: TrainConfig) -> dict:
             del kwargs["log_std_init"]
     if p:
         raise Sketch2PoseError(
-            f"unknown policy settings {sorted(p)}; valid: features_width, features_dim, net_arch, lstm_hidden_size, "
+            f"unknown policy settings {sorted(p)}; valid: features_width, features_dim, fuse_after, net_arch, lstm_hidden_size, "
             "enable_critic_lstm, log_std_init"
         )
     return kwargs
