@@ -174,4 +174,7 @@ def test_every_bundled_config_is_valid(path):
         BCConfig.from_dict(cfg.warm_start)
     _policy_kwargs(cfg)
     if cfg.init_from:
-        assert (CONFIG_DIR.parents[1] / cfg.init_from).is_file()
+        source = CONFIG_DIR.parents[1] / cfg.init_from
+        assert source.is_file()
+        # the weights fit only a network of the same shape (set_parameters would refuse them)
+        assert _policy_kwargs(TrainConfig.load(source.parent / "config.yaml")) == _policy_kwargs(cfg)
