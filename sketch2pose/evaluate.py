@@ -27,6 +27,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from sketch2pose.env import EnvConfig, MatchSketchEnv
 from sketch2pose.nuances import PERTURBATIONS, reference_goal
@@ -127,7 +128,12 @@ def run_fig7(main_model: Path, runs_dir: Path, out: Path) -> dict:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     curves = {}
-    dirs = [(name, runs_dir / name) for name in (*BASELINE_RUNS, "ppo_lstm", "ppo_lstm_v2")]
+    dirs = [(name, runs_dir / name) for name in BASELINE_RUNS]
+    shipped_cfg = main_model.parent / "config.yaml"
+    if shipped_cfg.is_file():
+        # the shipped agent's own run folder, named by its config (e.g. runs/ppo_lstm_v10)
+        shipped = yaml.safe_load(shipped_cfg.read_text()).get("name", "ppo_lstm")
+        dirs.append((f"{shipped} (shipped)", runs_dir / shipped))
     for name, d in dirs:
         series = []
         for ev in sorted((d / "tb").glob("**/events.out.tfevents.*")):

@@ -26,6 +26,7 @@ env:
   goal_pool: null
 policy:
   features_width: 32
+  fuse_after: 2
   features_dim: 256
   net_arch: [256]
   lstm_hidden_size: 128

@@ -5,6 +5,7 @@
 # (`sketch2pose evaluate --only step_error`). Result (README, results/eval_ss4): 50 % vs 70 %
 # success at training time, but on v2's evaluation episodes no gain in the true error (pose ok,
 # step error near the goal) from this short fine-tune.
+# (fuse_after: 2 since v10, the shipped agent, fuses after two convolutions; run now, this fine-tunes v10.)
 name: supersample_probe_1
 algo: recurrent_ppo
 seed: 0
@@ -24,6 +25,7 @@ env:
   depth_action: false
 policy:
   features_width: 32
+  fuse_after: 2
   features_dim: 256
   net_arch: [256]
   lstm_hidden_size: 128

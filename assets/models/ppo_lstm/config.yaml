@@ -1,4 +1,4 @@
-name: ppo_lstm_v9
+name: ppo_lstm_v10
 algo: recurrent_ppo
 seed: 0
 total_timesteps: 10000
@@ -24,6 +24,7 @@ env:
   depth_action: false
 policy:
   features_width: 32
+  fuse_after: 2
   features_dim: 256
   net_arch:
   - 256
@@ -38,7 +39,7 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 40000
+  steps_per_round: 50000
   rounds: 2
   independent_rounds: 1
   workers: 2
