@@ -69,6 +69,9 @@ class BCConfig:
             module docstring) instead of rollouts.
         workers: processes collecting independent states (one environment each, seeded
             seed + worker); 1 collects in this process.
+        expert_first: round 0, when it is not an independent round, follows the expert; False:
+            it follows the policy (DAgger from the first round, for a network that already
+            acts, e.g. one started from `init_from`).
     """
 
     steps_per_round: int = 20000
@@ -85,6 +88,7 @@ class BCConfig:
     relative_eps: float = 0.1
     independent_rounds: int = 0
     workers: int = 1
+    expert_first: bool = True
 
     def __post_init__(self) -> None:
         if not 0 <= self.independent_rounds <= self.rounds:
@@ -347,7 +351,7 @@ def warm_start(
         if k < cfg.independent_rounds:
             new = collect_independent(env, cfg.steps_per_round, cfg.workers, seed + 1000 * k)
         else:
-            expert_only = k == 0
+            expert_only = k == 0 and cfg.expert_first
             new = collect(env, None if expert_only else model, cfg.steps_per_round, cfg, model.gamma, rng, seed + 1000 * k)
         data = _concat(data, new)
         stats = fit(model, data, cfg, rng)

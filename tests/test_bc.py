@@ -92,3 +92,30 @@ def test_cloning_sees_the_observations_as_the_acting_policy_does():
     ]
     env.close()
     assert np.allclose(np.clip(mean.numpy(), -1, 1), np.stack(acted), atol=1e-5)
+
+
+@pytest.mark.parametrize("expert_first", [True, False])
+def test_the_first_round_follows_the_expert_or_the_policy(tmp_path, expert_first):
+    """Round 0's second state is where the expert's action (no noise) leads, or, with
+    expert_first false, where the policy's leads (an untrained policy's differs)."""
+    from sb3_contrib import RecurrentPPO
+
+    from sketch2pose.bc import BCConfig, warm_start
+    from sketch2pose.env import MatchSketchEnv
+    from sketch2pose.policies import SiameseCnn
+
+    env = MatchSketchEnv({"sources": ["plate_peg"], "max_steps": 60})
+    kwargs = {
+        "features_extractor_class": SiameseCnn,
+        "features_extractor_kwargs": {"width": 8, "features_dim": 32},
+        "lstm_hidden_size": 16,
+    }
+    model = RecurrentPPO("MultiInputLstmPolicy", env, policy_kwargs=kwargs, n_steps=16, batch_size=16, seed=0, device="cpu")
+    cfg = BCConfig(steps_per_round=4, rounds=1, epochs=1, batch_size=4, chunk=2, noise=0.0, expert_first=expert_first)
+    warm_start(model, env, cfg, seed=5, folder=tmp_path)
+    with np.load(tmp_path / "round_0_data.npz") as z:
+        second = z["obs_current"][1]
+    env.reset(seed=5)
+    after_expert, *_ = env.step(np.asarray(env.expert_action(), np.float32))
+    env.close()
+    assert np.array_equal(second, after_expert["current"]) == expert_first
