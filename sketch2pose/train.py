@@ -211,7 +211,11 @@ def _init_weights(model, init_from: str) -> None:
     if not p.is_absolute() and not p.is_file():
         p = CONFIG_DIR.parents[1] / init_from
     if not p.is_file():
-        raise Sketch2PoseError(f"init_from: model not found: {init_from}")
+        hint = ""
+        parts = Path(init_from).parts
+        if len(parts) > 2 and parts[0] == "runs":
+            hint = f" (a run's model exists once that run is trained: sketch2pose train {parts[1]} --run runs/{parts[1]})"
+        raise Sketch2PoseError(f"init_from: model not found: {init_from}{hint}")
     try:
         model.set_parameters(str(p), exact_match=True, device=model.device)
     except (RuntimeError, ValueError, KeyError) as exc:

@@ -1,5 +1,6 @@
 import json
 from dataclasses import asdict, replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -160,6 +161,8 @@ def test_init_from_starts_the_network_from_a_saved_model(tmp_path):
         assert np.array_equal(v.numpy(), w.numpy()), k
     with pytest.raises(Sketch2PoseError, match="init_from: model not found"):
         train(replace(again, init_from=str(tmp_path / "none.zip")), run=tmp_path / "c")
+    with pytest.raises(Sketch2PoseError, match="sketch2pose train no_such_run"):
+        train(replace(again, init_from="runs/no_such_run/best_model.zip"), run=tmp_path / "c")
     other = replace(again, policy={**again.policy, "features_dim": 64})
     with pytest.raises(Sketch2PoseError, match="do not fit"):
         train(other, run=tmp_path / "d")
@@ -174,7 +177,12 @@ def test_every_bundled_config_is_valid(path):
         BCConfig.from_dict(cfg.warm_start)
     _policy_kwargs(cfg)
     if cfg.init_from:
-        source = CONFIG_DIR.parents[1] / cfg.init_from
-        assert source.is_file()
+        source = Path(cfg.init_from)
+        if source.parts[0] == "runs":
+            # a run of another bundled config, trained first (the README says which)
+            source_cfg = TrainConfig.load(CONFIG_DIR / f"{source.parts[1]}.yaml")
+        else:
+            assert (CONFIG_DIR.parents[1] / source).is_file()
+            source_cfg = TrainConfig.load(CONFIG_DIR.parents[1] / source.parent / "config.yaml")
         # the weights fit only a network of the same shape (set_parameters would refuse them)
-        assert _policy_kwargs(TrainConfig.load(source.parent / "config.yaml")) == _policy_kwargs(cfg)
+        assert _policy_kwargs(source_cfg) == _policy_kwargs(cfg)

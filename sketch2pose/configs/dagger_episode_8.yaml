@@ -1,4 +1,4 @@
-# DAgger episode length probe (reduced scale, not shipped): the shipped agent (v10) fine-tuned by one
+# DAgger episode length probe (reduced scale, not shipped): v10 (train ppo_lstm_v10 first) fine-tuned by one
 # DAgger round of 20k steps of its own rollouts (expert_first: false), episodes cut after 8 steps
 # (dagger_episode_8 is the control: v10's own setting), 3 epochs, lr 1e-4, no RL. The agent's
 # failures wander for the 60 steps of an evaluation episode through states an 8-step DAgger
@@ -59,7 +59,7 @@ warm_start:
 checkpoint_every: 5000
 eval_every: 10000
 eval_episodes: 20
-init_from: assets/models/ppo_lstm/model.zip
+init_from: runs/ppo_lstm_v10/best_model.zip
 eval_env:
   sources:
   - seen
