@@ -99,6 +99,12 @@ def run_table1(main_model: Path, runs_dir: Path, n: int) -> dict:
             s = json.loads(summary.read_text())
             rows[name]["train_timesteps"] = s.get("timesteps")
             rows[name]["train_wall_seconds"] = s.get("wall_seconds_total")
+            first = path.parent / "init_from" / "summary.json"
+            if first.is_file():  # a shipped two-stage training: count both stages
+                f = json.loads(first.read_text())
+                rows[name]["train_timesteps"] = (s.get("timesteps") or 0) + (f.get("timesteps") or 0)
+                rows[name]["train_wall_seconds"] = (s.get("wall_seconds_total") or 0.0) + (f.get("wall_seconds_total") or 0.0)
+                rows[name]["train_stages"] = [f.get("name"), s.get("name")]
     return rows
 
 
@@ -132,8 +138,12 @@ def run_fig7(main_model: Path, runs_dir: Path, out: Path) -> dict:
     shipped_cfg = main_model.parent / "config.yaml"
     if shipped_cfg.is_file():
         # the shipped agent's own run folder, named by its config (e.g. runs/ppo_lstm_v10)
-        shipped = yaml.safe_load(shipped_cfg.read_text()).get("name", "ppo_lstm")
+        spec = yaml.safe_load(shipped_cfg.read_text())
+        shipped = spec.get("name", "ppo_lstm")
         dirs.append((f"{shipped} (shipped)", runs_dir / shipped))
+        parts = Path(spec.get("init_from") or "").parts
+        if len(parts) > 2 and parts[0] == "runs":  # the stage it started from (its RL, if any)
+            dirs.append((f"{parts[1]} (shipped agent's first stage)", runs_dir / parts[1]))
     for name, d in dirs:
         series = []
         for ev in sorted((d / "tb").glob("**/events.out.tfevents.*")):
@@ -370,7 +380,8 @@ def _markdown(results: dict) -> str:
                 continue
             if v.get("train_timesteps") is not None:
                 wall = v.get("train_wall_seconds") or 0.0
-                k = f"{k} ({v['train_timesteps']} RL steps, {wall / 60:.0f} min training)"
+                stages = f", stages {' + '.join(v['train_stages'])}" if v.get("train_stages") else ""
+                k = f"{k} ({v['train_timesteps']} RL steps, {wall / 60:.0f} min training{stages})"
             lines.append(
                 f"| {k} | {v['success_rate']:.2f} | {_fmt(v.get('pose_ok_rate'))} | {v['mean_steps']:.1f} | "
                 f"{v['median_rotation_error_deg']:.2f} | "

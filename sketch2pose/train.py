@@ -388,15 +388,30 @@ def _write_summary(cfg: TrainConfig, run: Path, seconds: float, steps: int, devi
     (run / "summary.json").write_text(json.dumps(summary, indent=1))
 
 
+RUN_RECORDS = ("config.yaml", "summary.json", "log.jsonl", "warm_start.json", "best.json")
+
+
 def ship(run: str | Path, dest: str | Path) -> Path:
-    """Copy a run's best model (as model.zip), config, summary and logs into an assets/models folder."""
+    """Copy a run's best model (as model.zip), config, summary and logs into an assets/models folder.
+
+    A run that started from another run's model (`init_from`) brings that run's records along in
+    `dest/init_from/`, so the shipped folder tells the whole training (two stages, their budgets).
+    """
     run, dest = Path(run), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     best = run / "best_model.zip"
     shutil.copy2(best if best.is_file() else run / "model.zip", dest / "model.zip")
-    for name in ("config.yaml", "summary.json", "log.jsonl", "warm_start.json", "best.json"):
+    for name in RUN_RECORDS:
         if (run / name).is_file():
             shutil.copy2(run / name, dest / name)
+    shutil.rmtree(dest / "init_from", ignore_errors=True)
+    init_from = yaml.safe_load((run / "config.yaml").read_text()).get("init_from") if (run / "config.yaml").is_file() else None
+    source = Path(init_from).parent if init_from else None
+    if source is not None and (source / "config.yaml").is_file() and source.resolve() != dest.resolve():
+        (dest / "init_from").mkdir()
+        for name in RUN_RECORDS:
+            if (source / name).is_file():
+                shutil.copy2(source / name, dest / "init_from" / name)
     size = (dest / "model.zip").stat().st_size / 2**20
     if size > 30:
         (dest / "model.zip").unlink()

@@ -130,7 +130,7 @@ def test_bad_configs_are_explained(tmp_path):
 
 
 def test_the_shipped_model_solves_a_seen_episode():
-    assert DEFAULT_MODEL.is_file(), "ship a model: sketch2pose train ppo_lstm --ship assets/models/ppo_lstm"
+    assert DEFAULT_MODEL.is_file(), "ship a model: see README (train ppo_lstm_v10, then ppo_lstm_v11 --ship)"
     assert DEFAULT_MODEL.stat().st_size < 30 * 2**20
     for f in ("config.yaml", "summary.json"):
         assert (DEFAULT_MODEL.parent / f).is_file()
@@ -159,6 +159,11 @@ def test_init_from_starts_the_network_from_a_saved_model(tmp_path):
     second = load_model(train(again, run=tmp_path / "b"))
     for (k, v), (_, w) in zip(model.policy.state_dict().items(), second.policy.state_dict().items(), strict=True):
         assert np.array_equal(v.numpy(), w.numpy()), k
+    # shipped, the second stage brings the first stage's records along
+    dest = ship(tmp_path / "b", tmp_path / "shipped")
+    first_cfg = yaml.safe_load((dest / "init_from" / "config.yaml").read_text())
+    assert first_cfg["name"] == again.name and "init_from" not in {k for k, v in first_cfg.items() if v}
+    assert (dest / "init_from" / "summary.json").is_file()
     with pytest.raises(Sketch2PoseError, match="init_from: model not found"):
         train(replace(again, init_from=str(tmp_path / "none.zip")), run=tmp_path / "c")
     with pytest.raises(Sketch2PoseError, match="sketch2pose train no_such_run"):

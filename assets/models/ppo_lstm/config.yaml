@@ -1,7 +1,7 @@
-name: ppo_lstm_v10
+name: ppo_lstm_v11
 algo: recurrent_ppo
 seed: 0
-total_timesteps: 10000
+total_timesteps: 0
 n_envs: 2
 vec_env: subproc
 env:
@@ -39,20 +39,21 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  steps_per_round: 50000
-  rounds: 2
-  independent_rounds: 1
+  steps_per_round: 20000
+  rounds: 1
+  independent_rounds: 0
   workers: 2
-  epochs: 8
+  epochs: 3
   batch_size: 128
   chunk: 8
-  lr: 0.0005
+  lr: 0.0001
   noise: 0.3
   max_episode_steps: 8
   value_coef: 0.02
+  expert_first: false
 checkpoint_every: 5000
 eval_every: 10000
-eval_episodes: 30
+eval_episodes: 20
 eval_env:
   sources:
   - seen
@@ -62,5 +63,5 @@ eval_env:
   start_rotation_deg:
   - 30.0
   - 30.0
-init_from: null
+init_from: runs/ppo_lstm_v10/best_model.zip
 device: auto
