@@ -15,7 +15,11 @@ def main() -> None:
     ap.add_argument("files", nargs="+", type=Path)
     args = ap.parse_args()
     for f in args.files:
-        r = json.loads(f.read_text())
+        try:
+            r = json.loads(f.read_text())
+            r["action_mse_by_epoch"], r["step_error"], r["closed_loop_30_steps"]  # noqa: B018
+        except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
+            raise SystemExit(f"{f}: not a result file of scripts/bc_probe.py ({e!r})") from None
         mse = r["action_mse_by_epoch"][-1]
         steps = " ".join(f"{v:.2f}" for v in r["step_error"].values())
         print(f"{f.name}: final action mse {mse:.4f}, step error 3/6/12/24: {steps}, fit {r['seconds']['fit'] / 60:.1f} min")
