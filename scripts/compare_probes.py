@@ -17,7 +17,7 @@ def main() -> None:
     for f in args.files:
         try:
             r = json.loads(f.read_text())
-            r["action_mse_by_epoch"], r["step_error"], r["closed_loop_30_steps"]  # noqa: B018
+            r["action_mse_by_epoch"], r["step_error"], r["closed_loop_30_steps"]
         except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
             raise SystemExit(f"{f}: not a result file of scripts/bc_probe.py ({e!r})") from None
         mse = r["action_mse_by_epoch"][-1]
