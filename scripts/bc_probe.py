@@ -67,10 +67,15 @@ def cached_collect(cfg: EnvConfig, n: int, cache: Path | None) -> tuple[torch.Te
     the file records the settings it was collected with and is refused for others."""
     key = json.dumps({"env": cfg.to_dict(), "n": n}, sort_keys=True)
     if cache is not None and cache.exists():
-        with np.load(cache) as z:
-            if str(z["key"]) != key:
-                raise Sketch2PoseError(f"{cache} holds states collected with other settings; delete it or name another --cache")
-            return torch.as_tensor(z["goals"]), torch.as_tensor(z["currents"]), torch.as_tensor(z["actions"])
+        try:
+            with np.load(cache) as z:
+                stored, arrays = str(z["key"]), (z["goals"], z["currents"], z["actions"])
+        except (OSError, ValueError, KeyError, EOFError) as e:
+            msg = f"{cache} is not a state cache of this script ({e!r}); delete it or name another --cache"
+            raise Sketch2PoseError(msg) from None
+        if stored != key:
+            raise Sketch2PoseError(f"{cache} holds states collected with other settings; delete it or name another --cache")
+        return tuple(torch.as_tensor(a) for a in arrays)
     data = collect(cfg, n)
     if cache is not None:
         cache.parent.mkdir(parents=True, exist_ok=True)

@@ -3,7 +3,9 @@
 # 0.3), 3 epochs at lr 1e-4, no RL (5 min). Train v10 first: init_from names its run folder.
 # Found by the dagger_episode_8 / _30 pair (results/eval_dagger_episode_*): both fine-tunes read
 # new goals better than v10 (80 % / 85 % vs 65 % of 20 episodes); the longer rollouts did not help
-# beyond the round itself, so v11 keeps v10's 8 steps.
+# beyond the round itself, so v11 keeps v10's 8 steps. v11 itself (results/eval_v11): new goals
+# 65 % (as v10) but closer poses, 7.9 vs 10.3 deg median rotation; the same config as
+# dagger_episode_8 gave 65 % instead of 80 %: runs are not bit-identical and 20 episodes vary.
 name: ppo_lstm_v11
 algo: recurrent_ppo
 seed: 0
