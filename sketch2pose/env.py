@@ -31,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.actions import FRAMES, ActionScale, apply_action, discrete_to_continuous, expert_action, nearest_symmetric_goal
 from sketch2pose.distance import moved_part_distance, thesis_distance
 from sketch2pose.errors import Sketch2PoseError, choices_message
+from sketch2pose.partgen import DEFAULT_MATES, MATES
 from sketch2pose.render import LineRenderer, LineStyle
 from sketch2pose.scene import Scene
 from sketch2pose.tasks import PROCEDURAL, Task, assembly_tasks, procedural_task
@@ -51,6 +52,9 @@ class EnvConfig:
             mix named tasks and "procedural" (None: the pool counts as one task among the named
             ones, so with the 10 seen pairs only 1 episode in 11 is procedural).
         procedural_seed: seed of the procedural pool.
+        procedural_mates: how a procedural pair's moved part meets its base (`partgen.MATES`:
+            "hole", "top", "slot", "under"); the default two are the pairs every agent up to v12
+            trained on, the same pool as before the others existed.
         image_size: drawing side [px]. 64 by default: the CNN's cost grows with the pixel count and
             PPO-LSTM on 2 CPU cores needs thousands of steps per minute; 224 works.
         supersample: the environment draws, compares and tests success at image_size x this
@@ -107,6 +111,7 @@ class EnvConfig:
     procedural_pool: int = 2000
     procedural_weight: float | None = None
     procedural_seed: int = 0
+    procedural_mates: tuple[str, ...] = DEFAULT_MATES
     image_size: int = 64
     supersample: int = 1
     action_type: str = "continuous"
@@ -147,6 +152,11 @@ class EnvConfig:
                 raise Sketch2PoseError(choices_message(name, value, valid))
         if not self.sources:
             raise Sketch2PoseError("EnvConfig.sources is empty; give assembly names, splits or 'procedural'")
+        bad_mates = [m for m in self.procedural_mates if m not in MATES]
+        if not self.procedural_mates:
+            raise Sketch2PoseError(f"procedural_mates is empty; valid choices: {', '.join(map(repr, MATES))}")
+        if bad_mates:
+            raise Sketch2PoseError(choices_message("procedural mate", bad_mates[0], MATES))
         if self.procedural_weight is not None and not 0.0 <= self.procedural_weight <= 1.0:
             raise Sketch2PoseError(f"procedural_weight must lie in [0, 1], got {self.procedural_weight}")
         if not 0.0 <= self.reference_goal_weight <= 1.0:
@@ -167,7 +177,7 @@ class EnvConfig:
         unknown = sorted(set(spec) - names)
         if unknown:
             raise Sketch2PoseError(f"unknown env settings {unknown}; valid settings: {', '.join(sorted(names))}")
-        for key in ("sources", "start_translation_frac", "start_rotation_deg"):
+        for key in ("sources", "start_translation_frac", "start_rotation_deg", "procedural_mates"):
             if key in spec:
                 spec[key] = tuple(spec[key]) if not isinstance(spec[key], str) else (spec[key],)
         return cls(**spec)
@@ -263,7 +273,8 @@ class MatchSketchEnv(gym.Env):
             k = int(self.np_random.integers(n_fixed + (1 if self._procedural else 0)))
         if k < n_fixed:
             return self._fixed_tasks[k]
-        return procedural_task(self.config.procedural_seed, int(self.np_random.integers(self.config.procedural_pool)))
+        index = int(self.np_random.integers(self.config.procedural_pool))
+        return procedural_task(self.config.procedural_seed, index, self.config.procedural_mates)
 
     def set_task(self, task: Task) -> None:
         """Use this task from the next reset on (the solver and the evaluation pick tasks)."""

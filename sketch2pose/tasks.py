@@ -84,12 +84,15 @@ def _assembly_tasks(name: str) -> tuple[Task, ...]:
 
 
 @lru_cache(maxsize=1024)  # ~0.5 MB a pair; regenerating one takes ~20 ms
-def procedural_task(seed: int, index: int) -> Task:
-    """Procedural pair `index` of the pool of seed `seed` (the same pair every time)."""
-    from sketch2pose.partgen import random_pair
+def procedural_task(seed: int, index: int, mates: tuple[str, ...] | None = None) -> Task:
+    """Procedural pair `index` of the pool of seed `seed` and these mates (`partgen.MATES`;
+    None: the default ones), the same pair every time."""
+    from sketch2pose.partgen import DEFAULT_MATES, random_pair
 
-    base, moved, T_base, T_moved = random_pair(np.random.default_rng([seed, index]))
-    return Task(f"{PROCEDURAL}/{seed}/{index}", (base,), {base.name: T_base}, moved, T_moved, "mm")
+    mates = tuple(mates or DEFAULT_MATES)
+    base, moved, T_base, T_moved = random_pair(np.random.default_rng([seed, index]), mates)
+    pool = f"{seed}" if set(mates) == set(DEFAULT_MATES) else f"{'+'.join(sorted(set(mates)))}/{seed}"
+    return Task(f"{PROCEDURAL}/{pool}/{index}", (base,), {base.name: T_base}, moved, T_moved, "mm")
 
 
 def assembly_tasks(names: Sequence[str]) -> list[Task]:

@@ -150,6 +150,21 @@ def test_task_repeats_keep_the_task_and_draw_new_goals_and_starts():
         EnvConfig(task_repeats=0)
 
 
+def test_procedural_mates_choose_how_pairs_meet_and_keep_the_default_pool():
+    spec = {"sources": ["procedural"], "procedural_pool": 50, "procedural_mates": ["slot", "under"]}
+    env = MatchSketchEnv(EnvConfig.from_dict(spec))
+    keys = {env.reset(seed=s)[1]["task"] for s in range(4)}
+    env.close()
+    assert all(k.startswith("procedural/slot+under/0/") for k in keys)
+    default = MatchSketchEnv(EnvConfig(sources=("procedural",), procedural_pool=50))
+    assert default.reset(seed=0)[1]["task"].startswith("procedural/0/")  # the keys (and pairs) of before
+    default.close()
+    with pytest.raises(Sketch2PoseError, match="valid choices.*slot"):
+        EnvConfig(procedural_mates=("dovetail",))
+    with pytest.raises(Sketch2PoseError, match="procedural_mates is empty"):
+        EnvConfig(procedural_mates=())
+
+
 def test_procedural_weight_out_of_range_is_refused():
     with pytest.raises(Sketch2PoseError, match="procedural_weight"):
         EnvConfig(procedural_weight=1.5)
