@@ -7,7 +7,8 @@ a markdown table and PNG plots under results/.
   fig8        generalisation across goal configurations (new positions / orientations / both)
   fig8_sweep  new goals against the number of trained goals (runs/fig8_goals_*: 1, 4, 16 fixed
               goals per seen pair or a new goal every episode; scripts/train_fig8_sweep.sh)
-  fig9        generalisation across work pieces (seen, new procedural pairs, unseen assemblies)
+  fig9        generalisation across work pieces (seen, new procedural pairs of the default and of the
+              slot and under mates, unseen assemblies)
   sec45       the 10 seen assemblies with new goals; the 2 unseen assemblies
   step_error  the first action's error relative to the expert's, |a - e| / |e|, at start offsets of
               3, 6, 12 and 24 deg / % per axis (seen assemblies): repeated steps converge only
@@ -31,6 +32,7 @@ import yaml
 
 from sketch2pose.env import EnvConfig, MatchSketchEnv
 from sketch2pose.nuances import PERTURBATIONS, reference_goal
+from sketch2pose.partgen import DEFAULT_MATES
 from sketch2pose.rollout import POSE_OK_DEG, POSE_OK_PLANE, EpisodeResult, model_actor, run_episode, summarise
 
 log = logging.getLogger(__name__)
@@ -271,7 +273,17 @@ def run_fig9(model, model_dir: Path, n: int, out: Path) -> dict:
     settings = {
         "seen assemblies": {"sources": ("seen",)},
         "procedural, training pool": {"sources": ("procedural",)},
-        "procedural, new pool (both parts new)": {"sources": ("procedural",), "procedural_seed": 777},
+        # the default mates whatever the model trained on, so that every model meets the same pairs
+        "procedural, new pool (both parts new)": {
+            "sources": ("procedural",),
+            "procedural_seed": 777,
+            "procedural_mates": DEFAULT_MATES,
+        },
+        "procedural, new pool, slot and under mates": {
+            "sources": ("procedural",),
+            "procedural_seed": 777,
+            "procedural_mates": ("slot", "under"),
+        },
         "unseen assemblies (both parts new)": {"sources": ("unseen",)},
         "table and gearbox steps": {"sources": ("multi",)},
     }
