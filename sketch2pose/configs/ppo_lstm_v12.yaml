@@ -1,7 +1,9 @@
-# Candidate: v11's fine-tune of v10 (`sketch2pose train ppo_lstm_v10` first: init_from names its run
+# Not shipped (v13 is v12 on a wider procedural mix): v11's fine-tune of v10 (`sketch2pose train ppo_lstm_v10` first: init_from names its run
 # folder) with four DAgger rounds instead of one: each round 20k steps of the current agent's own
 # rollouts (episodes cut after 8 steps, noise 0.3), labelled by the expert, aggregated with the
 # earlier rounds, 3 epochs at lr 1e-4 over all of them; no RL.
+# 50 episodes per setting (results/eval_dagger_rounds/): new goals 80 % after four rounds (70 %
+# after one, as v11; 80 % after three), unseen assemblies 36 % (v11 24 %).
 name: ppo_lstm_v12
 algo: recurrent_ppo
 seed: 0

@@ -1,7 +1,10 @@
-# Candidate: v12 (four DAgger rounds on v10; `sketch2pose train ppo_lstm_v10` first) on a wider
-# procedural mix: besides shafts in holes and parts on top, sliders in a rail's slot (mostly
-# hidden inside it) and pins up through a hole from below (`partgen.MATES`), the kinds of mate
-# the two unseen assemblies have and no training pair had (v11 there: 20 % success, 71 deg).
+# The shipped agent: v12 (four DAgger rounds on v10; train `sketch2pose train ppo_lstm_v10` first,
+# 59 min: init_from names its run folder) on a wider procedural mix: besides shafts in holes and
+# parts on top, sliders in a rail's slot (mostly hidden inside it) and pins up through a hole from
+# below (`partgen.MATES`), the kinds of mate the two unseen assemblies have and no training pair
+# had. 31 min wall. On the same 50 episodes per setting (results/eval_dagger_rounds/): new goals
+# 82 % (v12 80 %, v11 70 %), 6.7 deg; slot and under pairs 54 % with 9.3 deg (v12 50 %, 26.6 deg);
+# the unseen assemblies 26 % (v12 36 %, v11 24 %): the wider mix did not make those read.
 name: ppo_lstm_v13
 algo: recurrent_ppo
 seed: 0
