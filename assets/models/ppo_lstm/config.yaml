@@ -1,4 +1,4 @@
-name: ppo_lstm_v11
+name: ppo_lstm_v13
 algo: recurrent_ppo
 seed: 0
 total_timesteps: 0
@@ -10,6 +10,11 @@ env:
   - seen
   procedural_pool: 20000
   procedural_weight: 0.5
+  procedural_mates:
+  - hole
+  - top
+  - slot
+  - under
   goal_mode: sampled
   task_repeats: 4
   image_size: 64
@@ -40,7 +45,7 @@ hyperparams:
   target_kl: 0.02
 warm_start:
   steps_per_round: 20000
-  rounds: 1
+  rounds: 4
   independent_rounds: 0
   workers: 2
   epochs: 3
