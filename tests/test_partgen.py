@@ -17,16 +17,21 @@ def test_seeded_and_deterministic():
     assert not same  # another seed, another part
 
 
+def _assert_symmetry_holds(part) -> None:
+    """Each declared symmetry maps the surface onto itself (99 % of samples within 2 % of the size)."""
+    tree = cKDTree(part.mesh.sample(20000, seed=1))
+    pts = part.mesh.sample(500, seed=0)
+    for S in part.symmetry.transforms(continuous_steps=8)[1:]:
+        assert np.percentile(tree.query(transform_points(S, pts))[0], 99) < 0.02 * part.size
+
+
 @pytest.mark.parametrize("family", FAMILIES)
 def test_families_are_solids_with_true_symmetries(family):
     rng = np.random.default_rng(3)
     for _ in range(3):
         p = random_part(rng, family)
         assert p.mesh.is_watertight and p.mesh.volume > 0
-        tree = cKDTree(p.mesh.sample(20000, seed=1))
-        pts = p.mesh.sample(500, seed=0)
-        for S in p.symmetry.transforms(continuous_steps=8)[1:]:
-            assert np.percentile(tree.query(transform_points(S, pts))[0], 99) < 0.02 * p.size
+        _assert_symmetry_holds(p)
 
 
 def test_pairs_touch_and_do_not_fly_apart():
@@ -69,10 +74,7 @@ def test_each_mate_touches_without_overlap_and_keeps_its_symmetry(mate):
         assert gap < 0.01 * base.size
         overlap = trimesh.boolean.intersection([mb, mm], engine="manifold")
         assert overlap.volume < 0.01 * mm.volume  # fits: sits in, on or through the base, not inside it
-        tree = cKDTree(moved.mesh.sample(20000, seed=1))
-        pts = moved.mesh.sample(500, seed=0)
-        for S in moved.symmetry.transforms(continuous_steps=8)[1:]:
-            assert np.percentile(tree.query(transform_points(S, pts))[0], 99) < 0.02 * moved.size
+        _assert_symmetry_holds(moved)
 
 
 def test_under_pins_sit_below_the_base_and_slots_hide_the_slider():
