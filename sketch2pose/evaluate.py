@@ -293,10 +293,16 @@ def run_fig9(model, model_dir: Path, n: int, out: Path) -> dict:
 
 
 def run_sec45(model, model_dir: Path, n: int) -> dict:
-    return {
+    """The seen assemblies with new goals and the unseen ones; the unseen row also split by step
+    task ("unseen: knob_stud/stud"), as two pairs behind one rate hide which of them fails."""
+    unseen = episodes(model, _env_config(model_dir, sources=("unseen",), **BENCH_START), n)
+    rows = {
         "seen, new goals": summarise(episodes(model, _env_config(model_dir, sources=("seen",), **BENCH_START, **NEW_GOALS), n)),
-        "unseen, assembled goals": summarise(episodes(model, _env_config(model_dir, sources=("unseen",), **BENCH_START), n)),
+        "unseen, assembled goals": summarise(unseen),
     }
+    for task in sorted({r.task for r in unseen}):
+        rows[f"unseen: {task}"] = summarise([r for r in unseen if r.task == task])
+    return rows
 
 
 def step_errors(model, cfg: EnvConfig, n: int, seed: int = 7000) -> dict[str, float]:

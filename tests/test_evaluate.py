@@ -72,3 +72,17 @@ def test_the_shipped_agent_steps_toward_the_goal_from_far():
     )
     far = step_errors(model, cfg, 8)
     assert far["episodes"] == 8 and far["median_relative_error_all"] < 0.8
+
+
+def test_sec45_splits_the_unseen_rate_by_step_task():
+    from sketch2pose.evaluate import run_sec45
+    from sketch2pose.solve import DEFAULT_MODEL
+    from sketch2pose.tasks import assembly_tasks
+    from sketch2pose.train import load_model
+
+    rows = run_sec45(load_model(DEFAULT_MODEL), DEFAULT_MODEL.parent, 4)
+    split = {k.removeprefix("unseen: "): v for k, v in rows.items() if k.startswith("unseen: ")}
+    assert set(split) <= {t.key for t in assembly_tasks(["unseen"])} and split
+    assert sum(v["episodes"] for v in split.values()) == rows["unseen, assembled goals"]["episodes"] == 4
+    rate = sum(v["success_rate"] * v["episodes"] for v in split.values()) / 4
+    assert rate == pytest.approx(rows["unseen, assembled goals"]["success_rate"])
