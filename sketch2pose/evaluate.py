@@ -466,6 +466,9 @@ def _markdown(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+MODEL_FREE = ("fig8_sweep",)  # experiments whose models are their own runs, not --model
+
+
 def evaluate(
     model_path: Path,
     out: Path,
@@ -491,8 +494,11 @@ def evaluate(
             old = json.loads(path.read_text())
         except (OSError, ValueError):
             old = {}
-        if old.get("model_sha256") == digest and old.get("episodes_per_setting") == n:
-            results = {**old, **results}
+        if old.get("episodes_per_setting") == n:
+            if old.get("model_sha256") == digest:
+                results = {**old, **results}
+            else:  # the fine-tunes of Fig. 8's sweep are their own models: another --model keeps them
+                results.update({k: old[k] for k in MODEL_FREE if k in old})
     for exp in tqdm(experiments, desc="evaluate"):
         if exp == "table1":
             results[exp] = run_table1(model_path, runs_dir, n)

@@ -300,7 +300,7 @@ class _Agent:
         if not model_path.is_file():
             raise Sketch2PoseError(
                 f"agent model not found: {model_path}; train the shipped recipe with `sketch2pose train ppo_lstm_v10` "
-                "then `sketch2pose train ppo_lstm_v13 --ship assets/models/ppo_lstm`"
+                "then `sketch2pose train ppo_lstm_v15 --ship assets/models/ppo_lstm`"
             )
         cfg_file = model_path.parent / "config.yaml"
         env_spec = yaml.safe_load(cfg_file.read_text()).get("env", {}) if cfg_file.is_file() else {}

@@ -86,3 +86,17 @@ def test_sec45_splits_the_unseen_rate_by_step_task():
     assert sum(v["episodes"] for v in split.values()) == rows["unseen, assembled goals"]["episodes"] == 4
     rate = sum(v["success_rate"] * v["episodes"] for v in split.values()) / 4
     assert rate == pytest.approx(rows["unseen, assembled goals"]["success_rate"])
+
+
+def test_another_model_keeps_only_the_model_free_results(tmp_path):
+    import json
+
+    from sketch2pose.evaluate import evaluate
+    from sketch2pose.solve import DEFAULT_MODEL
+
+    sweep = {"1 goal; new goals": {"episodes": 3, "success_rate": 0.5, "mean_steps": 9.0}}
+    old = {"model": "other.zip", "model_sha256": "0" * 64, "episodes_per_setting": 3, "fig8_sweep": sweep, "sec45": {}}
+    (tmp_path / "evaluation.json").write_text(json.dumps(old))
+    res = evaluate(DEFAULT_MODEL, tmp_path, experiments=(), n=3)
+    assert res["fig8_sweep"] == sweep and "sec45" not in res
+    assert evaluate(DEFAULT_MODEL, tmp_path, experiments=(), n=4).get("fig8_sweep") is None

@@ -26,7 +26,7 @@ def _adds_ok(problem, name, T, truth):
 
 def test_freecad_problems_with_the_shipped_agent():
     """BOP's rule: at least 4 of the 5 FreeCAD-drawn problems within ADD-S < 0.1 d."""
-    assert DEFAULT_MODEL.is_file(), "the shipped agent is missing: see README (train ppo_lstm_v10, then ppo_lstm_v13 --ship)"
+    assert DEFAULT_MODEL.is_file(), "the shipped agent is missing: see README (train ppo_lstm_v10, then ppo_lstm_v15 --ship)"
     ok = 0
     for path in _freecad_problems():
         problem = load_problem(path)

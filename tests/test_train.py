@@ -130,7 +130,7 @@ def test_bad_configs_are_explained(tmp_path):
 
 
 def test_the_shipped_model_solves_a_seen_episode():
-    assert DEFAULT_MODEL.is_file(), "ship a model: see README (train ppo_lstm_v10, then ppo_lstm_v13 --ship)"
+    assert DEFAULT_MODEL.is_file(), "ship a model: see README (train ppo_lstm_v10, then ppo_lstm_v15 --ship)"
     assert DEFAULT_MODEL.stat().st_size < 30 * 2**20
     for f in ("config.yaml", "summary.json"):
         assert (DEFAULT_MODEL.parent / f).is_file()

@@ -1,4 +1,4 @@
-name: ppo_lstm_v13
+name: ppo_lstm_v15
 algo: recurrent_ppo
 seed: 0
 total_timesteps: 0
@@ -45,7 +45,7 @@ hyperparams:
   target_kl: 0.02
 warm_start:
   steps_per_round: 20000
-  rounds: 4
+  rounds: 6
   independent_rounds: 0
   workers: 2
   epochs: 3
