@@ -94,7 +94,7 @@ def test_another_model_keeps_only_the_model_free_results(tmp_path):
     from sketch2pose.evaluate import evaluate
     from sketch2pose.solve import DEFAULT_MODEL
 
-    sweep = {"1 goal; new goals": {"episodes": 3, "success_rate": 0.5, "mean_steps": 9.0}}
+    sweep = {"1 goal; new goals": summarise([_result(True, 3.0, 0.01), _result(False, 20.0, 0.1), _result(True, 4.0, 0.02)])}
     old = {"model": "other.zip", "model_sha256": "0" * 64, "episodes_per_setting": 3, "fig8_sweep": sweep, "sec45": {}}
     (tmp_path / "evaluation.json").write_text(json.dumps(old))
     res = evaluate(DEFAULT_MODEL, tmp_path, experiments=(), n=3)
