@@ -21,6 +21,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from sketch2pose.env import MatchSketchEnv
+from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.tasks import assembly_tasks
 
 ANGLES_DEG = (3.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0, 100.0, 135.0, 180.0)
@@ -68,7 +69,10 @@ def main() -> None:
     ap.add_argument("--sizes", nargs="+", type=int, default=[64, 128, 224], help="image sizes [px]")
     ap.add_argument("--out", type=Path, default=Path("results/distance_profile.json"))
     args = ap.parse_args()
-    res = profile(args.tasks, args.sizes, ANGLES_DEG)
+    try:
+        res = profile(args.tasks, args.sizes, ANGLES_DEG)
+    except Sketch2PoseError as e:  # an unknown assembly or split, a bad size: say so, no traceback
+        raise SystemExit(f"distance_profile: {e}") from None
     print(f"drawing distance [px at 64 px] of the moved part turned about a world axis; stop threshold {res['threshold_px64']}")
     print("(* under the threshold: the stop test would fire; in brackets the symmetry-aware rotation error [deg])")
     for key, by_size in res["tasks"].items():
