@@ -1,4 +1,4 @@
-# The shipped agent: v12 (four DAgger rounds on v10; train `sketch2pose train ppo_lstm_v10` first,
+# Shipped in session 9, replaced by v15 (six rounds): v12 (four DAgger rounds on v10; train `sketch2pose train ppo_lstm_v10` first,
 # 59 min: init_from names its run folder) on a wider procedural mix: besides shafts in holes and
 # parts on top, sliders in a rail's slot (mostly hidden inside it) and pins up through a hole from
 # below (`partgen.MATES`), the kinds of mate the two unseen assemblies have and no training pair

@@ -1,8 +1,10 @@
-# v13 with six DAgger rounds instead of four, in one stage on v10 (train `sketch2pose train
-# ppo_lstm_v10` first, 59 min: init_from names its run folder). The v14 probe (two more rounds
+# The shipped agent: v13 with six DAgger rounds instead of four, in one stage on v10 (train
+# `sketch2pose train ppo_lstm_v10` first, 59-69 min: init_from names its run folder). The v14 probe (two more rounds
 # on top of v13) read new goals within tolerance in 44 % of 50 episodes against v13's 36 % and
 # the unseen assemblies in 38 % against 26 %, but as a third stage it cannot ship with its
 # records; this puts the same number of rounds into one config, aggregated over all six.
+# 64 min wall. Same 50 episodes per setting (results/eval_dagger_rounds/v15): new goals 92 % in
+# 12.7 steps (v13 82 %), 6.5 deg; unseen assemblies 52 % (v13 26 %).
 name: ppo_lstm_v15
 algo: recurrent_ppo
 seed: 0
