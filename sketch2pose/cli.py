@@ -150,6 +150,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--runs", default="runs", help="folder of the baseline training runs (runs/<name>/model.zip)")
     ev.add_argument("--freecad", help="folder of FreeCAD problems (default ../shared/data/freecad_sample/problems)")
+    ev.add_argument(
+        "--lookahead",
+        type=int,
+        default=1,
+        help="candidates per step drawn from the policy and scored by the drawing distance (1: the policy alone)",
+    )
     ev.set_defaults(func=cmd_evaluate)
     de = sub.add_parser("demo", help="draw a bundled assembly's manual, solve it, and have the arm assemble it")
     de.add_argument("assembly", nargs="?", default="table", help="a bundled assembly (default: table)")
@@ -181,7 +187,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     root = Path(__file__).resolve().parents[1]
     freecad = Path(args.freecad) if args.freecad else root.parent / "shared" / "data" / "freecad_sample" / "problems"
     model = Path(args.model) if args.model else DEFAULT_MODEL
-    evaluate(model, Path(args.out), only, args.episodes, Path(args.runs), freecad)
+    if args.lookahead < 1:
+        raise Sketch2PoseError(f"--lookahead must be >= 1 (1 = the policy alone), got {args.lookahead}")
+    evaluate(model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead)
     print(f"wrote {Path(args.out) / 'evaluation.json'} and {Path(args.out) / 'evaluation.md'}")
     return 0
 

@@ -255,7 +255,7 @@ class MatchSketchEnv(gym.Env):
         self._entry: _SceneEntry | None = None
         self.T_current = np.eye(4)
         self.T_goal = np.eye(4)
-        self._steps = 0
+        self._steps = self._drawings = 0
         self._repeats_left = 0
         self._last_distance = 0.0
         self._goal: _View | None = None
@@ -421,6 +421,7 @@ class MatchSketchEnv(gym.Env):
             depth = cfg.depth_offset and cfg.depth_action
             self.T_current = self._offset(self.T_goal, cfg.start_translation_frac, cfg.start_rotation_deg, depth)
         self._steps = 0
+        self._drawings = 1
         self._current = self._draw(self.T_current)
         self._last_distance = self._distance(self._current)
         return self._get_obs(), self._info(self._last_distance)
@@ -434,13 +435,26 @@ class MatchSketchEnv(gym.Env):
             raise Sketch2PoseError("goal sketch is blank: it has no line pixels")
         return lines
 
-    def step(self, action: np.ndarray | int) -> tuple[dict, float, bool, bool, dict]:
+    def _next_pose(self, action: np.ndarray | int) -> np.ndarray:
         cfg = self.config
         a = discrete_to_continuous(int(action)) if cfg.action_type == "discrete" else np.asarray(action, np.float32)
         if not cfg.depth_action:
             a = self._drop_depth(a)
-        self.T_current = apply_action(self.T_current, self.task.moved.centre, a, self._entry.scene.camera, self.action_scale)
+        return apply_action(self.T_current, self.task.moved.centre, a, self._entry.scene.camera, self.action_scale)
+
+    def preview(self, action: np.ndarray | int) -> float:
+        """The drawing distance d(G, C') [px] that `action` would give, without taking it: no
+        step counted, no reward, the pose unchanged. It needs only the goal sketch and the parts,
+        as at solve time, so a controller may score moves by it (`sketch2pose.lookahead`); each
+        call is one more drawing (counted in info["drawings"])."""
+        self._drawings += 1
+        return self._distance(self._draw(self._next_pose(action)))
+
+    def step(self, action: np.ndarray | int) -> tuple[dict, float, bool, bool, dict]:
+        cfg = self.config
+        self.T_current = self._next_pose(action)
         self._steps += 1
+        self._drawings += 1
         self._current = self._draw(self.T_current)
         d = self._distance(self._current)
         reward, terms = self._get_reward(d)
@@ -495,7 +509,8 @@ class MatchSketchEnv(gym.Env):
         }
 
     def _info(self, d: float) -> dict:
-        return {"distance": float(d), "steps": self._steps, "task": self.task.key, **self.pose_error()}
+        info = {"distance": float(d), "steps": self._steps, "drawings": self._drawings, "task": self.task.key}
+        return {**info, **self.pose_error()}
 
     def expert_action(self) -> np.ndarray | int:
         """The expert's action now (continuous, or the nearest discrete one)."""

@@ -31,6 +31,7 @@ import numpy as np
 import yaml
 
 from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.lookahead import Lookahead, actor_for
 from sketch2pose.nuances import PERTURBATIONS, reference_goal
 from sketch2pose.partgen import DEFAULT_MATES
 from sketch2pose.rollout import POSE_OK_DEG, POSE_OK_PLANE, EpisodeResult, model_actor, run_episode, summarise
@@ -59,13 +60,14 @@ def _env_config(model_dir: Path, **overrides) -> EnvConfig:
 
 
 def episodes(model, cfg: EnvConfig, n: int, seed: int = 50_000, goal_transform: Callable | None = None) -> list[EpisodeResult]:
-    """n deterministic episodes; goal_transform(lines, rng) -> lines perturbs the reference
-    drawing (see `reference_goal`)."""
+    """n episodes, reproducible under `seed`, of a model's deterministic policy or of a
+    `Lookahead` over it; goal_transform(lines, rng) -> lines perturbs the reference drawing (see
+    `reference_goal`)."""
     env = MatchSketchEnv(cfg)
-    act = model_actor(model)
     out = []
     try:
         for i in range(n):
+            act = actor_for(model, env, seed + i)
             options = None
             if goal_transform is not None:
                 env.reset(seed=seed + i)
@@ -308,9 +310,10 @@ def run_sec45(model, model_dir: Path, n: int) -> dict:
 def step_errors(model, cfg: EnvConfig, n: int, seed: int = 7000) -> dict[str, float]:
     """Medians over n episodes of the first action's error relative to the expert's: all of it,
     its rotation part and its drawing-plane translation part, each |a - e| / |e| (the expert's
-    depth component is zero without a depth action, and the agent's is dropped the same way)."""
+    depth component is zero without a depth action, and the agent's is dropped the same way). The
+    policy's own action, also under a `Lookahead`: this measures the network."""
     env = MatchSketchEnv(cfg)
-    act = model_actor(model)
+    act = model_actor(model.model if isinstance(model, Lookahead) else model)
     rel: dict[str, list[float]] = {"all": [], "rotation": [], "translation": []}
     try:
         for i in range(n):
@@ -382,26 +385,37 @@ def _fmt(x: float | None) -> str:
 
 def _markdown(results: dict) -> str:
     lines = ["# Evaluation", ""]
+    if results.get("lookahead", 1) > 1:
+        lines.extend(
+            [
+                f"The model's experiments ran its policy with a lookahead of {results['lookahead']} candidates per step "
+                "(`sketch2pose.lookahead`: the mean action and samples of the policy's Gaussian, each drawn, the one "
+                "closest to the goal sketch taken); Table 1 and the ablation compare the policies alone.",
+                "",
+            ]
+        )
 
     def table(title: str, rows: dict) -> None:
         lines.extend(
             [
                 f"## {title}",
                 "",
-                "| setting | success | pose ok | mean steps | median rot [deg] | median plane err [size] | median depth err |",
-                "|---|---|---|---|---|---|---|",
+                "| setting | success | pose ok | mean steps | mean drawings | median rot [deg] | median plane err [size] "
+                "| median depth err |",
+                "|---|---|---|---|---|---|---|---|",
             ]
         )
         for k, v in rows.items():
             if "success_rate" not in v:
-                lines.append(f"| {k} | (not trained) | | | | | |")
+                lines.append(f"| {k} | (not trained) | | | | | | |")
                 continue
             if v.get("train_timesteps") is not None:
                 wall = v.get("train_wall_seconds") or 0.0
                 stages = f", stages {' + '.join(v['train_stages'])}" if v.get("train_stages") else ""
                 k = f"{k} ({v['train_timesteps']} RL steps, {wall / 60:.0f} min training{stages})"
+            drawings = f"{v['mean_drawings']:.0f}" if "mean_drawings" in v else "-"
             lines.append(
-                f"| {k} | {v['success_rate']:.2f} | {_fmt(v.get('pose_ok_rate'))} | {v['mean_steps']:.1f} | "
+                f"| {k} | {v['success_rate']:.2f} | {_fmt(v.get('pose_ok_rate'))} | {v['mean_steps']:.1f} | {drawings} | "
                 f"{v['median_rotation_error_deg']:.2f} | "
                 f"{v['median_translation_error_plane_frac']:.3f} | {v['median_translation_error_view']:.2f} |"
             )
@@ -476,16 +490,22 @@ def evaluate(
     n: int = 50,
     runs_dir: Path = Path("runs"),
     freecad_dir: Path | None = None,
+    lookahead: int = 1,
 ) -> dict:
+    """Run `experiments` with `n` episodes per setting into `out`. With lookahead k > 1 the
+    model's experiments (fig8, fig9, sec45, robustness) run its policy under a `Lookahead` of k
+    candidates per step; table1 and ablation compare the trained policies as they are."""
     from tqdm import tqdm
 
     out.mkdir(parents=True, exist_ok=True)
     model = _load(model_path)
+    if lookahead > 1:
+        model = Lookahead(model, lookahead)
     model_dir = model_path.parent
     import hashlib
 
     digest = hashlib.sha256(Path(model_path).read_bytes()).hexdigest()
-    results: dict = {"model": str(model_path), "model_sha256": digest, "episodes_per_setting": n}
+    results: dict = {"model": str(model_path), "model_sha256": digest, "episodes_per_setting": n, "lookahead": lookahead}
     path = out / "evaluation.json"
     if path.is_file():
         # The same model file (by content) and episode count: the experiments not rerun keep
@@ -495,7 +515,7 @@ def evaluate(
         except (OSError, ValueError):
             old = {}
         if old.get("episodes_per_setting") == n:
-            if old.get("model_sha256") == digest:
+            if old.get("model_sha256") == digest and old.get("lookahead", 1) == lookahead:
                 results = {**old, **results}
             else:  # the fine-tunes of Fig. 8's sweep are their own models: another --model keeps them
                 results.update({k: old[k] for k in MODEL_FREE if k in old})

@@ -23,6 +23,8 @@ class EpisodeResult:
         translation_error_plane_frac: final centre error in the drawing plane [fraction of size].
         translation_error_view: final centre error along view_dir [units].
         return_: sum of rewards.
+        drawings: drawings of the moved part rendered: the start's, one per step, and the
+            candidates a lookahead tried (`sketch2pose.lookahead`).
     """
 
     task: str
@@ -33,6 +35,7 @@ class EpisodeResult:
     translation_error_plane_frac: float
     translation_error_view: float
     return_: float
+    drawings: int = 0
 
 
 def is_recurrent(model: object) -> bool:
@@ -59,6 +62,7 @@ def run_episode(env: MatchSketchEnv, act: Callable, seed: int | None, options: d
         float(info["translation_error_plane_frac"]),
         float(info["translation_error_view"]),
         float(total),
+        int(info["drawings"]),
     )
 
 
@@ -93,7 +97,7 @@ def pose_ok(r: EpisodeResult) -> bool:
 
 def summarise(results: list[EpisodeResult]) -> dict[str, float]:
     """Success rate (the stop test fired), pose-ok rate (`pose_ok`), mean steps (all episodes and
-    successful ones) and median errors."""
+    successful ones), mean drawings rendered per episode and median errors."""
     if not results:
         return {"episodes": 0}
     ok = [r for r in results if r.success]
@@ -103,6 +107,7 @@ def summarise(results: list[EpisodeResult]) -> dict[str, float]:
         "pose_ok_rate": float(np.mean([pose_ok(r) for r in results])),
         "mean_steps": float(np.mean([r.steps for r in results])),
         "mean_steps_success": float(np.mean([r.steps for r in ok])) if ok else float("nan"),
+        "mean_drawings": float(np.mean([r.drawings for r in results])),
         "median_rotation_error_deg": float(np.median([r.rotation_error_deg for r in results])),
         "median_translation_error_plane_frac": float(np.median([r.translation_error_plane_frac for r in results])),
         "median_translation_error_view": float(np.median([r.translation_error_view for r in results])),

@@ -249,3 +249,24 @@ def test_supersampled_env_passes_the_checkers_and_wants_full_size_sketches():
     for bad in (0, 2.5):
         with pytest.raises(Sketch2PoseError, match="supersample"):
             EnvConfig(supersample=bad)
+
+
+def test_preview_scores_a_move_without_taking_it():
+    env = MatchSketchEnv(sources=("plate_peg",))
+    env.reset(seed=2)
+    T0, obs0 = env.T_current.copy(), env._get_obs()
+    a = env.expert_action()
+    d = env.preview(a)
+    env.preview(-a)
+    # Nothing moved, no step counted; only the drawings' count grew.
+    assert np.array_equal(env.T_current, T0) and env._steps == 0
+    assert all(np.array_equal(obs0[k], v) for k, v in env._get_obs().items())
+    obs, r, term, trunc, info = env.step(a)
+    assert info["distance"] == pytest.approx(d, abs=1e-9) and info["drawings"] == 4
+    # The same step without the previews gives the same drawing.
+    again = MatchSketchEnv(sources=("plate_peg",))
+    again.reset(seed=2)
+    obs2, *_ = again.step(a)
+    assert all(np.array_equal(obs[k], obs2[k]) for k in obs)
+    env.close()
+    again.close()
