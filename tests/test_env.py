@@ -261,7 +261,7 @@ def test_preview_scores_a_move_without_taking_it():
     # Nothing moved, no step counted; only the drawings' count grew.
     assert np.array_equal(env.T_current, T0) and env._steps == 0
     assert all(np.array_equal(obs0[k], v) for k, v in env._get_obs().items())
-    obs, r, term, trunc, info = env.step(a)
+    obs, _, _, _, info = env.step(a)
     assert info["distance"] == pytest.approx(d, abs=1e-9) and info["drawings"] == 4
     # The same step without the previews gives the same drawing.
     again = MatchSketchEnv(sources=("plate_peg",))
