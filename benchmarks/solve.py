@@ -52,6 +52,7 @@ def main() -> None:
     ap.add_argument("--methods", nargs="+", default=["agent", "agent+refine", "refine"])
     ap.add_argument("--assemblies", nargs="+", default=["seen", "unseen", "multi"])
     ap.add_argument("--refine-renders", type=int, default=SolverConfig.refine_renders)
+    ap.add_argument("--lookahead", type=int, default=SolverConfig.agent_lookahead, help="candidates per agent step")
     ap.add_argument("--turn", type=float, default=0.0, help="turn each bundled assembly by this [deg] (see above)")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "solve.json")
     args = ap.parse_args()
@@ -62,7 +63,8 @@ def main() -> None:
             for name, path, truth_path in tqdm(todo, desc=method):
                 problem = load_problem(path)
                 truth = load_poses(truth_path)
-                result = solve(problem, SolverConfig(method=method, refine_renders=args.refine_renders), progress=False)
+                cfg = SolverConfig(method=method, refine_renders=args.refine_renders, agent_lookahead=args.lookahead)
+                result = solve(problem, cfg, progress=False)
                 for s in result.steps:
                     row = {"method": method, "problem": name, "part": s.part, "status": s.status, "seconds": s.seconds}
                     row.update({"renders": s.renders, "agent_steps": s.agent_steps, "depth_rule": s.depth_rule})
@@ -97,7 +99,7 @@ def main() -> None:
     out = args.out
     out.parent.mkdir(parents=True, exist_ok=True)
     config = {"refine_renders": args.refine_renders, "methods": args.methods, "assemblies": args.assemblies}
-    config["turn_deg"] = args.turn
+    config["turn_deg"], config["agent_lookahead"] = args.turn, args.lookahead
     out.write_text(json.dumps({"config": config, "summary": summary, "rows": rows}, indent=1, default=float))
     print(f"wrote {out}")
 

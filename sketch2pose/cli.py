@@ -140,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--method", default="agent+refine", help="agent+refine (default), agent, or refine (no agent)")
     so.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
     so.add_argument("--seed", type=int, default=0)
+    so.add_argument("--lookahead", type=int, default=1, help="candidates per agent step (1: the policy alone)")
     so.set_defaults(func=cmd_solve)
     ev = sub.add_parser("evaluate", help="the thesis's experiments: JSON, markdown and plots under --out")
     ev.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
@@ -201,7 +202,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from sketch2pose.solve import SolverConfig, solve, write_result
 
     problem = load_problem(args.problem)
-    kw = {"method": args.method, "seed": args.seed}
+    kw = {"method": args.method, "seed": args.seed, "agent_lookahead": args.lookahead}
     if args.model:
         kw["model"] = Path(args.model)
     result = solve(problem, SolverConfig(**kw))

@@ -59,6 +59,9 @@ class SolverConfig:
         model: the agent's model.zip.
         starts: coarse starts handed to the agent / optimiser.
         agent_steps: most agent steps per start.
+        agent_lookahead: candidates per agent step (`sketch2pose.lookahead`: the policy's mean
+            action and samples of its Gaussian, each drawn in the agent's view box, the closest
+            to the sketch taken); 1: the policy alone.
         refine_renders: most drawings of the main Nelder-Mead run; the short polish of each
             candidate gets a quarter, the polish at the settled depth and each seat alternative half.
         polish: how many of the candidates (agent results and starts, best drawn first) get the
@@ -75,6 +78,7 @@ class SolverConfig:
     model: Path = DEFAULT_MODEL
     starts: int = 3
     agent_steps: int = 30
+    agent_lookahead: int = 1
     refine_renders: int = 120
     polish: int = 3
     depth_samples: int = 800
@@ -88,6 +92,10 @@ class SolverConfig:
             from sketch2pose.errors import choices_message
 
             raise Sketch2PoseError(choices_message("method", self.method, METHODS))
+        if self.agent_lookahead < 1:
+            raise Sketch2PoseError(
+                f"SolverConfig.agent_lookahead must be >= 1 (1 = the policy alone), got {self.agent_lookahead}"
+            )
         if self.polish < 1 or self.starts < 1:
             raise Sketch2PoseError(f"SolverConfig.starts and .polish must be >= 1, got {self.starts} and {self.polish}")
         if self.refine_renders < 4:
@@ -292,7 +300,7 @@ def _coarse_starts(
 
 
 class _Agent:
-    def __init__(self, model_path: Path) -> None:
+    def __init__(self, model_path: Path, lookahead: int = 1, seed: int = 0) -> None:
         from sketch2pose.env import EnvConfig, MatchSketchEnv
         from sketch2pose.train import load_model
 
@@ -306,11 +314,12 @@ class _Agent:
         env_spec = yaml.safe_load(cfg_file.read_text()).get("env", {}) if cfg_file.is_file() else {}
         self.env = MatchSketchEnv(EnvConfig.from_dict({**env_spec, "max_steps": 10_000}))
         self.model = load_model(model_path)
+        self.lookahead, self.seed = lookahead, seed
 
     def run(
         self, task: Task, sketch_centre: np.ndarray, cam: CameraSpec, T_start: np.ndarray, steps: int
     ) -> tuple[np.ndarray, int]:
-        from sketch2pose.rollout import model_actor
+        from sketch2pose.lookahead import Lookahead, actor_for
 
         env, cfg = self.env, self.env.config
         view = task.camera(cfg.render_size, cfg.motion_range)
@@ -324,7 +333,8 @@ class _Agent:
         obs, info = env.reset(
             seed=0, options={"task": task, "T_goal": T_start, "T_start": T_start, "goal_sketch": goal, "view_center": c}
         )
-        act = model_actor(self.model)
+        agent = Lookahead(self.model, self.lookahead) if self.lookahead > 1 else self.model
+        act = actor_for(agent, env, self.seed)
         state, start = None, np.ones((1,), bool)
         best = (info["distance"], T_start.copy())
         n = 0
@@ -539,7 +549,7 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     if problem.camera_unknown:
         problem = fit_problem_camera(problem, result.notes)
     result.camera = problem.camera
-    agent = _Agent(cfg.model) if cfg.method != "refine" else None
+    agent = _Agent(cfg.model, cfg.agent_lookahead, cfg.seed) if cfg.method != "refine" else None
     scene = Scene(list(problem.parts), problem.camera, problem.units)
     try:
         for k, step in enumerate(tqdm(problem.steps, desc="solve", disable=not progress)):

@@ -37,6 +37,14 @@ def test_freecad_problems_with_the_shipped_agent():
     assert ok >= 4
 
 
+def test_agent_with_lookahead_solves_a_freecad_problem():
+    path = _freecad_problems()[1]
+    problem = load_problem(path)
+    result = solve(problem, SolverConfig(method="agent", agent_lookahead=8), progress=False)
+    assert result.steps[0].agent_steps > 0
+    assert _adds_ok(problem, "peg", result.poses["peg"], load_poses(path.with_suffix(".truth.json")))
+
+
 def test_training_free_baseline_solves_a_freecad_problem():
     path = _freecad_problems()[0]
     problem = load_problem(path)
@@ -84,6 +92,8 @@ def test_bad_solver_settings_are_explained():
         SolverConfig(refine_renders=2)
     with pytest.raises(Sketch2PoseError, match="polish must be >= 1"):
         SolverConfig(polish=0)
+    with pytest.raises(Sketch2PoseError, match="agent_lookahead must be >= 1"):
+        SolverConfig(agent_lookahead=0)
     path = _freecad_problems()[0]
     with pytest.raises(Sketch2PoseError, match="agent model not found"):
         solve(load_problem(path), SolverConfig(model=DEFAULT_MODEL.parent / "nope.zip"), progress=False)
