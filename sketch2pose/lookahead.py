@@ -81,3 +81,19 @@ def actor_for(agent: object, env, seed: int) -> Callable:
     if isinstance(agent, Lookahead):
         return lookahead_actor(agent.model, env, agent.k, np.random.default_rng([seed, agent.k]))
     return model_actor(agent)
+
+
+def random_search_actor(env, k: int, rng: np.random.Generator, std: float = 0.3) -> Callable:
+    """The control without a policy: each step tries k moves std * N(0, 1) [action units] and
+    takes the one drawn closest to the goal (greedy search on the drawing distance). It spends
+    the lookahead's drawings, so what the policy adds is the difference
+    (`benchmarks/lookahead.py`)."""
+    if k < 1:
+        raise Sketch2PoseError(f"random search k must be >= 1, got {k}")
+    dim = env.action_space.shape[0]
+
+    def act(obs, state, start):
+        cands = np.clip(std * rng.standard_normal((k, dim)), -1.0, 1.0).astype(np.float32)
+        return cands[int(np.argmin([env.preview(c) for c in cands]))], state
+
+    return act

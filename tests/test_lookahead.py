@@ -4,7 +4,7 @@ import yaml
 
 from sketch2pose.env import MatchSketchEnv
 from sketch2pose.errors import Sketch2PoseError
-from sketch2pose.lookahead import Lookahead, actor_for, lookahead_actor, policy_std
+from sketch2pose.lookahead import Lookahead, actor_for, lookahead_actor, policy_std, random_search_actor
 from sketch2pose.rollout import model_actor, run_episode
 from sketch2pose.solve import DEFAULT_MODEL
 from sketch2pose.train import load_model
@@ -66,3 +66,13 @@ def test_lookahead_refuses_what_it_cannot_sample(shipped):
     with pytest.raises(Sketch2PoseError, match="continuous Gaussian policy"):
         lookahead_actor(DQN("MultiInputPolicy", denv, buffer_size=100), denv, 4, np.random.default_rng(0))
     denv.close()
+
+
+def test_random_search_takes_its_best_candidate():
+    env = MatchSketchEnv(sources=("plate_peg",))
+    env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    chosen, _ = random_search_actor(env, 6, np.random.default_rng(0))(None, None, None)
+    cands = np.clip(0.3 * rng.standard_normal((6, 6)), -1.0, 1.0).astype(np.float32)
+    assert np.allclose(chosen, cands[int(np.argmin([env.preview(c) for c in cands]))])
+    env.close()
