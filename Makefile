@@ -24,6 +24,7 @@ bench: setup
 	$(PY) benchmarks/ik.py
 	$(PY) benchmarks/solve.py
 	$(PY) benchmarks/stop_test.py
+	$(PY) benchmarks/lookahead.py --strict
 
 lint: setup
 	$(VENV)/bin/ruff check sketch2pose robot_sim tests benchmarks scripts
