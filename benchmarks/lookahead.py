@@ -14,7 +14,8 @@ which certifies about 3 deg: `benchmarks/stop_test.py`).
     python benchmarks/lookahead.py [--episodes 100] [--variants policy lookahead-8 random-8] [--strict]
         [--max-steps 60]
 
-Writes results/lookahead.json.
+Writes results/lookahead.json and a bar plot per setting beside it (lookahead_seen.png,
+lookahead_unseen.png); `--plot results/lookahead.json` redraws the plots from a saved run.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from tqdm import tqdm
 
 import sketch2pose  # noqa: F401
 from sketch2pose.env import MatchSketchEnv
-from sketch2pose.evaluate import BENCH_START, NEW_GOALS, _env_config
+from sketch2pose.evaluate import BENCH_START, NEW_GOALS, _bar_plot, _env_config
 from sketch2pose.lookahead import Lookahead, actor_for, random_search_actor
 from sketch2pose.rollout import model_actor, run_episode, summarise
 from sketch2pose.solve import DEFAULT_MODEL
@@ -56,6 +57,17 @@ def actor(variant: str, model, env, seed: int):
     raise SystemExit(f"unknown variant {variant!r}: policy, sampled, lookahead-K or random-K")
 
 
+def plot(rows: dict, out: Path) -> list[Path]:
+    """Success, pose ok and mean steps of every variant, one bar plot per setting."""
+    paths = []
+    for setting, tag in (("seen, new goals", "seen"), ("unseen", "unseen")):
+        data = {k.split(" | ")[0] + ("" if "0.25" in k else " (stop 0.15)"): v for k, v in rows.items() if k.endswith(setting)}
+        path = out.with_name(f"{out.stem}_{tag}.png")
+        _bar_plot(data, f"Choosing the action: {setting}", path)
+        paths.append(path)
+    return paths
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episodes", type=int, default=100)
@@ -64,7 +76,12 @@ def main() -> None:
     ap.add_argument("--max-steps", type=int, default=60, help="steps per episode (the evaluation's 60)")
     ap.add_argument("--model", type=Path, default=DEFAULT_MODEL)
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "lookahead.json")
+    ap.add_argument("--plot", type=Path, help="only redraw the plots of this saved results file")
     args = ap.parse_args()
+    if args.plot:
+        for path in plot(json.loads(args.plot.read_text())["rows"], args.plot):
+            print(f"wrote {path}")
+        return
     model = load_model(args.model)
     runs = [(v, 0.25) for v in args.variants] + ([("lookahead-8", 0.15)] if args.strict else [])
     rows = {}
@@ -89,7 +106,7 @@ def main() -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     meta = {"model": str(args.model), "episodes": args.episodes, "max_steps": args.max_steps}
     args.out.write_text(json.dumps({**meta, "rows": rows}, indent=1))
-    print(f"wrote {args.out}")
+    print(f"wrote {args.out}", *(f"and {p}" for p in plot(rows, args.out)))
 
 
 if __name__ == "__main__":
