@@ -4,9 +4,10 @@ sketch is taken.
 
 Why: the policy's mean action brings a part near its goal in a few steps, then stalls where the
 drawing distance stays a little above the stop threshold (the failures of the shipped agent end
-at 0.3-0.6 px against 0.25). The drawing distance is what the solver can compute without ground
-truth (it is the reward), so scoring the policy's own proposals by it uses no information the
-agent lacks at solve time; it costs K drawings per step instead of one (64 px drawings, ~2 ms).
+at 0.3-1.1 px against 0.25, most of them still after 200 steps). The drawing distance is what
+the solver can compute without ground truth (it is the reward), so scoring the policy's own
+proposals by it uses no information the agent lacks at solve time; it costs K drawings per step
+instead of one (64 px drawings, ~2 ms).
 With K = 1 the actor is the plain deterministic policy.
 """
 
