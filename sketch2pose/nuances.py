@@ -58,16 +58,23 @@ def salt(fraction: float) -> Callable:
     return f
 
 
+def erase_squares(lines: np.ndarray, rows: np.ndarray, cols: np.ndarray, gap_px: int) -> np.ndarray:
+    """`lines` with a gap_px x gap_px square [px] cleared around each (row, col)."""
+    out = lines.copy()
+    lo = gap_px // 2
+    for r, c in zip(rows, cols):
+        out[max(0, r - lo) : max(0, r - lo + gap_px), max(0, c - lo) : max(0, c - lo + gap_px)] = False
+    return out
+
+
 def gaps(every_px: int = 10, gap_px: int = 2) -> Callable:
+    """Breaks in the lines: about one line pixel in every_px gets a gap_px-wide square cleared
+    around it. (Before session 12 the square was gap_px + 1 wide: "2-px gaps" were 3 px.)"""
+
     def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         rows, cols = np.nonzero(lines)
-        out = lines.copy()
         pick = rng.random(len(rows)) < 1.0 / every_px
-        for r, c in zip(rows[pick], cols[pick]):
-            out[
-                max(0, r - gap_px // 2) : r + gap_px - gap_px // 2 + 1, max(0, c - gap_px // 2) : c + gap_px - gap_px // 2 + 1
-            ] = False
-        return out
+        return erase_squares(lines, rows[pick], cols[pick], gap_px)
 
     return f
 

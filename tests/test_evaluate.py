@@ -100,3 +100,14 @@ def test_another_model_keeps_only_the_model_free_results(tmp_path):
     res = evaluate(DEFAULT_MODEL, tmp_path, experiments=(), n=3)
     assert res["fig8_sweep"] == sweep and "sec45" not in res
     assert evaluate(DEFAULT_MODEL, tmp_path, experiments=(), n=4).get("fig8_sweep") is None
+
+
+def test_gaps_are_as_wide_as_named():
+    from sketch2pose.nuances import erase_squares
+
+    lines = np.ones((9, 9), bool)
+    for gap in (1, 2, 3):
+        out = erase_squares(lines, np.array([4]), np.array([4]), gap)
+        assert (~out).sum() == gap * gap
+    corner = erase_squares(lines, np.array([0]), np.array([0]), 2)
+    assert (~corner).sum() == 1  # clipped at the border
