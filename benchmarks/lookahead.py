@@ -43,6 +43,11 @@ ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = {"seen, new goals": {"sources": ("seen",), **NEW_GOALS}, "unseen": {"sources": ("unseen",)}}
 
 
+def valid(variant: str) -> bool:
+    name, _, k = variant.partition("-")
+    return variant in ("policy", "sampled") or (name in ("lookahead", "random") and k.isdigit() and int(k) >= 1)
+
+
 def actor(variant: str, model, env, seed: int):
     rng = np.random.default_rng([seed, 1])
     if variant == "policy":
@@ -82,6 +87,9 @@ def main() -> None:
         for path in plot(json.loads(args.plot.read_text())["rows"], args.plot):
             print(f"wrote {path}")
         return
+    bad = [v for v in args.variants if not valid(v)]
+    if bad:  # before the model loads and the first variant runs for minutes
+        raise SystemExit(f"unknown variant(s) {bad}: policy, sampled, lookahead-K or random-K (K >= 1)")
     model = load_model(args.model)
     runs = [(v, 0.25) for v in args.variants] + ([("lookahead-8", 0.15)] if args.strict else [])
     rows = {}
