@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sketch2pose.errors import Sketch2PoseError
-from sketch2pose.rollout import is_recurrent, model_actor
+from sketch2pose.rollout import model_actor
 
 
 def policy_std(model: object) -> np.ndarray:
@@ -44,14 +44,11 @@ def lookahead_actor(model: object, env, k: int, rng: np.random.Generator, std: n
     """
     if k < 1:
         raise Sketch2PoseError(f"lookahead k must be >= 1 (1 = the plain policy), got {k}")
-    recurrent = is_recurrent(model)
     sigma = policy_std(model) if std is None else np.asarray(std, np.float32)
+    mean_action = model_actor(model)
 
     def act(obs, state, start):
-        if recurrent:
-            a, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
-        else:
-            a, _ = model.predict(obs, deterministic=True)
+        a, state = mean_action(obs, state, start)
         a = np.clip(np.asarray(a, np.float32), -1.0, 1.0)
         if k == 1:
             return a, state
