@@ -157,6 +157,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         help="candidates per step drawn from the policy and scored by the drawing distance (1: the policy alone)",
     )
+    ev.add_argument(
+        "--fine",
+        help="a fine-stage agent's model.zip (sketch2pose.fine): it takes over where the stop test fires, on a zoomed view",
+    )
+    ev.add_argument("--fine-lookahead", type=int, default=1, help="the fine stage's candidates per step (1: its policy alone)")
     ev.set_defaults(func=cmd_evaluate)
     de = sub.add_parser("demo", help="draw a bundled assembly's manual, solve it, and have the arm assemble it")
     de.add_argument("assembly", nargs="?", default="table", help="a bundled assembly (default: table)")
@@ -190,7 +195,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     model = Path(args.model) if args.model else DEFAULT_MODEL
     if args.lookahead < 1:
         raise Sketch2PoseError(f"--lookahead must be >= 1 (1 = the policy alone), got {args.lookahead}")
-    evaluate(model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead)
+    if args.fine_lookahead < 1:
+        raise Sketch2PoseError(f"--fine-lookahead must be >= 1 (1 = the fine policy alone), got {args.fine_lookahead}")
+    fine = Path(args.fine) if args.fine else None
+    if fine is not None and not fine.is_file():
+        raise Sketch2PoseError(f"--fine: no model file {fine} (train one: sketch2pose train ppo_lstm_fine)")
+    evaluate(model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead, fine, args.fine_lookahead)
     print(f"wrote {Path(args.out) / 'evaluation.json'} and {Path(args.out) / 'evaluation.md'}")
     return 0
 

@@ -31,8 +31,9 @@ import numpy as np
 import yaml
 
 from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.fine import FineStage, TwoStage, refine_episode, split_agent
 from sketch2pose.lookahead import Lookahead, actor_for
-from sketch2pose.nuances import PERTURBATIONS, reference_goal
+from sketch2pose.nuances import PERTURBATIONS, redraw, reference_sketch
 from sketch2pose.partgen import DEFAULT_MATES
 from sketch2pose.rollout import POSE_OK_DEG, POSE_OK_PLANE, EpisodeResult, model_actor, run_episode, summarise
 
@@ -59,25 +60,43 @@ def _env_config(model_dir: Path, **overrides) -> EnvConfig:
     return EnvConfig.from_dict({**spec, **base, **overrides})
 
 
-def episodes(model, cfg: EnvConfig, n: int, seed: int = 50_000, goal_transform: Callable | None = None) -> list[EpisodeResult]:
+def episodes(
+    model,
+    cfg: EnvConfig,
+    n: int,
+    seed: int = 50_000,
+    goal_transform: Callable | None = None,
+    fine: FineStage | None = None,
+) -> list[EpisodeResult]:
     """n episodes, reproducible under `seed`, of a model's deterministic policy or of a
     `Lookahead` over it; goal_transform(lines, rng) -> lines perturbs the reference drawing (see
-    `reference_goal`)."""
+    `reference_goal`); with `fine` (or a `TwoStage` model), the episodes whose stop test fired go
+    on with the fine stage (`sketch2pose.fine`), its goal read from the same reference drawing."""
+    model, own_fine = split_agent(model)
+    fine = fine or own_fine
     env = MatchSketchEnv(cfg)
+    fine_env = MatchSketchEnv(fine.config(cfg)) if fine is not None else None
     out = []
     try:
         for i in range(n):
             act = actor_for(model, env, seed + i)
-            options = None
+            options, sketch = None, None
             if goal_transform is not None:
                 env.reset(seed=seed + i)
                 rng = np.random.default_rng(seed + i)
                 cam = env._entry.scene.camera
                 options = {"task": env.task, "T_goal": env.T_goal, "T_start": env.T_current, "view_center": cam.center_world}
-                options["goal_sketch"] = reference_goal(env.task, env.T_goal, cam, goal_transform, rng)
-            out.append(run_episode(env, act, seed + i, options))
+                sketch = reference_sketch(env.task, env.T_goal, cam, goal_transform, rng)
+                options["goal_sketch"] = redraw(sketch, cam)
+            result = run_episode(env, act, seed + i, options)
+            if fine_env is not None and result.success:
+                draw = (lambda view, s=sketch: redraw(s, view)) if sketch is not None else None
+                result = refine_episode(env, result, fine_env, actor_for(fine.agent, fine_env, seed + i), seed + i, draw)
+            out.append(result)
     finally:
         env.close()
+        if fine_env is not None:
+            fine_env.close()
     return out
 
 
@@ -313,6 +332,7 @@ def step_errors(model, cfg: EnvConfig, n: int, seed: int = 7000) -> dict[str, fl
     depth component is zero without a depth action, and the agent's is dropped the same way). The
     policy's own action, also under a `Lookahead`: this measures the network."""
     env = MatchSketchEnv(cfg)
+    model = split_agent(model)[0]
     act = model_actor(model.model if isinstance(model, Lookahead) else model)
     rel: dict[str, list[float]] = {"all": [], "rotation": [], "translation": []}
     try:
@@ -391,6 +411,16 @@ def _markdown(results: dict) -> str:
                 f"The model's experiments ran its policy with a lookahead of {results['lookahead']} candidates per step "
                 "(`sketch2pose.lookahead`: the mean action and samples of the policy's Gaussian, each drawn, the one "
                 "closest to the goal sketch taken); Table 1 and the ablation compare the policies alone.",
+                "",
+            ]
+        )
+    if results.get("fine"):
+        f = results["fine"]
+        lines.extend(
+            [
+                f"Where the stop test fired, the fine stage `{f['model']}` (lookahead {f['lookahead']}) took over on its zoomed "
+                "view (`sketch2pose.fine`); the errors are those of its closest drawing, steps and drawings include it "
+                "(Table 1 and the ablation: the policies alone).",
                 "",
             ]
         )
@@ -491,6 +521,8 @@ def evaluate(
     runs_dir: Path = Path("runs"),
     freecad_dir: Path | None = None,
     lookahead: int = 1,
+    fine_model: Path | None = None,
+    fine_lookahead: int = 1,
 ) -> dict:
     """Run `experiments` with `n` episodes per setting into `out`. With lookahead k > 1 the
     model's experiments (fig8, fig9, sec45, robustness) run its policy under a `Lookahead` of k
@@ -501,11 +533,17 @@ def evaluate(
     model = _load(model_path)
     if lookahead > 1:
         model = Lookahead(model, lookahead)
+    if fine_model is not None:
+        model = TwoStage(model, FineStage.load(fine_model, fine_lookahead))
     model_dir = model_path.parent
     import hashlib
 
     digest = hashlib.sha256(Path(model_path).read_bytes()).hexdigest()
     results: dict = {"model": str(model_path), "model_sha256": digest, "episodes_per_setting": n, "lookahead": lookahead}
+    results["fine"] = None
+    if fine_model is not None:
+        fine_digest = hashlib.sha256(Path(fine_model).read_bytes()).hexdigest()
+        results["fine"] = {"model": str(fine_model), "model_sha256": fine_digest, "lookahead": fine_lookahead}
     path = out / "evaluation.json"
     if path.is_file():
         # The same model file (by content) and episode count: the experiments not rerun keep
@@ -515,7 +553,8 @@ def evaluate(
         except (OSError, ValueError):
             old = {}
         if old.get("episodes_per_setting") == n:
-            if old.get("model_sha256") == digest and old.get("lookahead", 1) == lookahead:
+            same_fine = old.get("fine") == results["fine"]
+            if old.get("model_sha256") == digest and old.get("lookahead", 1) == lookahead and same_fine:
                 results = {**old, **results}
             else:  # the fine-tunes of Fig. 8's sweep are their own models: another --model keeps them
                 results.update({k: old[k] for k in MODEL_FREE if k in old})

@@ -16,25 +16,38 @@ import numpy as np
 REFERENCE_PX = 224  # the reference drawing's size (the bundled manuals' size)
 
 
-def reference_goal(task, T_goal: np.ndarray, view, transform: Callable, rng: np.random.Generator) -> np.ndarray:
-    """The goal as the agent gets it from a user's drawing in the solver: the step drawn at
-    REFERENCE_PX over the agent's view box, perturbed there (a nuance of the reference drawing),
-    read by `load_sketch` (binarised, centre lines) and redrawn in the agent's view at its line
-    width (`resample_lines`, as the solver does)."""
+def reference_sketch(task, T_goal: np.ndarray, view, transform: Callable, rng: np.random.Generator):
+    """A user's drawing of the step as the solver reads it: drawn at REFERENCE_PX over the
+    agent's view box, perturbed there (a nuance of the reference drawing) and read by
+    `load_sketch` (binarised, centre lines). Returns (centre lines, the camera they are in)."""
     from dataclasses import replace
 
-    from sketch2pose.render import LineRenderer, LineStyle
+    from sketch2pose.render import LineRenderer
     from sketch2pose.scene import Scene
     from sketch2pose.sketch import load_sketch
-    from sketch2pose.solve import resample_lines
 
     upp = view.units_per_px * view.image_size[0] / REFERENCE_PX
     big = replace(view, image_size=(REFERENCE_PX, REFERENCE_PX), units_per_px=upp)
     with Scene([*task.placed, task.moved], big, task.units) as scene:
         lines = LineRenderer(scene).draw({**task.placed_poses, task.moved.name: T_goal}).lines
     drawn = transform(lines, rng)
-    sketch = load_sketch(np.where(drawn, 0, 255).astype(np.uint8))
-    return resample_lines(sketch.centre_lines, big, view, LineStyle.for_image(view.image_size[0]).visible_width_px)
+    return load_sketch(np.where(drawn, 0, 255).astype(np.uint8)).centre_lines, big
+
+
+def redraw(sketch, view) -> np.ndarray:
+    """A `reference_sketch` redrawn in a view box (the agent's, or a zoomed one inside it) at
+    that view's line width (`resample_lines`, as the solver does)."""
+    from sketch2pose.render import LineStyle
+    from sketch2pose.solve import resample_lines
+
+    centre_lines, src = sketch
+    return resample_lines(centre_lines, src, view, LineStyle.for_image(view.image_size[0]).visible_width_px)
+
+
+def reference_goal(task, T_goal: np.ndarray, view, transform: Callable, rng: np.random.Generator) -> np.ndarray:
+    """The goal as the agent gets it from a user's drawing in the solver: `reference_sketch`
+    over the agent's view box, redrawn in it."""
+    return redraw(reference_sketch(task, T_goal, view, transform, rng), view)
 
 
 def thicken(factor: float) -> Callable:

@@ -25,6 +25,9 @@ class EpisodeResult:
         return_: sum of rewards.
         drawings: drawings of the moved part rendered: the start's, one per step, and the
             candidates a lookahead tried (`sketch2pose.lookahead`).
+        fine_steps: steps of a fine stage (`sketch2pose.fine`; included in `steps`).
+        fine_success: its stop test fired; None where no fine stage ran. With a fine stage the
+            errors are those of its closest drawing and `distance` stays the coarse stage's.
     """
 
     task: str
@@ -36,6 +39,8 @@ class EpisodeResult:
     translation_error_view: float
     return_: float
     drawings: int = 0
+    fine_steps: int = 0
+    fine_success: bool | None = None
 
 
 def is_recurrent(model: object) -> bool:
@@ -97,10 +102,13 @@ def pose_ok(r: EpisodeResult) -> bool:
 
 def summarise(results: list[EpisodeResult]) -> dict[str, float]:
     """Success rate (the stop test fired), pose-ok rate (`pose_ok`), mean steps (all episodes and
-    successful ones), mean drawings rendered per episode and median errors."""
+    successful ones), mean drawings rendered per episode and median errors; with a fine stage,
+    the episodes it ran on and the share of them where its stop test fired."""
     if not results:
         return {"episodes": 0}
     ok = [r for r in results if r.success]
+    fine = [r for r in results if r.fine_success is not None]
+    extra = {"fine_runs": len(fine), "fine_stop_rate": float(np.mean([r.fine_success for r in fine]))} if fine else {}
     return {
         "episodes": len(results),
         "success_rate": len(ok) / len(results),
@@ -112,4 +120,5 @@ def summarise(results: list[EpisodeResult]) -> dict[str, float]:
         "median_translation_error_plane_frac": float(np.median([r.translation_error_plane_frac for r in results])),
         "median_translation_error_view": float(np.median([r.translation_error_view for r in results])),
         "mean_return": float(np.mean([r.return_ for r in results])),
+        **extra,
     }
