@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -110,3 +112,30 @@ def test_split_agent_and_a_missing_fine_config(tmp_path):
     (tmp_path / "model.zip").write_bytes(b"")
     with pytest.raises(Sketch2PoseError, match="config.yaml"):
         FineStage.load(tmp_path / "model.zip")
+
+
+def test_the_shipped_fine_stage_reads_the_last_degrees():
+    """The shipped fine agent from poses 6 deg / 2 % off the goal (where the coarse stop test
+    fires): the median error falls under 3 deg on seeded episodes."""
+    from scipy.spatial.transform import Rotation
+
+    from sketch2pose.lookahead import actor_for
+
+    root = Path(__file__).resolve().parents[1]
+    stage = FineStage.load(root / "assets" / "models" / "ppo_lstm_fine" / "model.zip")
+    fine_env = MatchSketchEnv(stage.config(COARSE))
+    errors = []
+    for seed in range(6):
+        env, coarse = _coarse_episode(20 + seed)
+        rng = np.random.default_rng(seed)
+        axis = rng.normal(size=3)
+        T, c0 = env.T_current.copy(), env.task.moved.centre
+        c = T[:3, :3] @ c0 + T[:3, 3] + 0.02 * env.task.moved.size * np.asarray(env._entry.scene.camera.screen_right)
+        T[:3, :3] = Rotation.from_rotvec(np.radians(6.0) * axis / np.linalg.norm(axis)).as_matrix() @ T[:3, :3]
+        T[:3, 3] = c - T[:3, :3] @ c0
+        env.T_current = T
+        out = refine_episode(env, coarse, fine_env, actor_for(stage.agent, fine_env, seed), seed)
+        errors.append(out.rotation_error_deg)
+        env.close()
+    fine_env.close()
+    assert np.median(errors) < 3.0, errors
