@@ -66,14 +66,12 @@ def episodes(
     n: int,
     seed: int = 50_000,
     goal_transform: Callable | None = None,
-    fine: FineStage | None = None,
 ) -> list[EpisodeResult]:
     """n episodes, reproducible under `seed`, of a model's deterministic policy or of a
     `Lookahead` over it; goal_transform(lines, rng) -> lines perturbs the reference drawing (see
-    `reference_goal`); with `fine` (or a `TwoStage` model), the episodes whose stop test fired go
-    on with the fine stage (`sketch2pose.fine`), its goal read from the same reference drawing."""
-    model, own_fine = split_agent(model)
-    fine = fine or own_fine
+    `reference_goal`); with a `TwoStage` model the episodes whose stop test fired go on with its
+    fine stage (`sketch2pose.fine`), its goal read from the same reference drawing."""
+    model, fine = split_agent(model)
     env = MatchSketchEnv(cfg)
     fine_env = MatchSketchEnv(fine.config(cfg)) if fine is not None else None
     out = []
@@ -526,7 +524,9 @@ def evaluate(
 ) -> dict:
     """Run `experiments` with `n` episodes per setting into `out`. With lookahead k > 1 the
     model's experiments (fig8, fig9, sec45, robustness) run its policy under a `Lookahead` of k
-    candidates per step; table1 and ablation compare the trained policies as they are."""
+    candidates per step, and with `fine_model` its fine stage (`sketch2pose.fine`, with
+    `fine_lookahead` candidates per step) takes over where the stop test fires; table1 and
+    ablation compare the trained policies as they are."""
     from tqdm import tqdm
 
     out.mkdir(parents=True, exist_ok=True)
@@ -580,5 +580,6 @@ def evaluate(
         elif exp == "freecad" and freecad_dir is not None and freecad_dir.is_dir():
             results[exp] = run_freecad(freecad_dir, model_path)
         path.write_text(json.dumps(results, indent=1, default=float))  # keep what is done
+    path.write_text(json.dumps(results, indent=1, default=float))  # also with no experiment run: as the markdown
     (out / "evaluation.md").write_text(_markdown(results))
     return results

@@ -139,3 +139,33 @@ def test_the_shipped_fine_stage_reads_the_last_degrees():
         env.close()
     fine_env.close()
     assert np.median(errors) < 3.0, errors
+
+
+def test_evaluate_runs_both_stages_and_records_the_fine_model(tmp_path):
+    import json
+
+    from sketch2pose.evaluate import evaluate
+    from sketch2pose.solve import DEFAULT_MODEL
+
+    fine = DEFAULT_MODEL.parents[1] / "ppo_lstm_fine" / "model.zip"
+    res = evaluate(DEFAULT_MODEL, tmp_path, experiments=("sec45",), n=3, fine_model=fine)
+    row = res["sec45"]["seen, new goals"]
+    assert res["fine"]["model"] == str(fine) and len(res["fine"]["model_sha256"]) == 64
+    # The fine stage ran on every episode whose stop test fired, and only there.
+    assert row["fine_runs"] == round(row["success_rate"] * 3)
+    assert "fine stage" in (tmp_path / "evaluation.md").read_text()
+    # The same coarse model without the fine stage is another evaluation: nothing is kept.
+    assert "sec45" not in evaluate(DEFAULT_MODEL, tmp_path, experiments=(), n=3)
+    assert json.loads((tmp_path / "evaluation.json").read_text())["fine"] is None
+
+
+def test_a_missing_fine_model_is_a_message(tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-m", "sketch2pose.cli", "evaluate", "--fine", str(tmp_path / "none.zip"), "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 2 and "--fine" in r.stderr and "Traceback" not in r.stderr
