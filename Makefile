@@ -25,7 +25,7 @@ bench: setup
 	$(PY) benchmarks/solve.py
 	$(PY) benchmarks/stop_test.py
 	$(PY) benchmarks/lookahead.py --strict
-	$(VENV)/bin/sketch2pose evaluate --lookahead 8 --fine assets/models/ppo_lstm_fine/model.zip --episodes 100 --only sec45 --out results/eval_fine/k8_sec45_100
+	$(PY) benchmarks/fine_stage.py
 
 lint: setup
 	$(VENV)/bin/ruff check sketch2pose robot_sim tests benchmarks scripts
