@@ -26,7 +26,7 @@ import sketch2pose  # noqa: F401
 from sketch2pose.evaluate import BENCH_START, NEW_GOALS, _env_config, episodes
 from sketch2pose.fine import FineStage, TwoStage
 from sketch2pose.lookahead import Lookahead
-from sketch2pose.rollout import summarise
+from sketch2pose.rollout import summarise, summary_line
 from sketch2pose.solve import DEFAULT_MODEL
 from sketch2pose.train import load_model
 
@@ -84,12 +84,7 @@ def main() -> None:
             row["seconds"] = time.perf_counter() - t0
             row["rotation_errors_deg"] = [r.rotation_error_deg for r in results]
             rows[f"{setting}; {name}"] = row
-            print(
-                f"{setting:16s} {name:20s} success {row['success_rate']:.2f}  pose ok {row['pose_ok_rate']:.2f}  "
-                f"steps {row['mean_steps']:5.1f}  rotation {row['median_rotation_error_deg']:5.2f} deg  "
-                f"plane {100 * row['median_translation_error_plane_frac']:.2f} %  ({row['seconds']:.0f} s)",
-                flush=True,
-            )
+            print(f"{setting:16s} {name:20s} {summary_line(row)}  ({row['seconds']:.0f} s)", flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     fine = args.fine.resolve()
     config = {

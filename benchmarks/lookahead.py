@@ -35,7 +35,7 @@ import sketch2pose  # noqa: F401
 from sketch2pose.env import MatchSketchEnv
 from sketch2pose.evaluate import BENCH_START, NEW_GOALS, _bar_plot, _env_config
 from sketch2pose.lookahead import Lookahead, actor_for, random_search_actor
-from sketch2pose.rollout import model_actor, run_episode, summarise
+from sketch2pose.rollout import model_actor, run_episode, summarise, summary_line
 from sketch2pose.solve import DEFAULT_MODEL
 from sketch2pose.train import load_model
 
@@ -104,13 +104,7 @@ def main() -> None:
             env.close()
             key = f"{variant} | stop {stop_px} px | {setting}"
             rows[key] = summarise(results) | {"seconds": time.perf_counter() - t0}
-            r = rows[key]
-            print(
-                f"{key:48s} success {r['success_rate']:.2f}  pose ok {r['pose_ok_rate']:.2f}  steps {r['mean_steps']:5.1f}"
-                f"  drawings {r['mean_drawings']:6.0f}  rot {r['median_rotation_error_deg']:5.2f} deg"
-                f"  plane {r['median_translation_error_plane_frac']:.3f}",
-                flush=True,
-            )
+            print(f"{key:48s} {summary_line(rows[key])}", flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     meta = {"model": str(args.model), "episodes": args.episodes, "max_steps": args.max_steps}
     args.out.write_text(json.dumps({**meta, "rows": rows}, indent=1))

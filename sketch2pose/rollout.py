@@ -122,3 +122,13 @@ def summarise(results: list[EpisodeResult]) -> dict[str, float]:
         "mean_return": float(np.mean([r.return_ for r in results])),
         **extra,
     }
+
+
+def summary_line(row: dict[str, float]) -> str:
+    """One line of a `summarise` row for benchmark printouts: success, pose ok, mean steps, mean
+    drawings, median rotation [deg] and median drawing-plane error [% of the size]."""
+    return (
+        f"success {row['success_rate']:.2f}  pose ok {row['pose_ok_rate']:.2f}  steps {row['mean_steps']:5.1f}  "
+        f"drawings {row['mean_drawings']:6.0f}  rot {row['median_rotation_error_deg']:5.2f} deg  "
+        f"plane {100 * row['median_translation_error_plane_frac']:.2f} %"
+    )
