@@ -22,7 +22,8 @@ import numpy as np
 from tqdm import tqdm
 
 import sketch2pose  # noqa: F401
-from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.envs.config import EnvConfig
+from sketch2pose.envs.match_sketch import MatchSketchEnv
 
 
 def rss_mb() -> float:

@@ -1,6 +1,6 @@
 """What the fine stage buys: the shipped agent's benchmark episodes (section 4.5: the 10 seen pairs
 with new goals, the 2 unseen pairs; start offsets 30 % / 30 deg on every axis, 60 steps) with
-and without the fine stage (`sketch2pose.fine`, `assets/models/ppo_lstm_fine`), the coarse agent
+and without the fine stage (`sketch2pose.agents.fine_stage`, `assets/models/ppo_lstm_fine`), the coarse agent
 with its lookahead. The same episodes as `sketch2pose evaluate --lookahead K [--fine ...] --only
 sec45`.
 
@@ -23,15 +23,13 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 import numpy as np
 
 import sketch2pose  # noqa: F401
-from sketch2pose.evaluate import BENCH_START, NEW_GOALS, _env_config, episodes
-from sketch2pose.fine import FineStage, TwoStage
-from sketch2pose.lookahead import Lookahead
-from sketch2pose.rollout import summarise, summary_line
-from sketch2pose.solve import DEFAULT_MODEL
-from sketch2pose.train import load_model
+from sketch2pose.agents.fine_stage import FineStage, TwoStage
+from sketch2pose.agents.lookahead import Lookahead
+from sketch2pose.agents.models import DEFAULT_MODEL, FINE_MODEL, load_model
+from sketch2pose.agents.rollout import summarise, summary_line
+from sketch2pose.experiments.protocol import BENCH_START, NEW_GOALS, env_config, episodes
 
 ROOT = Path(__file__).resolve().parents[1]
-FINE_MODEL = ROOT / "assets" / "models" / "ppo_lstm_fine" / "model.zip"
 SETTINGS = {"seen, new goals": {"sources": ("seen",), **NEW_GOALS}, "unseen": {"sources": ("unseen",)}}
 
 
@@ -76,7 +74,7 @@ def main() -> None:
     agents = {"coarse agent": coarse, "coarse + fine stage": TwoStage(coarse, FineStage.load(args.fine))}
     rows: dict = {}
     for setting, spec in SETTINGS.items():
-        cfg = _env_config(DEFAULT_MODEL.parent, **BENCH_START, **spec)
+        cfg = env_config(DEFAULT_MODEL, **BENCH_START, **spec)
         for name, agent in agents.items():
             t0 = time.perf_counter()
             results = episodes(agent, cfg, args.episodes)

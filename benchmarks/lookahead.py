@@ -5,7 +5,7 @@ episodes (section 4.5: the 10 seen pairs with new goals, the 2 unseen pairs; sta
     policy        the policy's mean action (the plain agent)
     sampled       one sample of the policy's Gaussian per step
     lookahead-K   K candidates (the mean and K - 1 samples of the policy's Gaussian), each drawn,
-                  the closest to the goal sketch taken (`sketch2pose.lookahead`)
+                  the closest to the goal sketch taken (`sketch2pose.agents.lookahead`)
     random-K      K random moves (0.3 N(0, 1) units) and no policy, the closest taken
 
 and, with --strict, lookahead-8 under a stricter stop test (0.15 px instead of 0.25 px at 64 px,
@@ -32,12 +32,12 @@ import numpy as np
 from tqdm import tqdm
 
 import sketch2pose  # noqa: F401
-from sketch2pose.env import MatchSketchEnv
-from sketch2pose.evaluate import BENCH_START, NEW_GOALS, _bar_plot, _env_config
-from sketch2pose.lookahead import Lookahead, actor_for, random_search_actor
-from sketch2pose.rollout import model_actor, run_episode, summarise, summary_line
-from sketch2pose.solve import DEFAULT_MODEL
-from sketch2pose.train import load_model
+from sketch2pose.agents.lookahead import Lookahead, actor_for, random_search_actor
+from sketch2pose.agents.models import DEFAULT_MODEL, load_model
+from sketch2pose.agents.rollout import model_actor, run_episode, summarise, summary_line
+from sketch2pose.envs.match_sketch import MatchSketchEnv
+from sketch2pose.experiments.protocol import BENCH_START, NEW_GOALS, env_config
+from sketch2pose.experiments.report import bar_plot
 
 ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = {"seen, new goals": {"sources": ("seen",), **NEW_GOALS}, "unseen": {"sources": ("unseen",)}}
@@ -68,7 +68,7 @@ def plot(rows: dict, out: Path) -> list[Path]:
     for setting, tag in (("seen, new goals", "seen"), ("unseen", "unseen")):
         data = {k.split(" | ")[0] + ("" if "0.25" in k else " (stop 0.15)"): v for k, v in rows.items() if k.endswith(setting)}
         path = out.with_name(f"{out.stem}_{tag}.png")
-        _bar_plot(data, f"Choosing the action: {setting}", path)
+        bar_plot(data, f"Choosing the action: {setting}", path)
         paths.append(path)
     return paths
 
@@ -95,7 +95,7 @@ def main() -> None:
     rows = {}
     for variant, stop_px in runs:
         for setting, spec in SETTINGS.items():
-            cfg = _env_config(args.model.parent, **BENCH_START, **spec, success_px=stop_px, max_steps=args.max_steps)
+            cfg = env_config(args.model, **BENCH_START, **spec, success_px=stop_px, max_steps=args.max_steps)
             env = MatchSketchEnv(cfg)
             t0, results = time.perf_counter(), []
             for i in tqdm(range(args.episodes), desc=f"{variant} {stop_px} {setting}", leave=False):

@@ -16,7 +16,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import sketch2pose  # noqa: F401
-from sketch2pose.env import MatchSketchEnv
+from sketch2pose.envs.match_sketch import MatchSketchEnv
 
 MIX = {"sources": ["procedural", "seen"], "procedural_pool": 20000, "procedural_weight": 0.6, "goal_mode": "sampled"}
 

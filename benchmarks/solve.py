@@ -26,14 +26,14 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 import numpy as np
 from tqdm import tqdm
 
-from sketch2pose.library import list_assemblies, load_assembly, turned
-from sketch2pose.manual import write_manual
-from sketch2pose.poses import pose_errors
+from sketch2pose.cad.library import list_assemblies, load_assembly, turned
+from sketch2pose.drawing.manual import write_manual
+from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
-from sketch2pose.solve import SolverConfig, solve
+from sketch2pose.solver.solve import SolverConfig, solve
 
 ROOT = Path(__file__).resolve().parents[1]
-FREECAD = ROOT.parent / "shared" / "data" / "freecad_sample" / "problems"
+FREECAD = ROOT / "tests" / "data" / "freecad_sample" / "problems"
 
 
 def problems(splits: list[str], tmp: Path, turn: float = 0.0) -> list[tuple[str, Path, Path]]:

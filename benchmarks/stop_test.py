@@ -23,7 +23,8 @@ from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 import sketch2pose  # noqa: F401
-from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.envs.config import EnvConfig
+from sketch2pose.envs.match_sketch import MatchSketchEnv
 
 ROTATIONS_DEG = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0)
 SHIFTS_FRAC = (0.01, 0.02, 0.03, 0.05, 0.08)

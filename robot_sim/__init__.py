@@ -5,7 +5,7 @@ report = assemble(assembly.parts, assembly.assembled, video_path="out/assembly.m
 print(report.summary())
 """
 
-from sketch2pose.gl import ensure_backend
+from sketch2pose.drawing.gl import ensure_backend
 
 ensure_backend()
 

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from robot_sim.executor import ExecutorConfig, assemble
-from sketch2pose.library import load_assembly
+from sketch2pose.cad.library import load_assembly
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,7 +4,7 @@ Parts arrive as sketch2pose Parts in mm or m; the cell works in metres. Each par
 with a free joint whose frame is the part's mesh file frame, so the joint's qpos is T_world_part
 of that frame. MuJoCo moves a mesh's vertices to the mesh's own inertial frame when it compiles
 and gives the geom the opposite offset, so the drawn and colliding mesh stays where the file's
-coordinates say (Cell.world_vertices checks it; tests/test_robot_arm.py tests it). The body's
+coordinates say (Cell.world_vertices checks it; tests/robot_sim/test_arm.py tests it). The body's
 mass and inertia come from trimesh (PART_DENSITY), given explicitly, so the body frame is never
 moved to the centre of mass.
 
@@ -41,9 +41,9 @@ from robot_sim.assets import (
     TCP_SITE,
 )
 from robot_sim.errors import RobotModelError
+from sketch2pose.cad.parts import Part, unit_scale
+from sketch2pose.drawing.gl import ensure_backend
 from sketch2pose.errors import choices_message
-from sketch2pose.gl import ensure_backend
-from sketch2pose.parts import Part, unit_scale
 
 ensure_backend()
 import mujoco  # noqa: E402  (MUJOCO_GL must be set first)

@@ -36,7 +36,7 @@ FINGER_THICKNESS = 0.012  # along the closing axis [m]
 FINGER_HALF_WIDTH = 0.011  # half the finger's size across the closing axis [m]
 PALM_ABOVE_TCP = 0.054  # height of the palm's underside above the tcp (tool pointing down) [m]
 PALM_HALF = (0.03, 0.068)  # palm half sizes across / along the closing axis [m]
-# (tests/test_robot_arm.py checks these against ur5e.xml)
+# (tests/robot_sim/test_arm.py checks these against ur5e.xml)
 
 
 def _require(path: Path) -> Path:

@@ -46,8 +46,8 @@ from robot_sim.planner import (
     plan_grasp,
     plan_trajectory,
 )
-from sketch2pose.parts import Part
-from sketch2pose.poses import as_pose
+from sketch2pose.cad.parts import Part
+from sketch2pose.geometry.poses import as_pose
 
 log = logging.getLogger(__name__)
 

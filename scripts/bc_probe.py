@@ -22,9 +22,10 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from sketch2pose.env import EnvConfig, MatchSketchEnv
+from sketch2pose.agents.policies import SiameseCnn
+from sketch2pose.envs.config import EnvConfig
+from sketch2pose.envs.match_sketch import MatchSketchEnv
 from sketch2pose.errors import Sketch2PoseError
-from sketch2pose.policies import SiameseCnn
 
 BENCH = {"start_translation_frac": [0.3, 0.3], "start_rotation_deg": [30.0, 30.0]}
 SETTINGS = {
@@ -110,7 +111,7 @@ def step_error(probe: Probe, base: dict, off: float, n: int) -> float:
     for i in range(n):
         obs, _ = env.reset(seed=7000 + i)
         e = np.asarray(env.expert_action(), float)
-        a = np.asarray(env._drop_depth(probe.act(obs)), float)
+        a = np.asarray(env.drop_depth(probe.act(obs)), float)
         rel.append(np.linalg.norm(a - e) / max(np.linalg.norm(e), 1e-9))
     env.close()
     return float(np.median(rel))

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sketch2pose.env import MatchSketchEnv
+from sketch2pose.envs.match_sketch import MatchSketchEnv
+from sketch2pose.envs.tasks import assembly_tasks
 from sketch2pose.errors import Sketch2PoseError
-from sketch2pose.tasks import assembly_tasks
 
 ANGLES_DEG = (3.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0, 100.0, 135.0, 180.0)
 

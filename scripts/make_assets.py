@@ -1,4 +1,4 @@
-"""Write the bundled assemblies (sketch2pose.designs) as meshes + assembly files under
+"""Write the bundled assemblies (sketch2pose.cad.designs) as meshes + assembly files under
 assets/parts/. Run: python scripts/make_assets.py [--only NAME ...]"""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sketch2pose.designs import DESIGNS
-from sketch2pose.library import PARTS_DIR
-from sketch2pose.shapes import to_trimesh
+from sketch2pose.cad.designs import DESIGNS
+from sketch2pose.cad.library import PARTS_DIR
+from sketch2pose.cad.shapes import to_trimesh
 
 
 def write_design(name: str, out_root: Path) -> Path:
@@ -42,7 +42,7 @@ def write_design(name: str, out_root: Path) -> Path:
         "split": design.split,
         "description": design.description,
         "units": "mm",
-        "generator": "scripts/make_assets.py (sketch2pose.designs)",
+        "generator": "scripts/make_assets.py (sketch2pose.cad.designs)",
         "parts": parts,
     }
     (folder / "assembly.yaml").write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))

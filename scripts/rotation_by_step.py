@@ -16,10 +16,9 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
 
-from sketch2pose.env import MatchSketchEnv
-from sketch2pose.evaluate import BENCH_START, NEW_GOALS, _env_config
-from sketch2pose.solve import DEFAULT_MODEL
-from sketch2pose.train import load_model
+from sketch2pose.agents.models import DEFAULT_MODEL, load_model
+from sketch2pose.envs.match_sketch import MatchSketchEnv
+from sketch2pose.experiments.protocol import BENCH_START, NEW_GOALS, env_config
 
 REPORT_STEPS = (0, 1, 2, 4, 8, 16, 30, 60)
 
@@ -32,7 +31,7 @@ def main() -> None:
     ap.add_argument("--new-goals", action="store_true", help="goals sampled around the assembled pose")
     args = ap.parse_args()
     model = load_model(args.model)
-    cfg = _env_config(args.model.parent, sources=("seen",), **BENCH_START, **(NEW_GOALS if args.new_goals else {}))
+    cfg = env_config(args.model, sources=("seen",), **BENCH_START, **(NEW_GOALS if args.new_goals else {}))
     env = MatchSketchEnv(cfg)
     errors, successes = [], 0
     try:

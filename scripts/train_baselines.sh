@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Train the thesis's baselines and the PPO-LSTM ablations one after another (each resumes from its
 # last checkpoint when run again). The shipped agent is trained by
-#   sketch2pose train ppo_lstm_v10 && sketch2pose train ppo_lstm_v15 --ship assets/models/ppo_lstm
+#   sketch2pose train agent_stage1 && sketch2pose train agent_stage2 --ship assets/models/ppo_lstm
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MUJOCO_GL="${MUJOCO_GL:-osmesa}"

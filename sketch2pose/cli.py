@@ -36,8 +36,8 @@ def _is_problem(target: str) -> bool:
 
 
 def _overlay_with(path: str, drawing_lines: np.ndarray, out: Path, name: str) -> Path:
-    from sketch2pose.sketch import load_sketch
-    from sketch2pose.viz import overlay
+    from sketch2pose.drawing.sketch import load_sketch
+    from sketch2pose.drawing.viz import overlay
 
     h, w = drawing_lines.shape
     other = load_sketch(path)
@@ -49,10 +49,10 @@ def _overlay_with(path: str, drawing_lines: np.ndarray, out: Path, name: str) ->
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from sketch2pose.render import LineRenderer
-    from sketch2pose.scene import Scene
-    from sketch2pose.sketch import load_sketch
-    from sketch2pose.viz import overlay
+    from sketch2pose.drawing.render import LineRenderer
+    from sketch2pose.drawing.scene import Scene
+    from sketch2pose.drawing.sketch import load_sketch
+    from sketch2pose.drawing.viz import overlay
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -91,8 +91,8 @@ def cmd_render(args: argparse.Namespace) -> int:
                 written.append(ov)
                 last = d
     else:
-        from sketch2pose.library import load_assembly
-        from sketch2pose.manual import write_manual
+        from sketch2pose.cad.library import load_assembly
+        from sketch2pose.drawing.manual import write_manual
 
         assembly = load_assembly(args.target)
         camera = assembly.camera(args.size or 224)
@@ -100,7 +100,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         written.extend(paths.values())
         last = None
         if args.overlay:
-            from sketch2pose.manual import draw_manual
+            from sketch2pose.drawing.manual import draw_manual
 
             last = draw_manual(assembly, camera, hidden=not args.no_hidden)[-1]
     if args.overlay and last is not None:
@@ -125,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_render)
     ls = sub.add_parser("list", help="list the bundled assemblies")
     ls.set_defaults(func=cmd_list)
-    t = sub.add_parser("train", help="train an agent from a YAML config (see sketch2pose/configs/)")
+    t = sub.add_parser("train", help="train an agent from a YAML config (a name in sketch2pose/training/configs/ or a path)")
     t.add_argument("config", help="CONFIG.yaml, or a bundled config name: ppo_lstm, ppo, ppo_discrete, dqn")
     t.add_argument("--run", help="run folder (default runs/<name>)")
     t.add_argument("--resume", action="store_true", help="continue from the run folder's last checkpoint")
@@ -134,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--ship", help="copy the finished model, config and logs into this folder (e.g. assets/models/ppo_lstm)")
     t.set_defaults(func=cmd_train)
     so = sub.add_parser("solve", help="find the pose of every part a problem's steps add (Algorithm 1)")
-    so.add_argument("problem", help="PROBLEM.json (format: shared/spec/PROBLEM.md)")
+    so.add_argument("problem", help="PROBLEM.json (format: docs/problem_format.md)")
     so.add_argument("--out", required=True, help="RESULT.json (overlays are written beside it)")
     so.add_argument("--truth", help="TRUTH.json: also print the errors against these poses")
     so.add_argument("--method", default="agent+refine", help="agent+refine (default), agent, or refine (no agent)")
@@ -150,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--only", nargs="+", help="experiments: table1 ablation fig7 fig8 fig8_sweep fig9 sec45 step_error robustness freecad"
     )
     ev.add_argument("--runs", default="runs", help="folder of the baseline training runs (runs/<name>/model.zip)")
-    ev.add_argument("--freecad", help="folder of FreeCAD problems (default ../shared/data/freecad_sample/problems)")
+    ev.add_argument("--freecad", help="folder of FreeCAD-drawn problems (default tests/data/freecad_sample/problems)")
     ev.add_argument(
         "--lookahead",
         type=int,
@@ -159,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument(
         "--fine",
-        help="a fine-stage agent's model.zip (sketch2pose.fine): it takes over where the stop test fires, on a zoomed view",
+        help="a fine-stage agent's model.zip (sketch2pose.agents.fine_stage): it takes over where the stop test fires, on a zoomed view",
     )
     ev.add_argument("--fine-lookahead", type=int, default=1, help="the fine stage's candidates per step (1: its policy alone)")
     ev.set_defaults(func=cmd_evaluate)
@@ -182,16 +182,15 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from sketch2pose.agents.models import DEFAULT_MODEL
     from sketch2pose.errors import choices_message
-    from sketch2pose.evaluate import EXPERIMENTS, evaluate
-    from sketch2pose.solve import DEFAULT_MODEL
+    from sketch2pose.experiments.evaluate import EXPERIMENTS, FREECAD_SAMPLE, evaluate
 
     only = tuple(args.only or EXPERIMENTS)
     for e in only:
         if e not in EXPERIMENTS:
             raise Sketch2PoseError(choices_message("experiment", e, EXPERIMENTS))
-    root = Path(__file__).resolve().parents[1]
-    freecad = Path(args.freecad) if args.freecad else root.parent / "shared" / "data" / "freecad_sample" / "problems"
+    freecad = Path(args.freecad) if args.freecad else FREECAD_SAMPLE
     model = Path(args.model) if args.model else DEFAULT_MODEL
     if args.lookahead < 1:
         raise Sketch2PoseError(f"--lookahead must be >= 1 (1 = the policy alone), got {args.lookahead}")
@@ -209,7 +208,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from sketch2pose.problem import load_poses, load_problem
-    from sketch2pose.solve import SolverConfig, solve, write_result
+    from sketch2pose.solver.solve import SolverConfig, solve, write_result
 
     problem = load_problem(args.problem)
     kw = {"method": args.method, "seed": args.seed, "agent_lookahead": args.lookahead}
@@ -233,7 +232,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def print_errors(problem, found: dict, truth: dict) -> list[dict]:
-    from sketch2pose.poses import pose_errors
+    from sketch2pose.geometry.poses import pose_errors
 
     cam = problem.camera
     rows = []
@@ -256,7 +255,7 @@ def print_errors(problem, found: dict, truth: dict) -> list[dict]:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from sketch2pose.train import TrainConfig, ship, train
+    from sketch2pose.training.train import TrainConfig, ship, train
 
     cfg = TrainConfig.load(args.config)
     if args.device:
@@ -271,7 +270,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from sketch2pose.library import list_assemblies, load_assembly
+    from sketch2pose.cad.library import list_assemblies, load_assembly
 
     for name in list_assemblies():
         a = load_assembly(name)

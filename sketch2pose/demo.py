@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from sketch2pose.library import load_assembly
-from sketch2pose.manual import write_manual
-from sketch2pose.poses import pose_errors
+from sketch2pose.cad.library import load_assembly
+from sketch2pose.drawing.manual import write_manual
+from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
-from sketch2pose.solve import SolverConfig, solve, write_result
+from sketch2pose.solver.solve import SolverConfig, solve, write_result
 
 
 def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool = True, method: str = "agent+refine") -> dict:
@@ -53,7 +53,7 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
         from robot_sim import assemble
 
         print("[3/4] the arm assembles the parts at the solved poses (MuJoCo physics)")
-        from sketch2pose.symmetry import nearest_equivalent_pose
+        from sketch2pose.geometry.symmetry import nearest_equivalent_pose
 
         # A symmetric part's solved pose is one of many that look the same: hand the arm the one
         # nearest its mesh frame, so it does not turn a leg about its own axis for nothing.

@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sketch2pose.camera import CameraSpec
+from sketch2pose.cad.parts import Part, check_units, load_part
+from sketch2pose.drawing.sketch import Sketch, load_sketch
 from sketch2pose.errors import ProblemError, Sketch2PoseError
-from sketch2pose.parts import Part, check_units, load_part
-from sketch2pose.poses import as_pose
-from sketch2pose.sketch import Sketch, load_sketch
-from sketch2pose.symmetry import Symmetry, detect_symmetry
+from sketch2pose.geometry.camera import CameraSpec
+from sketch2pose.geometry.poses import as_pose
+from sketch2pose.geometry.symmetry import Symmetry, detect_symmetry
 
 REQUIRED = ("units", "camera", "parts", "steps")
 
@@ -81,7 +81,7 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
     cam_spec = data["camera"]
     unscaled = tuple(k for k in ("units_per_px", "center_world") if isinstance(cam_spec, dict) and k not in cam_spec)
     if unscaled:
-        # Fitted at solve time from the drawing of the placed parts (sketch2pose.camera_fit).
+        # Fitted at solve time from the drawing of the placed parts (sketch2pose.drawing.camera_fit).
         cam_spec = {"units_per_px": 1.0, "center_world": [0.0, 0.0, 0.0], **cam_spec}
     camera = CameraSpec.from_dict(cam_spec)
     if not isinstance(data["parts"], list) or not data["parts"]:

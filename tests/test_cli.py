@@ -5,12 +5,11 @@ import cv2
 import numpy as np
 
 from sketch2pose.cli import main
-
-from .conftest import FREECAD, need
+from tests.datasets import FREECAD
 
 
 def test_render_problem_with_poses_and_overlay(tmp_path):
-    problem = need(FREECAD) / "problems" / "goal_02.json"
+    problem = FREECAD / "problems" / "goal_02.json"
     truth = FREECAD / "problems" / "goal_02.truth.json"
     rc = main(
         [
@@ -63,7 +62,7 @@ def test_errors_are_messages_not_tracebacks(tmp_path):
             "-m",
             "sketch2pose.cli",
             "render",
-            str(need(FREECAD) / "problems" / "goal_00.json"),
+            str(FREECAD / "problems" / "goal_00.json"),
             "--out",
             str(tmp_path),
         ],

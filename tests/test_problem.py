@@ -7,13 +7,12 @@ import pytest
 
 from sketch2pose.errors import CameraError, MeshError, ProblemError, SketchError, UnitsError
 from sketch2pose.problem import load_poses, load_problem
-
-from .conftest import FREECAD, need
+from tests.datasets import FREECAD
 
 
 @pytest.fixture
 def problem_dir(tmp_path):
-    src = need(FREECAD)
+    src = FREECAD
     for sub in ("parts", "sketches", "problems"):
         shutil.copytree(src / sub, tmp_path / sub)
     return tmp_path
@@ -29,7 +28,7 @@ def _write(problem_dir, change):
 
 def test_reads_the_freecad_problems():
     for k in range(5):
-        p = load_problem(need(FREECAD) / "problems" / f"goal_{k:02d}.json")
+        p = load_problem(FREECAD / "problems" / f"goal_{k:02d}.json")
         assert [s.adds for s in p.steps] == ["peg"] and list(p.known) == ["plate"]
         assert p.load_sketch(0).lines.any()
         assert set(load_poses(FREECAD / "problems" / f"goal_{k:02d}.truth.json")) == {"peg"}

@@ -2,7 +2,7 @@ name: channel_block
 split: seen
 description: U-channel with a key groove and a keyed block
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: channel
   mesh: channel.stl

@@ -2,7 +2,7 @@ name: flange_shaft
 split: seen
 description: bolted flange with a hub and a stepped shaft
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: flange
   mesh: flange.stl

@@ -2,7 +2,7 @@ name: gear_shaft
 split: seen
 description: spur gear with a keyway and a keyed shaft
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: gear
   mesh: gear.stl

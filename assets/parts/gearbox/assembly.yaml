@@ -2,7 +2,7 @@ name: gearbox
 split: multi
 description: base plate, bearing housing, shaft and gear (four different parts)
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: base
   mesh: base.stl

@@ -2,7 +2,7 @@ name: hinge
 split: seen
 description: two hinge leaves with interleaved knuckles
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: leaf_a
   mesh: leaf_a.stl

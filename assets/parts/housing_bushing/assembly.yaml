@@ -2,7 +2,7 @@ name: housing_bushing
 split: seen
 description: pillow-block housing and a flanged bushing
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: housing
   mesh: housing.stl

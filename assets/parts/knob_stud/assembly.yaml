@@ -2,7 +2,7 @@ name: knob_stud
 split: unseen
 description: five-lobed knob on a collared stud
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: knob
   mesh: knob.stl

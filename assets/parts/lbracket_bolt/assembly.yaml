@@ -2,7 +2,7 @@ name: lbracket_bolt
 split: seen
 description: L-bracket and a hex bolt through its upright
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: bracket
   mesh: bracket.stl

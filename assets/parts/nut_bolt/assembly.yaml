@@ -2,7 +2,7 @@ name: nut_bolt
 split: seen
 description: hex nut and a hex bolt screwed through it
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: nut
   mesh: nut.stl

@@ -2,7 +2,7 @@ name: plate_peg
 split: seen
 description: plate with a through hole and a headed peg
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: plate
   mesh: plate.stl

@@ -2,7 +2,7 @@ name: pulley_axle
 split: seen
 description: V-groove pulley and a collared axle
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: pulley
   mesh: pulley.stl

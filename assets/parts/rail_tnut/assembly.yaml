@@ -2,7 +2,7 @@ name: rail_tnut
 split: unseen
 description: T-slot rail with a T-nut slid into its slot
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: rail
   mesh: rail.stl

@@ -2,7 +2,7 @@ name: table
 split: multi
 description: table top and four legs (Algorithm 1, five steps)
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: top
   mesh: top.stl

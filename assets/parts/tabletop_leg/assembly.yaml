@@ -2,7 +2,7 @@ name: tabletop_leg
 split: seen
 description: a square table top and one leg in its socket
 units: mm
-generator: scripts/make_assets.py (sketch2pose.designs)
+generator: scripts/make_assets.py (sketch2pose.cad.designs)
 parts:
 - name: top
   mesh: top.stl

@@ -1,0 +1,151 @@
+"""The bundled assemblies (assets/parts/<name>/assembly.yaml) and reading assembly files."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from sketch2pose.cad.parts import Part, check_units, load_part
+from sketch2pose.errors import ProblemError, choices_message
+from sketch2pose.geometry.camera import CameraSpec
+from sketch2pose.geometry.poses import as_pose
+from sketch2pose.geometry.symmetry import Symmetry
+
+ASSETS_DIR = Path(__file__).resolve().parents[2] / "assets"
+PARTS_DIR = ASSETS_DIR / "parts"
+SPLITS = ("seen", "unseen", "multi")
+
+
+@dataclass(frozen=True, eq=False)
+class Assembly:
+    """Parts, their assembled poses and the order in which a manual adds them.
+
+    Attributes:
+        name: assembly name.
+        split: "seen" (training), "unseen" (held out) or "multi" (multi-part, Algorithm 1).
+        units: unit of every mesh and pose ("mm" or "m").
+        parts: the parts, in step order (parts[0] is the base).
+        assembled: name -> T_world_part at the assembled position [units].
+        root: folder of the assembly file.
+    """
+
+    name: str
+    split: str
+    description: str
+    units: str
+    parts: tuple[Part, ...]
+    assembled: dict[str, np.ndarray]
+    root: Path | None = None
+
+    @property
+    def steps(self) -> list[str]:
+        """Part names in the order a manual adds them."""
+        return [p.name for p in self.parts]
+
+    def part(self, name: str) -> Part:
+        for p in self.parts:
+            if p.name == name:
+                return p
+        raise ProblemError(choices_message("part", name, self.steps))
+
+    @cached_property
+    def size(self) -> float:
+        """Largest part bounding-box diagonal [units]."""
+        return max(p.size for p in self.parts)
+
+    def assembled_points(self) -> np.ndarray:
+        """Every vertex at the assembled poses [units]."""
+        return np.concatenate(
+            [p.mesh.vertices @ self.assembled[p.name][:3, :3].T + self.assembled[p.name][:3, 3] for p in self.parts]
+        )
+
+    def camera(self, image_size: int | tuple[int, int] = 224, motion_range: float = 0.3) -> CameraSpec:
+        """The fixed view box of this assembly: the assembled parts plus `motion_range` times the
+        largest part size on every side, so parts moved within the task's range stay in view."""
+        if isinstance(image_size, int):
+            image_size = (image_size, image_size)
+        return CameraSpec.fit(self.assembled_points(), image_size, margin=0.05, pad=motion_range * self.size)
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ProblemError(f"assembly file {path} is not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise ProblemError(f"assembly file {path} must hold a mapping with keys name, units, parts")
+    return data
+
+
+def load_assembly_file(path: str | Path) -> Assembly:
+    """Read an assembly file (YAML: name, split, units, parts[name, mesh, symmetry, pose])."""
+    path = Path(path)
+    if not path.is_file():
+        raise ProblemError(f"assembly file not found: {path}")
+    data = _read_yaml(path)
+    for key in ("units", "parts"):
+        if key not in data:
+            raise ProblemError(f"assembly file {path} lacks '{key}'; expected keys: name, split, units, parts")
+    units = check_units(data["units"])
+    split = data.get("split", "seen")
+    if split not in SPLITS:
+        raise ProblemError(choices_message("split", split, SPLITS) + f" in {path}")
+    parts, assembled = [], {}
+    for i, spec in enumerate(data["parts"]):
+        if not isinstance(spec, dict) or "name" not in spec or "mesh" not in spec:
+            raise ProblemError(f"part {i} of {path} needs 'name' and 'mesh'")
+        part = load_part(path.parent / spec["mesh"], units, spec["name"], Symmetry.from_dict(spec.get("symmetry")))
+        parts.append(part)
+        assembled[part.name] = as_pose(spec.get("pose", np.eye(4).tolist()), f"pose of part '{part.name}' in {path}")
+    return Assembly(
+        data.get("name", path.parent.name), split, data.get("description", ""), units, tuple(parts), assembled, path.parent
+    )
+
+
+def list_assemblies(split: str | None = None) -> list[str]:
+    """Names of the bundled assemblies (optionally of one split)."""
+    if split is not None and split not in SPLITS:
+        raise ProblemError(choices_message("split", split, SPLITS))
+    names = []
+    for f in sorted(PARTS_DIR.glob("*/assembly.yaml")):
+        if split is None or yaml.safe_load(f.read_text()).get("split") == split:
+            names.append(f.parent.name)
+    return names
+
+
+def load_assembly(name_or_path: str | Path) -> Assembly:
+    """A bundled assembly by name, or any assembly file / folder by path."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") and p.is_file():
+        return load_assembly_file(p)
+    if p.is_dir() and (p / "assembly.yaml").is_file():
+        return load_assembly_file(p / "assembly.yaml")
+    f = PARTS_DIR / str(name_or_path) / "assembly.yaml"
+    if not f.is_file():
+        raise ProblemError(choices_message("assembly", str(name_or_path), list_assemblies()))
+    return load_assembly_file(f)
+
+
+def turned(assembly: Assembly, deg: float, seed: int) -> Assembly:
+    """The assembly turned as a whole by `deg` [deg] about a seeded random axis through the centre
+    of its assembled vertices: the same product, no part at a quarter turn of the world's axes
+    (a stress test of the solver's starts; `benchmarks/solve.py --turn`)."""
+    from dataclasses import replace
+
+    from scipy.spatial.transform import Rotation
+
+    if deg == 0:
+        return assembly
+    rng = np.random.default_rng(seed)
+    axis = rng.normal(size=3)
+    R = Rotation.from_rotvec(np.radians(deg) * axis / np.linalg.norm(axis)).as_matrix()
+    T_parts = assembly.assembled
+    pts = np.concatenate([p.mesh.vertices @ T_parts[p.name][:3, :3].T + T_parts[p.name][:3, 3] for p in assembly.parts])
+    c = pts.mean(0)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, c - R @ c
+    return replace(assembly, assembled={n: T @ P for n, P in T_parts.items()})

@@ -1,0 +1,239 @@
+"""The ISO line drawing: feature edges and silhouettes of the real meshes, visible lines solid,
+hidden lines dashed, black on white.
+
+Visibility: every edge is sampled densely in the image; a sample is visible when it is not
+behind the depth buffer by more than a tolerance. The depth compared is the farthest of the
+3x3 neighbourhood, since the plain value marks grazing outlines and creases hidden.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from sketch2pose.cad.parts import Part
+from sketch2pose.drawing.scene import Scene
+
+
+@dataclass(frozen=True)
+class LineStyle:
+    """How lines are drawn.
+
+    Attributes:
+        visible_width_px: width of visible lines [px].
+        hidden_width_px: width of hidden lines [px].
+        dash_on_px: drawn length of a hidden-line dash [px].
+        dash_off_px: gap between dashes [px].
+        hidden: draw hidden lines at all.
+        sample_spacing_px: distance between visibility samples along an edge [px].
+        depth_tolerance_px: how far behind the depth buffer a sample may lie and still count
+            as visible [px of the drawing scale].
+    """
+
+    visible_width_px: int = 2
+    hidden_width_px: int = 1
+    dash_on_px: float = 4.0
+    dash_off_px: float = 3.0
+    hidden: bool = True
+    sample_spacing_px: float = 0.5
+    depth_tolerance_px: float = 1.0
+
+    @classmethod
+    def for_image(cls, height_px: int, hidden: bool = True) -> LineStyle:
+        """Widths and dashes for an image height: the 224 px style (2 px visible, 1 px dashed
+        4 on / 3 off hidden) scaled, never thinner than 1 px."""
+        s = height_px / 224.0
+        return cls(
+            visible_width_px=max(1, round(2 * s)),
+            hidden_width_px=max(1, round(1 * s)),
+            dash_on_px=max(2.0, 4.0 * s),
+            dash_off_px=max(1.5, 3.0 * s),
+            hidden=hidden,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Drawing:
+    """A rendered line drawing.
+
+    Attributes:
+        image: (H, W) uint8, 0 = line (black), 255 = paper (white).
+        visible: (H, W) bool, pixels of visible lines.
+        hidden: (H, W) bool, pixels of hidden (dashed) lines.
+        depth: (H, W) float64, view_dir . (P - center_world) of the nearest surface
+            [scene units], -inf on paper.
+        masks: (H, W) int, index of the part drawn at each pixel, -1 on paper (when asked for).
+        owners: (H, W) int8, index of the part whose line covers each pixel (the part listed
+            last wins where lines cross), -1 off the lines (when asked for).
+        part_names: part names in the order of `masks` indices.
+        timings: seconds spent in "render" (MuJoCo), "edges" (extraction), "raster".
+    """
+
+    image: np.ndarray
+    visible: np.ndarray
+    hidden: np.ndarray
+    depth: np.ndarray
+    masks: np.ndarray | None
+    part_names: tuple[str, ...]
+    owners: np.ndarray | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def lines(self) -> np.ndarray:
+        """(H, W) bool: every line pixel."""
+        return self.image == 0
+
+
+@dataclass
+class _Segments:
+    a: np.ndarray  # (E, 3) col, row, depth of the start
+    b: np.ndarray  # (E, 3) of the end
+    phase0: np.ndarray  # (E,) dash phase at the start [px]
+    dphase: np.ndarray  # (E,) dash phase gained over the segment [px]
+
+
+def _part_segments(part: Part, T: np.ndarray, camera_project, view_dir: np.ndarray) -> _Segments:
+    """The drawable segments of one part at pose T, in image coordinates."""
+    e = part.edges
+    R, t = T[:3, :3], T[:3, 3]
+    P = camera_project(e.vertices @ R.T + t)
+    # Feature edges: the dash phase runs along each chain (cumulative projected length).
+    fa, fb = P[e.feature[:, 0]], P[e.feature[:, 1]]
+    L = np.hypot(*(fb[:, :2] - fa[:, :2]).T)
+    cum = np.cumsum(L) - L
+    starts = np.flatnonzero(e.feature_chain_start)
+    chain = np.cumsum(e.feature_chain_start) - 1
+    phase_f = cum - cum[starts][chain] if len(starts) else cum
+    # Silhouettes: smooth edges whose two faces look opposite ways along view_dir.
+    s = e.silhouette_normals @ (R.T @ view_dir)
+    sil = e.silhouette_candidates[s[:, 0] * s[:, 1] < 0]
+    sa, sb = P[sil[:, 0]], P[sil[:, 1]]
+    d = sb[:, :2] - sa[:, :2]
+    Ls = np.hypot(*d.T)
+    u = d / np.maximum(Ls, 1e-12)[:, None]
+    flip = np.where(np.abs(u[:, 0]) >= np.abs(u[:, 1]), np.sign(u[:, 0]), np.sign(u[:, 1]))
+    flip[flip == 0] = 1.0
+    # Phase = position along the line's own direction: continuous across collinear pieces
+    # (the subdivided outline of a cylinder), where a per-piece phase would break the dashes.
+    phase_s = (sa[:, :2] * (u * flip[:, None])).sum(1)
+    return _Segments(
+        a=np.concatenate([fa, sa]),
+        b=np.concatenate([fb, sb]),
+        phase0=np.concatenate([phase_f, phase_s]),
+        dphase=np.concatenate([L, Ls * flip]),
+    )
+
+
+def stamp(shape: tuple[int, int], cols: np.ndarray, rows: np.ndarray, width: int) -> np.ndarray:
+    """Draw points as width x width squares centred on their continuous coordinates."""
+    h, w = shape
+    off = (width - 1) / 2.0
+    c = np.floor(cols - off).astype(np.int64)
+    r = np.floor(rows - off).astype(np.int64)
+    ok = (c >= -width) & (c < w) & (r >= -width) & (r < h)
+    canvas = np.zeros((h + width, w + width), np.uint8)
+    canvas[r[ok] + width, c[ok] + width] = 1
+    if width > 1:
+        kernel = np.ones((width, width), np.uint8)
+        canvas = cv2.dilate(canvas, kernel, anchor=(width - 1, width - 1))
+    return canvas[width:, width:].astype(bool)
+
+
+class LineRenderer:
+    """Draws a Scene as an ISO technical line drawing."""
+
+    def __init__(self, scene: Scene, style: LineStyle | None = None) -> None:
+        self.scene = scene
+        self.style = style or LineStyle.for_image(scene.camera.image_size[1])
+        self._view_dir = np.asarray(scene.camera.view_dir, float)
+
+    @property
+    def camera(self):
+        """The scene's camera (it may be re-centred between drawings)."""
+        return self.scene.camera
+
+    def draw(
+        self,
+        poses: Mapping[str, np.ndarray] | None = None,
+        *,
+        parts: list[str] | None = None,
+        hidden: bool | None = None,
+        masks: bool = False,
+        owners: bool = False,
+    ) -> Drawing:
+        """Draw the scene.
+
+        Args:
+            poses: poses to set first (name -> 4x4 T_world_part), others stay where they are.
+            parts: draw only these parts (default: all).
+            hidden: override the style's hidden-line switch.
+            masks: also return per-part masks (one more MuJoCo pass).
+            owners: also return which part drew each line pixel (no extra render).
+        """
+        scene, cam, style = self.scene, self.camera, self.style
+        draw_hidden = style.hidden if hidden is None else hidden
+        if poses:
+            scene.set_poses(poses)
+        if parts is not None or scene.visible_parts != [p.name for p in scene.parts]:
+            scene.set_visible(parts)
+        t0 = time.perf_counter()
+        depth = scene.render_depth()
+        seg = scene.render_segmentation() if masks else None
+        t1 = time.perf_counter()
+        shown = set(scene.visible_parts)
+        drawn = [i for i, p in enumerate(scene.parts) if p.name in shown]
+        segs = [_part_segments(scene.parts[i], scene.pose(scene.parts[i].name), cam.project, self._view_dir) for i in drawn]
+        a = np.concatenate([s.a for s in segs])
+        b = np.concatenate([s.b for s in segs])
+        phase0 = np.concatenate([s.phase0 for s in segs])
+        dphase = np.concatenate([s.dphase for s in segs])
+        t2 = time.perf_counter()
+        h, w = depth.shape
+        length = np.hypot(*(b[:, :2] - a[:, :2]).T)
+        n = np.ceil(length / style.sample_spacing_px).astype(np.int64) + 1
+        seg_id = np.repeat(np.arange(len(n)), n)
+        first = np.cumsum(n) - n
+        t = (np.arange(len(seg_id)) - first[seg_id]) / np.maximum(n[seg_id] - 1, 1)
+        pts = a[seg_id] + t[:, None] * (b[seg_id] - a[seg_id])
+        col, row = pts[:, 0], pts[:, 1]
+        inside = (col >= 0) & (col < w) & (row >= 0) & (row < h)
+        ci, ri = np.clip(col.astype(np.int64), 0, w - 1), np.clip(row.astype(np.int64), 0, h - 1)
+        # The farthest surface of the 3x3 neighbourhood (paper counts as infinitely far).
+        far = cv2.erode(np.where(np.isfinite(depth), depth, -1e30).astype(np.float32), np.ones((3, 3), np.uint8))
+        tol = style.depth_tolerance_px * cam.units_per_px
+        vis = inside & (pts[:, 2] >= far[ri, ci] - tol)
+        visible = stamp((h, w), col[vis], row[vis], style.visible_width_px)
+        if draw_hidden:
+            phase = phase0[seg_id] + t * dphase[seg_id]
+            period = style.dash_on_px + style.dash_off_px
+            on = np.mod(phase, period) < style.dash_on_px
+            hid = inside & ~vis & on
+            hidden_px = stamp((h, w), col[hid], row[hid], style.hidden_width_px) & ~visible
+        else:
+            hidden_px = np.zeros((h, w), bool)
+        image = np.where(visible | hidden_px, 0, 255).astype(np.uint8)
+        owner = None
+        if owners:
+            owner = np.full((h, w), -1, np.int8)
+            part_of_sample = np.repeat(np.repeat(drawn, [len(s.a) for s in segs]), n)
+            for i in drawn:
+                mine = part_of_sample == i
+                own = stamp((h, w), col[vis & mine], row[vis & mine], style.visible_width_px)
+                if draw_hidden:
+                    own |= stamp((h, w), col[hid & mine], row[hid & mine], style.hidden_width_px) & ~visible
+                owner[own] = i
+        t3 = time.perf_counter()
+        return Drawing(
+            image=image,
+            visible=visible,
+            hidden=hidden_px,
+            depth=depth,
+            masks=seg,
+            part_names=tuple(p.name for p in scene.parts),
+            owners=owner,
+            timings={"render": t1 - t0, "edges": t2 - t1, "raster": t3 - t2},
+        )

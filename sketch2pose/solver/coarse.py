@@ -1,0 +1,58 @@
+"""Coarse starts: the quarter-turn orientations, each slid over the sketch to where it fits best."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from sketch2pose.drawing.distance import chamfer_distance, moved_part_distance, shifted_moved_distance
+from sketch2pose.drawing.resample import pixel_to_plane
+from sketch2pose.geometry.camera import CameraSpec
+from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
+from sketch2pose.solver.scoring import Scorer
+
+
+def coarse_orientations(R_frames: list[np.ndarray]) -> list[np.ndarray]:
+    """The 24 quarter-turn orientations in each frame (world and the known parts' frames), the
+    repeats dropped: CAD parts are mostly placed at quarter turns of the product, whose frame the
+    known base part gives even when the drawing does not look along the product's axes."""
+    out: list[np.ndarray] = []
+    for R_f in R_frames:
+        for R in Rotation.create_group("O").as_matrix():
+            R_w = R_f @ R
+            if all(rotation_error_deg(R_w, Q) > 1.0 for Q in out):
+                out.append(R_w)
+    return out
+
+
+def coarse_starts(
+    scorer: Scorer, part, cam: CameraSpec, c_depth: np.ndarray, n: int, R_frames: list[np.ndarray] | None = None
+) -> list[tuple[float, np.ndarray]]:
+    """The n best of the quarter-turn orientations (`coarse_orientations`), each at its best place in the drawing
+    plane: drawn alone once at the unexplained lines' centroid, its lines are slid over the
+    sketch (`shifted_moved_distance`, every pixel shift at once) and drawn again, with the parts
+    placed, where they fit best. The centroid alone misplaces a part whose lines are mostly
+    hidden in or coincide with the placed parts' (a shaft in its bore: only its ends are left)."""
+    rows, cols = np.nonzero(scorer.residual if scorer.residual.any() else scorer.sketch)
+    c_plane = pixel_to_plane(cam, np.array([cols.mean()]), np.array([rows.mean()]))[0]
+    v = np.asarray(cam.view_dir)
+    c = c_plane + v * (v @ (c_depth - c_plane))
+    right, up = np.asarray(cam.screen_right, float), np.asarray(cam.screen_up, float)
+    scored = []
+    for R in coarse_orientations(R_frames or [np.eye(3)]):
+        T = pose_about_centre(part.centre, R, c)
+        alone = scorer.draw_alone(T)
+        if alone.any():
+            _, (dr, dc) = shifted_moved_distance(scorer.sketch_dt, scorer.residual, alone, scorer.placed_dt, top=3)[0]
+            T = shifted(T, cam.units_per_px * (dc * right - dr * up))
+        lines, moved = scorer.canonical(scorer.draw(T))
+        scored.append((moved_part_distance(scorer.sketch_dt, scorer.residual, lines, moved), T, moved))
+    scored.sort(key=lambda x: x[0])
+    # Distinct starts only: orientations a symmetry makes look alike draw the same lines.
+    kept: list = []
+    for d, T, moved in scored:
+        if all(chamfer_distance(moved, m) > 1.0 for _, _, m in kept):
+            kept.append((d, T, moved))
+        if len(kept) == n:
+            break
+    return [(d, T) for d, T, _ in kept]

@@ -1,0 +1,110 @@
+"""The solver's settings and what it returns."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sketch2pose.agents.models import DEFAULT_MODEL
+from sketch2pose.errors import Sketch2PoseError, choices_message
+from sketch2pose.geometry.camera import CameraSpec
+from sketch2pose.geometry.poses import pose_to_dict
+
+METHODS = ("agent+refine", "agent", "refine")
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Settings of the solver.
+
+    Attributes:
+        method: "agent+refine" (default), "agent" (no refinement) or "refine" (the training-free
+            baseline: the optimiser alone from the coarse multi-start).
+        model: the agent's model.zip.
+        starts: coarse starts handed to the agent / optimiser.
+        agent_steps: most agent steps per start.
+        agent_lookahead: candidates per agent step (`sketch2pose.agents.lookahead`: the policy's mean
+            action and samples of its Gaussian, each drawn in the agent's view box, the closest
+            to the sketch taken); 1: the policy alone.
+        refine_renders: most drawings of the main Nelder-Mead run; the short polish of each
+            candidate gets a quarter, the polish at the settled depth and each seat alternative half.
+        polish: how many of the candidates (agent results and starts, best drawn first) get the
+            short polish; the rest stay alternatives for the seat rule.
+        depth_samples: surface samples per part for the contact rule.
+        clearance_px: interpenetration the contact rule tolerates (the in-plane uncertainty) [px].
+        twin_margin: how much lower a mirror twin's line-type mismatch must be to replace the pose.
+        seat_margin_px: how much worse [px] another candidate pose may draw and still replace the
+            best one because it seats (fits into a placed part) where the best one only touches.
+        seed: seed of the sampling.
+    """
+
+    method: str = "agent+refine"
+    model: Path = DEFAULT_MODEL
+    starts: int = 3
+    agent_steps: int = 30
+    agent_lookahead: int = 1
+    refine_renders: int = 120
+    polish: int = 3
+    depth_samples: int = 800
+    clearance_px: float = 2.0
+    twin_margin: float = 0.03
+    seat_margin_px: float = 0.2
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise Sketch2PoseError(choices_message("method", self.method, METHODS))
+        if self.agent_lookahead < 1:
+            raise Sketch2PoseError(
+                f"SolverConfig.agent_lookahead must be >= 1 (1 = the policy alone), got {self.agent_lookahead}"
+            )
+        if self.polish < 1 or self.starts < 1:
+            raise Sketch2PoseError(f"SolverConfig.starts and .polish must be >= 1, got {self.starts} and {self.polish}")
+        if self.refine_renders < 4:
+            raise Sketch2PoseError(
+                f"SolverConfig.refine_renders must be >= 4 (a quarter goes to each short polish), got {self.refine_renders}"
+            )
+        for name in ("twin_margin", "seat_margin_px", "clearance_px"):
+            if getattr(self, name) < 0:
+                raise Sketch2PoseError(f"SolverConfig.{name} must be >= 0, got {getattr(self, name)}")
+
+
+@dataclass
+class StepResult:
+    """What one step of the solve did (units: the problem's)."""
+
+    index: int
+    part: str
+    status: str = "ok"
+    error: str | None = None
+    agent_steps: int = 0
+    renders: int = 0
+    distance_px: float = float("nan")
+    seconds: float = 0.0
+    depth_rule: str = ""
+    depth_candidates: int = 0
+    depth_uncertainty: float = 0.0
+    pose: np.ndarray | None = None
+
+
+@dataclass
+class SolveResult:
+    poses: dict[str, np.ndarray]
+    steps: list[StepResult] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    camera: CameraSpec | None = None  # the camera used (fitted when the problem gave no scale)
+
+    def to_json(self, units: str) -> dict:
+        steps = []
+        for s in self.steps:
+            d = {k: v for k, v in asdict(s).items() if k != "pose"}
+            steps.append(d)
+        return {
+            "units": units,
+            "parts": {name: pose_to_dict(T) for name, T in self.poses.items()},
+            "steps": steps,
+            "notes": self.notes,
+            "camera": self.camera.to_dict() if self.camera is not None else None,
+        }

@@ -1,0 +1,224 @@
+"""Depth along view_dir settled by what an assembly means: the part does not penetrate the parts
+already placed, and it touches one of them.
+
+Sliding the moved part by t along a direction v, a surface sample p of the moved part lies inside
+a placed solid for the t where p + t v is inside it, and a sample q of a placed part lies inside the
+moved part for the t where q - t v is inside the moved part at t = 0. Both come exactly from the
+crossings of one ray per sample with the other meshes (inside = between an odd and the next even
+crossing). The union of those t intervals is where the parts penetrate; the rest of [-reach, reach]
+is feasible, and the ends of the feasible intervals are the contact positions (mated depths).
+
+A tight fit (a tenon in its socket) seats only at the exact pose: a pose a fraction of a degree off
+penetrates the walls at every depth. The overlap profile S(t) (over the samples inside the other part
+at offset t, the sum of the distances they would slide along v to get out) still shows the seat, as
+a V between the walls, so seats are searched on S(t) and not only among the penetration-free
+intervals.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from sketch2pose.cad.parts import Part
+
+
+@dataclass(frozen=True)
+class DepthCandidates:
+    """The depths a moved part may take along v.
+
+    Attributes:
+        contacts: offsets t where it touches a placed part without penetrating [units], sorted.
+        feasible: (K, 2) intervals of t free of penetration [units].
+        reach: the searched range is [-reach, reach] [units].
+        t: (M,) grid over [-reach, reach] of the overlap profile [units].
+        overlap: (M,) S(t), summed over the samples inside the other part at offset t, the
+            distance each would slide along v to get out [units].
+        samples: samples tested (both parts, all placed parts).
+    """
+
+    contacts: np.ndarray
+    feasible: np.ndarray
+    reach: float
+    t: np.ndarray
+    overlap: np.ndarray
+    samples: int
+
+
+@dataclass(frozen=True)
+class Seat:
+    """A depth at which the part fits into a placed part.
+
+    Attributes:
+        t: the offset along v [units].
+        overlap: S(t) at the seat divided by the samples tested: the mean penetration left
+            (0 for a clean fit) [units].
+        wall: the lower of the two walls' highest S within the search width, per sample [units].
+    """
+
+    t: float
+    overlap: float
+    wall: float
+
+    @property
+    def clean(self) -> bool:
+        """Whether the part fits without penetrating (to the float precision of the profile)."""
+        return self.overlap <= 1e-9
+
+
+def _samples(mesh: trimesh.Trimesh, n: int, seed: int, inset: float) -> np.ndarray:
+    """Surface samples (vertices + even samples) moved `inset` inwards along their normals."""
+    pts, faces = trimesh.sample.sample_surface_even(mesh, n, seed=seed)
+    p = np.concatenate([np.asarray(mesh.vertices), pts])
+    normals = np.concatenate([np.asarray(mesh.vertex_normals), np.asarray(mesh.face_normals)[faces]])
+    return p - inset * normals
+
+
+def _inside_intervals(
+    origins: np.ndarray, direction: np.ndarray, mesh: trimesh.Trimesh, reach: float
+) -> list[tuple[float, float]]:
+    """Parameter intervals s in [0, 2 reach] along origin + s direction that lie inside `mesh`."""
+    dirs = np.tile(direction, (len(origins), 1))
+    locs, ray_idx, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
+    if len(locs) == 0:
+        return []
+    s = np.einsum("ij,j->i", locs - origins[ray_idx], direction)
+    order = np.lexsort((s, ray_idx))
+    s, ray_idx = s[order], ray_idx[order]
+    out = []
+    for r in np.unique(ray_idx):
+        hits = np.unique(np.round(s[ray_idx == r], 9))  # a ray through an edge hits two faces
+        for a, b in zip(hits[0::2], hits[1::2]):
+            if b > a + 1e-9:
+                out.append((float(a), float(b)))
+    return out
+
+
+def _union(intervals: list[tuple[float, float]], lo: float, hi: float, tol: float) -> list[tuple[float, float]]:
+    merged: list[list[float]] = []
+    for a, b in sorted(intervals):
+        a, b = max(a, lo), min(b, hi)
+        if b - a <= tol:  # grazing contact, not penetration
+            continue
+        if merged and a <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    return [(a, b) for a, b in merged]
+
+
+def depth_candidates(
+    moved: Part,
+    T_world_moved: np.ndarray,
+    placed: Sequence[tuple[Part, np.ndarray]],
+    direction: np.ndarray,
+    reach: float,
+    samples: int = 1500,
+    tolerance: float | None = None,
+    clearance: float = 0.0,
+    seed: int = 0,
+) -> DepthCandidates:
+    """Contact offsets t (moved part at T + t v) against the placed parts within [-reach, reach].
+
+    Args:
+        moved: the part to slide; T_world_moved its pose [units].
+        placed: (part, T_world_part) of the parts already placed.
+        direction: v, the unit slide direction (the camera's view_dir).
+        reach: half the searched range [units].
+        samples: surface samples per part (plus its vertices).
+        tolerance: overlaps thinner than this along v count as touching [units] (default 0.2 %
+            of the size).
+        clearance: interpenetration up to this across the surfaces is allowed [units]: both parts'
+            samples move this far inwards, so a pose a little off in the drawing plane still seats
+            (the solver passes its in-plane uncertainty).
+    """
+    v = np.asarray(direction, float)
+    v = v / np.linalg.norm(v)
+    tol = 0.002 * moved.size if tolerance is None else tolerance
+    m_mesh = moved.physics_mesh(5000).copy()
+    m_mesh.apply_transform(T_world_moved)
+    intervals: list[tuple[float, float]] = []
+    n_tested = 0
+    p = _samples(m_mesh, samples, seed, clearance / 2)
+    for part, T in placed:
+        mesh = part.physics_mesh(5000).copy()
+        mesh.apply_transform(T)
+        # Moved samples inside the placed part: rays from p - reach v along +v; s = t + reach.
+        intervals += [(a - reach, b - reach) for a, b in _inside_intervals(p - reach * v, v, mesh, reach)]
+        # Placed samples inside the moved part: q - t v inside it, rays from q + reach v along -v.
+        q = _samples(mesh, samples, seed + 1, clearance / 2)
+        intervals += [(a - reach, b - reach) for a, b in _inside_intervals(q + reach * v, -v, m_mesh, reach)]
+        n_tested += len(p) + len(q)
+    t_grid, overlap = _profile(intervals, reach, tol / 2)
+    bad = _union(intervals, -reach, reach, tol)
+    feasible, start = [], -reach
+    for a, b in bad:
+        if a > start:
+            feasible.append((start, a))
+        start = max(start, b)
+    if start < reach:
+        feasible.append((start, reach))
+    contacts = sorted({round(x, 9) for iv in feasible for x in iv if -reach < x < reach})
+    return DepthCandidates(
+        np.asarray(contacts, float), np.asarray(feasible, float).reshape(-1, 2), float(reach), t_grid, overlap, n_tested
+    )
+
+
+def _profile(intervals: list[tuple[float, float]], reach: float, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """S(t) on a grid of `step`: each inside interval (a, b) adds its tent min(t - a, b - t)."""
+    t = np.arange(-reach, reach + step / 2, step)
+    S = np.zeros(len(t))
+    for a, b in intervals:
+        i, j = np.searchsorted(t, [a, b])
+        if j > i:
+            S[i:j] += np.minimum(t[i:j] - a, b - t[i:j])
+    return t, S
+
+
+def seats(cands: DepthCandidates, width: float, wall_ratio: float = 1.5, floor: float = 1e-3) -> list[Seat]:
+    """Depths where the part fits into a placed part: the V-shaped dips of the overlap profile S(t).
+
+    t* is a seat when S(t*) = min S over [t* - width, t* + width] and on both sides the highest S
+    within `width` is at least wall_ratio * S(t*) + floor * size * samples: the part can neither go
+    deeper nor come out along v without pushing through more material. Neighbouring grid points
+    that qualify (a flat clean fit) make one seat at their middle. A plain contact (resting on a
+    face) has a wall on one side only and is no seat.
+
+    Args:
+        cands: the result of `depth_candidates`.
+        width: the widest seat and the wall search distance [units] (a few % of the part size).
+        wall_ratio: how much higher than the seat both walls must be.
+        floor: the least wall height per sample, as a fraction of `width` [-].
+    """
+    t, S = cands.t, cands.overlap
+    n = max(cands.samples, 1)
+    if len(t) < 3:
+        return []
+    step = float(t[1] - t[0])
+    k = max(round(width / step), 1)
+    lo_max = _window(S, k, np.max, side=-1)
+    hi_max = _window(S, k, np.max, side=1)
+    win_min = np.minimum(_window(S, k, np.min, side=-1), _window(S, k, np.min, side=1))
+    need = wall_ratio * S + floor * width * n
+    ok = (win_min >= S) & (lo_max >= need) & (hi_max >= need)
+    ok[:k] = ok[-k:] = False  # a dip at the end of the searched range is not closed
+    out: list[Seat] = []
+    for run in np.split(np.flatnonzero(ok), np.flatnonzero(np.diff(np.flatnonzero(ok)) > 1) + 1):
+        if len(run) == 0:
+            continue
+        i = int(run[len(run) // 2])
+        out.append(Seat(float(t[run].mean()), float(S[i] / n), float(min(lo_max[i], hi_max[i]) / n)))
+    return out
+
+
+def _window(x: np.ndarray, k: int, reduce, side: int) -> np.ndarray:
+    """reduce (np.max or np.min) over the k samples before (side -1) or after (side +1) each index;
+    beyond the ends counts as -inf for max and +inf for min."""
+    pad = np.full(k, -np.inf if reduce is np.max else np.inf)
+    view = np.lib.stride_tricks.sliding_window_view(np.concatenate([pad, x, pad]), k)
+    # view[j] covers the padded x[j - k : j]; the k after index i start at padded i + k + 1.
+    idx = np.arange(len(x)) + (0 if side < 0 else k + 1)
+    return reduce(view[idx], axis=1)

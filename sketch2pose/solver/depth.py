@@ -1,0 +1,157 @@
+"""Depth along view_dir: seats, contacts and hidden lines; mirror twins; seat before shape."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from sketch2pose.geometry.camera import CameraSpec
+from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
+from sketch2pose.solver.config import SolverConfig
+from sketch2pose.solver.contact import depth_candidates, seats
+from sketch2pose.solver.refine import refine
+from sketch2pose.solver.scoring import Scorer
+
+log = logging.getLogger(__name__)
+
+_MIRRORS: dict[int, list[np.ndarray]] = {}
+
+
+def mirror_symmetries(part, tolerance: float = 0.005) -> list[np.ndarray]:
+    """Reflections S (3x3, about the bounding-box centre, across the part frame's coordinate
+    planes) that map the part's surface onto itself within `tolerance` x its size."""
+    key = id(part.mesh)
+    if key not in _MIRRORS:
+        mesh = part.physics_mesh(5000)
+        pts = np.asarray(mesh.sample(1000, seed=0))
+        c = part.centre
+        found = []
+        for k in range(3):
+            S = np.eye(3)
+            S[k, k] = -1.0
+            _, d, _ = mesh.nearest.on_surface((pts - c) @ S + c)
+            if np.percentile(d, 99) < 4 * tolerance * part.size and d.mean() < tolerance * part.size:
+                found.append(S)
+        _MIRRORS[key] = found
+    return _MIRRORS[key]
+
+
+def mirror_twins(T: np.ndarray, part, view_dir: np.ndarray) -> list[np.ndarray]:
+    """Poses that draw the same wireframe as T: reflected through the drawing plane (through the
+    part's centre) and back onto the part by one of its mirror symmetries, R' = M R S with
+    M = I - 2 v v^T. Only their hidden lines differ."""
+    v = np.asarray(view_dir, float)
+    M = np.eye(3) - 2.0 * np.outer(v, v)
+    c = T[:3, :3] @ part.centre + T[:3, 3]
+    out = []
+    for S in mirror_symmetries(part):
+        R = M @ T[:3, :3] @ S
+        out.append(pose_about_centre(part.centre, R, c))
+    return out
+
+
+def settle_depth(
+    scorer: Scorer, T: np.ndarray, part, placed: list, cam: CameraSpec, cfg: SolverConfig
+) -> tuple[np.ndarray, str, int, float]:
+    """Depth along view_dir by what an assembly means (see the module docstring), in order:
+    seats first (a V-shaped dip of the overlap profile: the part fits into another; a clean one,
+    free of penetration, is taken at once; one that still overlaps, as a pose a fraction of a
+    degree off does in a tight socket, only when the hidden lines agree with it as well as with the
+    best contact: such dips also occur where parts pass through each other), else contacts (the
+    ends of the penetration-free intervals: the part touches a placed part); the sketch's hidden
+    lines choose among several, ties going to the depth nearest the placed parts; with no contact
+    in reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
+    candidates and the spread of the depths the evidence could not tell apart [units]."""
+    v = np.asarray(cam.view_dir, float)
+    if not placed:
+        return T, "none (first part: nothing to rest on; depth kept)", 0, float("inf")
+    reach = part.size + max(p.size for p, _ in placed)
+    clearance = cfg.clearance_px * cam.units_per_px
+    cands = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=clearance, seed=cfg.seed)
+    found = seats(cands, 0.05 * part.size)
+    clean = [st.t for st in found if st.clean]
+    loose = [st.t for st in found if not st.clean]
+    contacts = [float(t) for t in cands.contacts]
+    overlap = max((st.overlap for st in found if not st.clean), default=0.0)
+    seat_rule = f"{CLEAN_SEAT}{clearance:.2f} {part.units})"
+    loose_rule = f"seat (mean overlap {overlap:.2f} {part.units} left: pose slightly off"
+    if clean:
+        ts, rule = clean, seat_rule
+    elif loose and contacts:
+        scores = np.asarray([scorer.line_type_mismatch(shifted(T, t * v)) for t in loose + contacts])
+        if scores[: len(loose)].min() <= scores[len(loose) :].min() + 0.005:
+            ts, rule = loose, loose_rule + "; confirmed by hidden lines)"
+        else:
+            ts, rule = contacts, "contact (a seat found was refuted by the hidden lines)"
+    elif loose:
+        ts, rule = loose, loose_rule + ")"
+    elif contacts:
+        ts, rule = contacts, "contact"
+    else:
+        ts = list(np.linspace(-reach, reach, 41))
+        rule = "hidden lines (no contact within reach)"
+    ts_a = np.asarray(ts)
+    if len(ts) > 1:
+        scores = np.asarray([scorer.line_type_mismatch(shifted(T, t * v)) for t in ts])
+        tie = scores <= scores.min() + 0.01
+        # Still tied: the depth closest to the placed parts (an assembly is compact).
+        centre = np.mean([Tp[:3, :3] @ p.centre + Tp[:3, 3] for p, Tp in placed], axis=0)
+        c0 = T[:3, :3] @ part.centre + T[:3, 3]
+        gap = np.abs((c0 - centre) @ v + ts_a)
+        best = int(np.flatnonzero(tie)[np.argmin(gap[tie])])
+        rule += f"; hidden lines chose among {len(ts)} ({int(tie.sum())} tied)"
+    else:
+        tie, best = np.ones(1, bool), 0
+    T_out = T.copy()
+    T_out[:3, 3] += ts[best] * v
+    return T_out, rule, len(ts), float(ts_a[tie].max() - ts_a[tie].min())
+
+
+CLEAN_SEAT = "seat (clearance "
+
+
+def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list, cam: CameraSpec, cfg: SolverConfig):
+    """Among poses the drawing hardly tells apart (a leg the right way up or upside down, where
+    only a small tenon differs), the one that seats in a placed part is what the assembly means:
+    the best-drawn pose only touching (or seating with overlap left) is replaced by another
+    candidate of a different orientation within `seat_margin_px` that, polished, still draws
+    within the margin and seats better (cleanly; or at all where the best one only touches)."""
+    d_best, T_best = best[0], best[1]
+    tried: list[np.ndarray] = [T_best[:3, :3]]
+    # The best pose turned end over end about its own axes (through its centre) draws nearly the
+    # same outline: those flips are candidates too, polished like the others.
+    c = T_best[:3, :3] @ part.centre + T_best[:3, 3]
+    flips = []
+    for axis in np.eye(3):
+        R = T_best[:3, :3] @ Rotation.from_rotvec(np.pi * axis).as_matrix()
+        T_f = np.eye(4)
+        T_f[:3, :3], T_f[:3, 3] = R, c - R @ part.centre
+        flips.append((scorer(T_f), T_f))
+    # Tilted toward or away from the viewer (about the drawing plane's axes) the outline hardly
+    # changes either, so the polish may stop a few degrees off, where the part cannot seat.
+    for axis in (cam.screen_right, cam.screen_up):
+        for sign in (-1.0, 1.0):
+            R = Rotation.from_rotvec(np.radians(6.0) * sign * np.asarray(axis, float)).as_matrix() @ T_best[:3, :3]
+            T_f = np.eye(4)
+            T_f[:3, :3], T_f[:3, 3] = R, c - R @ part.centre
+            flips.append((scorer(T_f), T_f))
+    # The turned and tilted best pose first (what the drawing cannot tell apart), then the others.
+    for d, T in [*sorted(flips, key=lambda x: x[0]), *others]:
+        if d > d_best + cfg.seat_margin_px or min(rotation_error_deg(T[:3, :3], R) for R in tried) < 3.0:
+            continue
+        if len(tried) > 5:  # the render budget: five alternatives polished at most
+            break
+        tried.append(T[:3, :3])
+        d, T = refine(scorer, T, part, cam, cfg.refine_renders // 2)
+        if d > d_best + cfg.seat_margin_px:
+            log.info("seat alternative: polished to %.3f px, beyond the margin", d)
+            continue
+        T_s, rule, n_cand, unc = settle_depth(scorer, T, part, placed, cam, cfg)
+        log.info("seat alternative: %.3f px, %s", d, rule)
+        if rule.startswith(CLEAN_SEAT) or (rule.startswith("seat") and not best[2].startswith("seat")):
+            how = "seated with overlap" if best[2].startswith("seat") else "only touched"
+            note = f"; seated orientation chosen over the best-drawn one (+{d - d_best:.3f} px), which {how}"
+            return T_s, rule + note, n_cand, unc
+    return best[1:]

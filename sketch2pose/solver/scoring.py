@@ -1,0 +1,87 @@
+"""Scorer: full-size drawings of a step's parts and their distance to the step's sketch."""
+
+from __future__ import annotations
+
+import numpy as np
+from skimage.morphology import skeletonize
+
+from sketch2pose.drawing.distance import distance_to_lines, moved_part_distance
+from sketch2pose.drawing.render import LineRenderer, LineStyle
+from sketch2pose.drawing.scene import Scene
+from sketch2pose.drawing.sketch import canonical_lines, despeckle, split_dashed
+
+
+class Scorer:
+    """Full-size drawings of the step's parts and their distance to the step's sketch."""
+
+    def __init__(self, scene: Scene, placed: list[str], moved: str, sketch_lines: np.ndarray) -> None:
+        self.scene, self.moved = scene, moved
+        self.renderer = LineRenderer(scene)
+        self.renders = 0
+        names = [*placed, moved]
+        scene.set_visible(placed)
+        width = LineStyle.for_image(sketch_lines.shape[0]).visible_width_px
+        placed_lines = np.zeros_like(sketch_lines)
+        if placed:
+            placed_lines = canonical_lines(self.renderer.draw(parts=placed).lines, width)[0]
+        placed_dt = distance_to_lines(placed_lines)
+        self.placed_dt = placed_dt if placed else None
+        scene.set_visible(names)
+        self.names = names
+        self.width = width
+        self.sketch = sketch_lines
+        self.residual = sketch_lines & (placed_dt > 1.5 * width)
+        self.sketch_dt = distance_to_lines(sketch_lines)
+        self.index = [p.name for p in scene.parts].index(moved)
+        self.solid, self.dashed = split_dashed(skeletonize(sketch_lines))
+        self.dt_solid, self.dt_dashed = distance_to_lines(self.solid), distance_to_lines(self.dashed)
+
+    def draw(self, T: np.ndarray):
+        self.renders += 1
+        return self.renderer.draw({self.moved: T}, parts=self.names, owners=True)
+
+    def draw_alone(self, T: np.ndarray) -> np.ndarray:
+        """The moved part's canonical lines at T, drawn without the placed parts."""
+        self.renders += 1
+        return canonical_lines(self.renderer.draw({self.moved: T}, parts=[self.moved]).lines, self.width)[0]
+
+    def canonical(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """(all lines, the moved part's lines) of a drawing in the sketch's canonical form
+        (centre lines redrawn at one width, as `load_sketch` does): like is compared with like,
+        so the true pose scores 0 on our own drawings, where the raw render's 1-px hidden and 2-px
+        visible lines leave a bias that grows with line density (a small gear's teeth)."""
+        lines = canonical_lines(d.lines, self.width)[0]
+        moved = canonical_lines(d.lines & (d.owners == self.index), self.width)[0] & lines
+        return lines, moved
+
+    def score(self, d) -> float:
+        """`moved_part_distance` of a drawing to the sketch [px]."""
+        return moved_part_distance(self.sketch_dt, self.residual, *self.canonical(d))
+
+    def __call__(self, T: np.ndarray) -> float:
+        return self.score(self.draw(T))
+
+    def line_type_mismatch(self, T: np.ndarray) -> float:
+        """Disagreement of line types between the drawing at T and the sketch, both split into
+        solid and dashed the same way (`split_dashed` on their centre lines, so that the split's
+        own errors, such as dashes merged into a solid line they touch, cancel): over the centre
+        pixels of either within 3 px of the other, the fraction whose nearest line in the other
+        is of the other type. The hidden-line evidence that settles depth and mirror twins.
+        The drawing takes the sketch's own path first (specks dropped, lines redrawn at one
+        width, as `load_sketch` does): redrawn, a dash one pixel from a solid line joins it, and
+        a raw render compared with the redrawn sketch put the gear-and-shaft's true depth behind
+        a wrong one (0.018 against 0.003)."""
+        d = self.draw(T)
+        redrawn = canonical_lines(despeckle(d.lines), self.width)[0]
+        solid, dashed = split_dashed(skeletonize(redrawn))
+        dt_solid, dt_dashed = distance_to_lines(solid), distance_to_lines(dashed)
+        bad = total = 0
+        for (s_mine, d_mine), (dt_s, dt_d) in (
+            ((solid, dashed), (self.dt_solid, self.dt_dashed)),
+            ((self.solid, self.dashed), (dt_solid, dt_dashed)),
+        ):
+            near = np.minimum(dt_s, dt_d) <= 3.0
+            to_dash = dt_d < dt_s
+            bad += int((s_mine & near & to_dash).sum() + (d_mine & near & ~to_dash).sum())
+            total += int(((s_mine | d_mine) & near).sum())
+        return float(bad / max(total, 1))

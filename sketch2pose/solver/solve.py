@@ -1,0 +1,188 @@
+"""Algorithm 1 (thesis section 3.4): solve an assembly manual from its drawings.
+
+For each step in order, with the parts placed so far fixed (one whole):
+  1. coarse start: the quarter-turn orientations in world axes and in the known parts' frames,
+     each drawn alone and slid over the sketch to where its lines fit best (every pixel shift at
+     once), the best `starts` that look different kept;
+  2. agent: the trained policy moves the part from each start in a 64 px view box around it
+     until its drawing matches the step's sketch (the environment's stop test: drawings only);
+  3. refinement: Nelder-Mead on the full-size drawing distance over the drawing-plane translation
+     and the rotation (depth is not seen there);
+  4. depth: seats along view_dir (the part fits into a placed part: a dip of the overlap
+     profile), else contact positions (no penetration, touching a placed part), both from
+     `sketch2pose.solver.contact`, the hidden lines of the sketch choosing among them; with no contact
+     in reach, the hidden lines alone along a depth grid;
+  5. seat before shape: a pose that does not seat cleanly gives way to a near-equal drawing
+     (another candidate, the pose turned end over end or tilted toward the viewer) that does.
+The stop tests and choices use the drawings only, never ground truth.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+from sketch2pose.drawing.render import LineRenderer
+from sketch2pose.drawing.scene import Scene
+from sketch2pose.envs.tasks import Task
+from sketch2pose.errors import Sketch2PoseError
+from sketch2pose.geometry.poses import shifted
+from sketch2pose.problem import Problem
+from sketch2pose.solver.agent_runner import AgentRunner
+from sketch2pose.solver.coarse import coarse_starts
+from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
+from sketch2pose.solver.depth import CLEAN_SEAT, mirror_twins, prefer_seated, settle_depth
+from sketch2pose.solver.refine import refine
+from sketch2pose.solver.scoring import Scorer
+
+__all__ = ["DEFAULT_MODEL", "METHODS", "SolveResult", "SolverConfig", "StepResult", "solve", "write_result"]
+log = logging.getLogger(__name__)
+
+
+def fit_problem_camera(problem: Problem, notes: list[str]) -> Problem:
+    """The problem with units_per_px / center_world fitted from the placed parts' drawing."""
+
+    from sketch2pose.drawing.camera_fit import fit_camera
+
+    cam, residual = fit_camera(problem.parts, problem.known, problem.camera, problem.load_sketch(0).lines)
+    notes.append(
+        f"the camera spec gave no {' or '.join(problem.camera_unknown)}: fitted from the drawing of the placed parts "
+        f"(units_per_px = {cam.units_per_px:.5g} {problem.units}, center_world = "
+        f"[{', '.join(f'{c:.4g}' for c in cam.center_world)}]; their lines lie {residual:.2f} px from the sketch's on average)"
+    )
+    return replace(problem, camera=cam, camera_unknown=())
+
+
+def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = True) -> SolveResult:
+    """Solve every step; a failing step is reported (which and why) and the steps before kept."""
+    cfg = cfg or SolverConfig()
+    poses = dict(problem.known)
+    result = SolveResult(poses={})
+    if problem.camera_unknown:
+        problem = fit_problem_camera(problem, result.notes)
+    result.camera = problem.camera
+    agent = AgentRunner(cfg.model, cfg.agent_lookahead, cfg.seed) if cfg.method != "refine" else None
+    scene = Scene(list(problem.parts), problem.camera, problem.units)
+    try:
+        for k, step in enumerate(tqdm(problem.steps, desc="solve", disable=not progress)):
+            t0 = time.perf_counter()
+            sr = StepResult(index=k, part=step.adds)
+            try:
+                solve_step(problem, k, poses, scene, agent, cfg, sr)
+                poses[step.adds] = sr.pose
+                result.poses[step.adds] = sr.pose
+            except Sketch2PoseError as exc:
+                sr.status, sr.error = "failed", str(exc)
+                result.steps.append(sr)
+                result.notes.append(f"step {k} ({step.adds}) failed: {exc}; the steps before it are kept")
+                break
+            sr.seconds = time.perf_counter() - t0
+            result.steps.append(sr)
+    finally:
+        scene.close()
+        if agent is not None:
+            agent.close()
+    return result
+
+
+def solve_step(
+    problem: Problem, k: int, poses: dict, scene: Scene, agent: AgentRunner | None, cfg: SolverConfig, sr: StepResult
+) -> None:
+    step = problem.steps[k]
+    part = problem.part(step.adds)
+    placed = [n for n in poses if n != step.adds]
+    sketch = problem.load_sketch(k)
+    scene.set_poses({n: poses[n] for n in placed})
+    scorer = Scorer(scene, placed, step.adds, sketch.lines)
+    cam = problem.camera
+    placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
+    c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
+    R_frames = [np.eye(3), *(T[:3, :3] for T in problem.known.values())]
+    starts = coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames)
+    task_placed = tuple(problem.part(n) for n in placed)
+    candidates = []
+    for _, T in starts:
+        if agent is not None:
+            task = Task(f"solve/{k}", task_placed, {n: poses[n] for n in placed}, part, T, problem.units)
+            T_agent, n = agent.run(task, sketch.centre_lines, cam, T, cfg.agent_steps)
+            # Depth is not the agent's to choose (the drawing hardly shows it): keep the start's.
+            v = np.asarray(cam.view_dir)
+            c_start, c_agent = T[:3, :3] @ part.centre + T[:3, 3], T_agent[:3, :3] @ part.centre + T_agent[:3, 3]
+            T_agent = shifted(T_agent, ((c_start - c_agent) @ v) * v)
+            sr.agent_steps += n
+            candidates.append((scorer(T_agent), T_agent))
+            if cfg.method == "agent":
+                continue
+        # With refinement the start itself stays a candidate too: the drawing distance, not the
+        # agent, has the last word.
+        candidates.append((scorer(T), T))
+    if cfg.method != "agent":
+        # A short polish of the best few first: a start that is wrong end to end (a symmetric
+        # silhouette) only shows once the in-plane fit is close.
+        candidates.sort(key=lambda x: x[0])
+        head = [refine(scorer, T, part, cam, cfg.refine_renders // 4) for _, T in candidates[: cfg.polish]]
+        candidates = head + candidates[cfg.polish :]
+    candidates.sort(key=lambda x: x[0])
+    d_best, T = candidates[0]
+    if cfg.method != "agent":
+        d_best, T = refine(scorer, T, part, cam, cfg.refine_renders)
+    placed_parts = [(problem.part(n), poses[n]) for n in placed]
+    T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg)
+    if cfg.method != "agent" and placed and not rule.startswith(CLEAN_SEAT):
+        found = (d_best, T, rule, n_cand, unc)
+        T, rule, n_cand, unc = prefer_seated(scorer, found, candidates[1:], part, placed_parts, cam, cfg)
+    if cfg.method != "agent" and placed:
+        # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
+        # at the settled depth and settle again from there.
+        _, T = refine(scorer, T, part, cam, cfg.refine_renders // 2)
+        T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg)
+    twins = mirror_twins(T, part, np.asarray(cam.view_dir)) if placed else []
+    if twins:
+        # A mirror twin draws the same wireframe; its hidden lines (at its own settled depth) decide.
+        options = [(scorer.line_type_mismatch(T), T, rule, n_cand, unc, False)]
+        for Tw in twins:
+            Tw, r_w, n_w, u_w = settle_depth(scorer, Tw, part, placed_parts, cam, cfg)
+            options.append((scorer.line_type_mismatch(Tw), Tw, r_w, n_w, u_w, True))
+        # A twin must be clearly better: hidden lines of other CAD programs differ in detail.
+        best = min(options, key=lambda o: o[0] + (cfg.twin_margin if o[5] else 0.0))
+        log.info("mirror twins: %s", [round(o[0], 4) for o in options])
+        _, T, rule, n_cand, unc, was_twin = best
+        rule += f"; mirror twin {'chosen' if was_twin else 'rejected'} by hidden lines ({len(twins)} twin(s))"
+    sr.distance_px = scorer(T)
+    sr.renders, sr.pose = scorer.renders, T
+    sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
+
+
+def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True) -> Path:
+    """RESULT.json and, beside it, overlay_step_NN.png (sketch blue, found red, both black)."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result.to_json(problem.units), indent=1, default=float))
+    if overlays and result.poses:
+        from dataclasses import replace
+
+        from sketch2pose.drawing.viz import overlay
+
+        if result.camera is not None:
+            problem = replace(problem, camera=result.camera, camera_unknown=())
+
+        poses = {**problem.known, **result.poses}
+        with Scene(list(problem.parts), problem.camera, problem.units) as scene:
+            r = LineRenderer(scene)
+            shown = list(problem.known)
+            for s in result.steps:
+                if s.pose is None:
+                    break
+                shown.append(s.part)
+                d = r.draw({n: poses[n] for n in shown}, parts=shown)
+                sketch = problem.load_sketch(s.index)
+                path = out.parent / f"{out.stem}_overlay_step_{s.index:02d}.png"
+                cv2.imwrite(str(path), overlay(sketch.lines, d.lines)[..., ::-1])
+    return out

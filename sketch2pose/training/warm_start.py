@@ -1,0 +1,370 @@
+"""Warm start: behaviour cloning and DAgger from the simulator's expert.
+
+The simulator knows the true pose, so the expert action (the pose difference clipped to the
+action bounds, symmetry-aware; `sketch2pose.envs.actions.expert_action`) exists in every state.
+Round 0 follows the expert with action noise (states near its path); later rounds follow the
+policy being trained (DAgger: the states the policy visits, labelled by the expert). The first
+`independent_rounds` rounds instead collect independent states: every state a fresh reset (its
+start offset drawn anew), labelled by the expert, with no trajectory; a feed-forward probe cloned
+on such states read new goals twice as often as the trajectory recipe at a third of its CPU time
+(`scripts/bc_probe.py`, README; part of that gap was the image scaling of `batch_obs`, fixed
+since; v9, the shipped agent, clones 40k independent states, then DAgger). They carry no return,
+so the value head learns from the later rounds only. The policy's mean action regresses the
+expert's (MSE); the value head regresses the discounted return of the rollouts. Recurrent
+policies train on chunks of the rollout stream, the LSTM reset at episode
+starts as in PPO-LSTM's own updates.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import zipfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from sketch2pose.envs.match_sketch import MatchSketchEnv
+from sketch2pose.errors import Sketch2PoseError, choices_message
+
+log = logging.getLogger(__name__)
+LOSSES = ("mse", "relative")
+
+
+def action_loss(mean: torch.Tensor, expert: torch.Tensor, kind: str, eps: float = 0.1) -> torch.Tensor:
+    """Cloning loss of a batch (N, 6): "mse" = mean_i |a_i - e_i|^2 / 6 (torch's MSE);
+    "relative" = mean_i |a_i - e_i|^2 / (|e_i|^2 + eps^2)."""
+    if kind == "mse":
+        return torch.nn.functional.mse_loss(mean, expert)
+    err = ((mean - expert) ** 2).sum(dim=1)
+    return (err / ((expert**2).sum(dim=1) + eps**2)).mean()
+
+
+@dataclass(frozen=True)
+class BCConfig:
+    """Settings of the warm start.
+
+    Attributes:
+        steps_per_round: environment steps collected per round.
+        rounds: collection rounds (round 0 expert, then DAgger).
+        epochs: passes over all data after each round.
+        batch_size: samples per gradient step.
+        chunk: sequence length for recurrent policies [steps].
+        lr: Adam learning rate.
+        noise: std of the Gaussian noise added to executed actions.
+        max_episode_steps: cut rollouts after this many steps.
+        value_coef: weight of the value loss.
+        log_std: the policy's log std set after cloning (exploration of the fine-tuning).
+        loss: "mse": mean of |a - e|^2 over the batch (a the policy's mean action, e the
+            expert's); "relative": mean of |a - e|^2 / (|e|^2 + relative_eps^2). Repeated steps
+            converge where |a - e| < |e|, and under MSE the saturated steps far from the goal
+            dominate (the MSE-trained v2 errs by 1.8 x the expert's step at 3 deg / 3 % offsets,
+            0.34 x at 12 deg). Tried in v5: worse at every offset (results/eval_v5), as the 64 px
+            drawings hardly show those last degrees; kept for drawings that do.
+        relative_eps: floor of the relative loss's denominator [action units; 0.1 = 1.5 deg].
+        independent_rounds: the first this many rounds collect independent states (see the
+            module docstring) instead of rollouts.
+        workers: processes collecting independent states (one environment each, seeded
+            seed + worker); 1 collects in this process.
+        expert_first: round 0, when it is not an independent round, follows the expert; False:
+            it follows the policy (DAgger from the first round, for a network that already
+            acts, e.g. one started from `init_from`).
+    """
+
+    steps_per_round: int = 20000
+    rounds: int = 3
+    epochs: int = 4
+    batch_size: int = 128
+    chunk: int = 8
+    lr: float = 3e-4
+    noise: float = 0.3
+    max_episode_steps: int = 10
+    value_coef: float = 0.02
+    log_std: float = -1.6
+    loss: str = "mse"
+    relative_eps: float = 0.1
+    independent_rounds: int = 0
+    workers: int = 1
+    expert_first: bool = True
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.independent_rounds <= self.rounds:
+            raise Sketch2PoseError(
+                f"warm_start.independent_rounds must lie in [0, rounds={self.rounds}], got {self.independent_rounds}"
+            )
+        if self.workers < 1:
+            raise Sketch2PoseError(f"warm_start.workers must be at least 1, got {self.workers}")
+        if self.loss not in LOSSES:
+            raise Sketch2PoseError(choices_message("warm_start.loss", self.loss, LOSSES))
+        if self.relative_eps <= 0:
+            raise Sketch2PoseError(f"warm_start.relative_eps must be positive, got {self.relative_eps}")
+
+    @classmethod
+    def from_dict(cls, spec: dict | None) -> BCConfig:
+        spec = dict(spec or {})
+        names = set(cls.__dataclass_fields__)
+        unknown = sorted(set(spec) - names)
+        if unknown:
+            raise Sketch2PoseError(f"unknown warm_start settings {unknown}; valid settings: {', '.join(sorted(names))}")
+        return cls(**spec)
+
+
+@dataclass
+class _Data:
+    obs: dict[str, np.ndarray]
+    actions: np.ndarray
+    starts: np.ndarray
+    returns: np.ndarray  # NaN where the sample has no return (independent states)
+
+
+def _policy_actor(model):
+    from sketch2pose.agents.rollout import model_actor
+
+    return model_actor(model, deterministic=True)
+
+
+def collect(env: MatchSketchEnv, model, n_steps: int, cfg: BCConfig, gamma: float, rng: np.random.Generator, seed: int) -> _Data:
+    """Roll out (the expert when model is None, else the model) with noise; label with the expert."""
+    act = None if model is None else _policy_actor(model)
+    keys = list(env.observation_space.spaces)
+    obs_buf = {k: [] for k in keys}
+    acts, starts, rewards, ends = [], [], [], []
+    obs, _ = env.reset(seed=seed)
+    state, start, t = None, True, 0
+    for _ in tqdm(range(n_steps), desc="collect", leave=False, mininterval=2.0):
+        expert = np.asarray(env.expert_action(), np.float32)
+        for k in keys:
+            obs_buf[k].append(obs[k])
+        acts.append(expert)
+        starts.append(start)
+        if act is None:
+            a = expert
+        else:
+            a, state = act(obs, state, np.array([start]))
+        a = np.clip(np.asarray(a, np.float32) + rng.normal(0.0, cfg.noise, 6).astype(np.float32), -1.0, 1.0)
+        obs, r, term, trunc, _ = env.step(a)
+        rewards.append(r)
+        t += 1
+        start = False
+        done = term or trunc or t >= cfg.max_episode_steps
+        ends.append(done)
+        if done:
+            obs, _ = env.reset()
+            state, start, t = None, True, 0
+    rewards_a, ends_a = np.asarray(rewards, np.float32), np.asarray(ends, bool)
+    returns = np.zeros_like(rewards_a)
+    g = 0.0
+    for i in range(len(rewards_a) - 1, -1, -1):
+        g = rewards_a[i] + (0.0 if ends_a[i] else gamma * g)
+        returns[i] = g
+    return _Data({k: np.stack(v) for k, v in obs_buf.items()}, np.stack(acts), np.asarray(starts, bool), returns)
+
+
+def _independent(env: MatchSketchEnv, n: int, seed: int, bar: bool = True) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """n fresh resets and the expert's action in each (the first seeded, the rest following)."""
+    keys = list(env.observation_space.spaces)
+    obs_buf: dict[str, list] = {k: [] for k in keys}
+    acts = []
+    for i in tqdm(range(n), desc="collect independent", leave=False, mininterval=2.0, disable=not bar):
+        obs, _ = env.reset(seed=seed if i == 0 else None)
+        for k in keys:
+            obs_buf[k].append(obs[k])
+        acts.append(np.asarray(env.expert_action(), np.float32))
+    return {k: np.stack(v) for k, v in obs_buf.items()}, np.stack(acts)
+
+
+def _independent_worker(args: tuple) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    env_config, n, seed, bar = args
+    env = MatchSketchEnv(env_config)
+    try:
+        return _independent(env, n, seed, bar)
+    finally:
+        env.close()
+
+
+def collect_independent(env: MatchSketchEnv, n_steps: int, workers: int, seed: int) -> _Data:
+    """Independent states (see the module docstring), in `workers` processes: worker w collects
+    its share with its own environment seeded seed + w, so the data depend only on the seed."""
+    if workers == 1:
+        obs, acts = _independent(env, n_steps, seed)
+    else:
+        import multiprocessing as mp
+
+        shares = [n_steps // workers + (1 if w < n_steps % workers else 0) for w in range(workers)]
+        jobs = [(env.config, k, seed + w, w == 0) for w, k in enumerate(shares)]
+        # forkserver: the workers must not inherit this process's GL contexts
+        with mp.get_context("forkserver").Pool(workers) as pool:
+            parts = pool.map(_independent_worker, jobs)
+        obs = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
+        acts = np.concatenate([p[1] for p in parts])
+    n = len(acts)
+    return _Data(obs, acts, np.ones(n, bool), np.full(n, np.nan, np.float32))
+
+
+def _concat(a: _Data | None, b: _Data) -> _Data:
+    if a is None:
+        return b
+    return _Data(
+        {k: np.concatenate([a.obs[k], b.obs[k]]) for k in a.obs},
+        np.concatenate([a.actions, b.actions]),
+        np.concatenate([a.starts, b.starts]),
+        np.concatenate([a.returns, b.returns]),
+    )
+
+
+def batch_obs(obs: dict[str, np.ndarray], idx: np.ndarray, device: torch.device | str = "cpu") -> dict[str, torch.Tensor]:
+    """A batch of stored uint8 observations as the policy's forward pass takes them: raw values
+    as floats, since SB3's `extract_features` scales images to [0, 1] itself (`predict` feeds the
+    same). Before session 7 the warm start divided by 255 here as well, so every warm-started
+    agent up to v8 was cloned on drawings 255 x fainter than those it saw when acting."""
+    return {k: torch.as_tensor(v[idx], device=device).float() for k, v in obs.items()}
+
+
+def _mean_and_value(policy, obs: dict[str, torch.Tensor], starts: torch.Tensor, n_seq: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Mean action and value of a batch (recurrent: n_seq chunks laid end to end)."""
+    if hasattr(policy, "lstm_actor"):
+        from sb3_contrib.common.recurrent.type_aliases import RNNStates
+
+        def zeros(lstm):
+            shape = (lstm.num_layers, n_seq, lstm.hidden_size)
+            return (torch.zeros(shape, device=policy.device), torch.zeros(shape, device=policy.device))
+
+        states = RNNStates(zeros(policy.lstm_actor), zeros(policy.lstm_critic or policy.lstm_actor))
+        features = policy.extract_features(obs)
+        pi_f, vf_f = (features, features) if policy.share_features_extractor else features
+        latent_pi, _ = policy._process_sequence(pi_f, states.pi, starts, policy.lstm_actor)
+        if policy.lstm_critic is not None:
+            latent_vf, _ = policy._process_sequence(vf_f, states.vf, starts, policy.lstm_critic)
+        elif policy.shared_lstm:
+            latent_vf = latent_pi.detach()
+        else:
+            latent_vf = policy.critic(vf_f)
+        latent_pi = policy.mlp_extractor.forward_actor(latent_pi)
+        latent_vf = policy.mlp_extractor.forward_critic(latent_vf)
+        return policy.action_net(latent_pi), policy.value_net(latent_vf).flatten()
+    dist = policy.get_distribution(obs)
+    return dist.distribution.mean, policy.predict_values(obs).flatten()
+
+
+def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str, float]:
+    """Gradient steps of behaviour cloning on all data; returns the last epoch's mean losses."""
+    policy = model.policy
+    policy.set_training_mode(True)
+    opt = torch.optim.Adam(policy.parameters(), lr=cfg.lr)
+    recurrent = hasattr(policy, "lstm_actor")
+    L = cfg.chunk if recurrent else 1
+    n_chunks = len(data.actions) // L
+    per_batch = max(1, cfg.batch_size // L)
+    stats: dict[str, float] = {}
+    for epoch in range(cfg.epochs):
+        order = rng.permutation(n_chunks)
+        losses = []
+        for b in tqdm(range(0, n_chunks, per_batch), desc=f"bc epoch {epoch + 1}/{cfg.epochs}", leave=False, mininterval=2.0):
+            idx = (order[b : b + per_batch, None] * L + np.arange(L)[None]).ravel()
+            dev = policy.device
+            obs = batch_obs(data.obs, idx, dev)
+            starts = torch.as_tensor(data.starts[idx], dtype=torch.float32, device=dev)
+            if recurrent:
+                starts = starts.reshape(-1, L)
+                starts[:, 0] = 1.0  # each chunk starts from a zero LSTM state
+                starts = starts.reshape(-1)
+            mean, value = _mean_and_value(policy, obs, starts, len(idx) // L)
+            expert = torch.as_tensor(data.actions[idx], device=dev)
+            a_loss = torch.nn.functional.mse_loss(mean, expert)
+            returns = torch.as_tensor(data.returns[idx], device=dev)
+            has_return = torch.isfinite(returns)
+            v_loss = (
+                torch.nn.functional.mse_loss(value[has_return], returns[has_return]) if has_return.any() else value.sum() * 0.0
+            )
+            fit_loss = a_loss if cfg.loss == "mse" else action_loss(mean, expert, cfg.loss, cfg.relative_eps)
+            loss = fit_loss + cfg.value_coef * v_loss
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
+            opt.step()
+            losses.append((a_loss.item(), v_loss.item() if has_return.any() else np.nan, fit_loss.item()))
+        cols = np.asarray(losses)
+        a, f = cols[:, 0].mean(), cols[:, 2].mean()
+        v = float(np.nanmean(cols[:, 1])) if np.isfinite(cols[:, 1]).any() else float("nan")
+        stats = {"bc/action_mse": float(a), f"bc/action_{cfg.loss}": float(f)}
+        if np.isfinite(v):  # no value target when every sample is an independent state
+            stats["bc/value_mse"] = v
+        log.info("bc epoch %d: action mse %.4f (%s loss %.4f) value mse %.3f", epoch + 1, a, cfg.loss, f, v)
+    policy.set_training_mode(False)
+    return stats
+
+
+def _save_round(folder: Path, k: int, new: _Data, model, history: list, rng: np.random.Generator, spec: dict) -> None:
+    """Round k's data and model, then `rounds.json` (written last: it marks the round done)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    arrays = {"actions": new.actions, "starts": new.starts, "returns": new.returns}
+    np.savez_compressed(folder / f"round_{k}_data.npz", **arrays, **{f"obs_{key}": v for key, v in new.obs.items()})
+    model.save(folder / f"round_{k}_model.zip")
+    tmp = folder / "rounds.json.tmp"
+    tmp.write_text(json.dumps({"config": spec, "history": history, "rng": rng.bit_generator.state}))
+    tmp.replace(folder / "rounds.json")
+
+
+def _load_rounds(folder: Path, model, rng: np.random.Generator, spec: dict) -> tuple[_Data | None, list]:
+    """The rounds a stopped warm start finished: their data, the model after the last, the rng."""
+    state_file = folder / "rounds.json"
+    if not state_file.is_file():
+        return None, []
+    state = json.loads(state_file.read_text())
+    if state["config"] != spec:
+        raise Sketch2PoseError(
+            f"{folder} holds the rounds of a warm start with other settings ({state['config']}); "
+            "delete the folder or train without --resume"
+        )
+    data = None
+    try:
+        for k in range(len(state["history"])):
+            with np.load(folder / f"round_{k}_data.npz") as z:
+                obs = {key[4:]: z[key] for key in z.files if key.startswith("obs_")}
+                data = _concat(data, _Data(obs, z["actions"], z["starts"], z["returns"]))
+        model.set_parameters(str(folder / f"round_{len(state['history']) - 1}_model.zip"), device=model.device)
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise Sketch2PoseError(
+            f"{folder} holds an unreadable round of a stopped warm start ({exc}); delete the folder to start the "
+            "warm start afresh"
+        ) from None
+    rng.bit_generator.state = state["rng"]
+    print(f"warm start: resuming after round {len(state['history'])} from {folder}")
+    return data, state["history"]
+
+
+def warm_start(
+    model, env: MatchSketchEnv, cfg: BCConfig, seed: int, logger=None, folder: Path | None = None
+) -> list[dict[str, float]]:
+    """Behaviour cloning, then DAgger rounds; sets the policy's log std afterwards (continuous).
+
+    With `folder`, each finished round's data and model are saved there, and a warm start stopped
+    midway resumes after its last finished round (the same result as an uninterrupted run).
+    """
+    rng = np.random.default_rng(seed)
+    spec = {**asdict(cfg), "seed": seed}
+    data, history = (None, []) if folder is None else _load_rounds(folder, model, rng, spec)
+    for k in range(len(history), cfg.rounds):
+        if k < cfg.independent_rounds:
+            new = collect_independent(env, cfg.steps_per_round, cfg.workers, seed + 1000 * k)
+        else:
+            expert_only = k == 0 and cfg.expert_first
+            new = collect(env, None if expert_only else model, cfg.steps_per_round, cfg, model.gamma, rng, seed + 1000 * k)
+        data = _concat(data, new)
+        stats = fit(model, data, cfg, rng)
+        stats["bc/samples"] = float(len(data.actions))
+        history.append(stats)
+        if folder is not None:
+            _save_round(folder, k, new, model, history, rng, spec)
+        if logger is not None:
+            for key, v in stats.items():
+                logger.record(key, v)
+            logger.dump(k)
+        print(f"warm start round {k + 1}/{cfg.rounds}: {len(data.actions)} samples, action mse {stats['bc/action_mse']:.4f}")
+    if hasattr(model.policy, "log_std"):
+        with torch.no_grad():
+            model.policy.log_std.fill_(cfg.log_std)
+    return history

@@ -1,0 +1,192 @@
+"""The work cell: robot files, part bodies in their file frames, welds, collision bits, layout."""
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from robot_sim import assets
+from robot_sim.arm import Cell, metric_part
+from robot_sim.errors import RobotError, RobotModelError
+from robot_sim.layout import choose_assembly_frame, start_poses, transform
+from sketch2pose.cad.library import load_assembly
+
+
+def _metric(name):
+    a = load_assembly(name)
+    parts = [metric_part(p) for p in a.parts]
+    T_ap = {}
+    for p in parts:
+        T = a.assembled[p.name].copy()
+        T[:3, 3] *= p.to_m
+        T_ap[p.name] = T
+    return parts, T_ap
+
+
+@pytest.fixture(scope="module")
+def plate_peg():
+    parts, T_ap = _metric("plate_peg")
+    frame = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])
+    T_wt = {n: frame.T_world_assembly @ T for n, T in T_ap.items()}
+    start = start_poses({p.name: p.mesh for p in parts}, T_wt, np.random.default_rng(0))
+    return parts, T_wt, start, Cell(parts, start)
+
+
+def test_scene_loads_with_named_cameras_lights_and_home():
+    model = mujoco.MjModel.from_xml_path(str(assets.SCENE_XML))
+    for cam in ("overview", "top", "closeup"):
+        model.camera(cam)
+    assert model.nlight >= 1 and not model.light_castshadow.any()
+    assert model.vis.quality.shadowsize == 0
+    np.testing.assert_allclose(model.key("home").qpos[:6], assets.home_q())
+    assert model.nu == 8 and model.opt.timestep == 0.002
+
+
+def test_gripper_constants_match_the_mjcf():
+    m = mujoco.MjModel.from_xml_path(str(assets.ARM_XML))
+    finger_z = m.body("left_finger").pos[2]
+    tcp_z = m.site("tcp").pos[2]
+    pad = m.geom("left_pad_geom")
+    finger = m.geom("left_finger_geom")
+    palm = m.geom("palm_geom")
+    assert np.isclose(finger_z + pad.pos[2], tcp_z)  # tcp mid-pad
+    assert np.isclose(pad.size[2], assets.PAD_HALF_HEIGHT)
+    assert np.isclose(finger_z + pad.pos[2] + pad.size[2] - tcp_z, assets.TCP_TO_FINGERTIP)
+    assert np.isclose(2 * finger.size[1], assets.FINGER_THICKNESS) and np.isclose(finger.size[0], assets.FINGER_HALF_WIDTH)
+    assert np.isclose(tcp_z - (palm.pos[2] + palm.size[2]), assets.PALM_ABOVE_TCP)
+    np.testing.assert_allclose(palm.size[:2], assets.PALM_HALF)
+    # Inner faces at |y| = joint position: fully open, the pads are FINGER_OPENING_MAX apart.
+    assert np.isclose(pad.pos[1] - pad.size[1], 0.0)
+    assert np.isclose(2 * m.jnt_range[m.joint("left_finger_joint").id, 1], assets.FINGER_OPENING_MAX)
+
+
+def test_parts_are_converted_to_metres():
+    a = load_assembly("plate_peg")
+    p = metric_part(a.part("plate"))
+    np.testing.assert_allclose(p.mesh.extents, np.asarray(a.part("plate").mesh.extents) * 1e-3)
+    assert p.units == "mm" and p.to_m == 1e-3
+    assert 0.005 < p.mass < 0.1  # a 60 x 40 x 10 mm plastic plate with a hole
+
+
+def test_body_pose_maps_file_frame_vertices_where_expected(plate_peg):
+    parts, _, start, cell = plate_peg
+    rng = np.random.default_rng(3)
+    for p in parts:
+        np.testing.assert_allclose(cell.part_pose(p.name), start[p.name], atol=1e-9)
+        np.testing.assert_allclose(cell.world_vertices(p.name), transform(start[p.name], p.mesh.vertices), atol=1e-6)
+        # A random pose: MuJoCo's re-centring of the mesh must not show.
+        T = np.eye(4)
+        T[:3, :3] = Rotation.random(random_state=rng).as_matrix()
+        T[:3, 3] = [0.4, -0.1, 0.3]
+        cell.set_part_pose(p.name, T)
+        np.testing.assert_allclose(cell.world_vertices(p.name), transform(T, p.mesh.vertices), atol=1e-6)
+        np.testing.assert_allclose(cell.part_pose(p.name), T, atol=1e-9)
+    cell.reset()
+
+
+def test_parts_rest_on_the_table_and_fixed_parts_stay_put(plate_peg):
+    parts, T_wt, start, cell = plate_peg
+    cell.reset()
+    for _ in range(250):
+        mujoco.mj_step(cell.model, cell.data)
+    for p in parts:  # dropped the 0.5 mm gap and stayed there (not through the table)
+        d = cell.part_pose(p.name)[:3, 3] - start[p.name][:3, 3]
+        assert abs(d[2] + 5e-4) < 2e-4 and np.linalg.norm(d[:2]) < 1e-4
+    # Welded in mid-air, a part stays where it was fixed.
+    cell.set_part_pose("plate", T_wt["plate"])
+    cell.fix("plate")
+    for _ in range(250):
+        mujoco.mj_step(cell.model, cell.data)
+    assert np.linalg.norm(cell.part_pose("plate")[:3, 3] - T_wt["plate"][:3, 3]) < 1e-4
+    assert cell.is_fixed("plate") and not cell.is_attached("plate")
+    cell.reset()
+    assert not cell.is_fixed("plate")
+
+
+def test_attach_holds_the_part_at_its_relative_pose_while_the_arm_moves(plate_peg):
+    _, _, _, cell = plate_peg
+    cell.reset()
+    T = cell.tcp_pose()
+    T[2, 3] -= 0.03  # the peg just below the tcp, where it is, not where the gripper would grab it
+    cell.set_part_pose("peg", T)
+    T_tcp_part = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose("peg")
+    cell.attach("peg")
+    q = cell.q
+    for k in range(500):
+        cell.command(q + np.array([0.3, -0.2, 0.2, 0.0, 0.0, 0.5]) * min(1.0, k / 250), 0.1)
+        mujoco.mj_step(cell.model, cell.data)
+    T_now = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose("peg")
+    assert np.linalg.norm(T_now[:3, 3] - T_tcp_part[:3, 3]) < 2e-4
+    assert np.linalg.norm(cell.q - q) > 0.3
+    cell.reset()
+
+
+def test_parts_do_not_collide_with_each_other_but_with_table_and_arm(plate_peg):
+    _, _, _, cell = plate_peg
+    m = cell.model
+    g_plate, g_peg, g_table = cell.part_geom["plate"], cell.part_geom["peg"], m.geom("table").id
+    g_arm = m.geom("left_pad_geom").id
+
+    def collide(a, b):
+        return bool((m.geom_contype[a] & m.geom_conaffinity[b]) or (m.geom_contype[b] & m.geom_conaffinity[a]))
+
+    assert not collide(g_plate, g_peg)
+    assert collide(g_plate, g_table) and collide(g_peg, g_arm) and collide(g_arm, g_table)
+    assert not collide(g_arm, m.geom("forearm_geom").id)
+
+
+def test_arm_contacts_are_reported_by_geom_name(plate_peg):
+    _, _, _, cell = plate_peg
+    cell.reset()
+    cell.set_part_pose("plate", cell.tcp_pose())  # the plate between the pads
+    cell.data.qpos[cell.qpos_fingers] = 0.01  # pads 20 mm apart: inside the 40 mm wide plate
+    mujoco.mj_forward(cell.model, cell.data)
+    pairs = cell.arm_contacts()
+    assert pairs and {b for _, b in pairs} == {"part_plate_geom"}
+    assert {a for a, _ in pairs} <= {"left_pad_geom", "right_pad_geom", "left_finger_geom", "right_finger_geom"}
+    assert cell.arm_contacts(held="plate") == []  # the gripper touching what it holds is no news
+    cell.reset()
+
+
+def test_layout_builds_the_table_upside_down_and_plate_peg_upright():
+    for name, flipped in (("table", True), ("plate_peg", False)):
+        parts, T_ap = _metric(name)
+        f = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])
+        assert f.flipped is flipped
+        low = min(transform(f.T_world_assembly @ T_ap[p.name], p.mesh.vertices)[:, 2].min() for p in parts)
+        assert abs(low - 0.001) < 1e-9  # 1 mm above the table
+        assert (f.blocked_flipped if flipped else f.blocked_upright) == 0.0
+
+
+def test_start_poses_rest_on_the_table_at_a_different_yaw():
+    parts, T_ap = _metric("table")
+    f = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])
+    T_wt = {n: f.T_world_assembly @ T for n, T in T_ap.items()}
+    start = start_poses({p.name: p.mesh for p in parts}, T_wt, np.random.default_rng(0))
+    boxes = []
+    for p in parts:
+        T = start[p.name]
+        v = transform(T, p.mesh.vertices)
+        assert abs(v[:, 2].min() - 0.0005) < 1e-9
+        R_rel = T[:3, :3] @ T_wt[p.name][:3, :3].T
+        assert np.allclose(R_rel[2], [0, 0, 1], atol=1e-9)  # only a yaw
+        yaw = np.degrees(np.arctan2(R_rel[1, 0], R_rel[0, 0]))
+        assert 20 - 1e-6 <= abs(yaw) <= 80 + 1e-6
+        boxes.append((v[:, 0].min(), v[:, 0].max(), v[:, 1].min(), v[:, 1].max()))
+    for i in range(len(boxes)):  # no overlaps
+        for j in range(i + 1, len(boxes)):
+            a, b = boxes[i], boxes[j]
+            assert a[1] < b[0] or b[1] < a[0] or a[3] < b[2] or b[3] < a[2]
+
+
+def test_cell_errors_name_what_is_missing(plate_peg):
+    parts, _, start, cell = plate_peg
+    with pytest.raises(RobotModelError, match="unknown part"):
+        cell.part_pose("nope")
+    with pytest.raises(RobotModelError, match="no start pose"):
+        Cell(parts, {"plate": start["plate"]})
+    with pytest.raises(RobotModelError, match="unique"):
+        Cell([parts[0], parts[0]], start)
+    with pytest.raises(RobotError, match="do not fit"):
+        many = {f"p{i}": parts[0].mesh for i in range(30)}
+        start_poses(many, {k: np.eye(4) for k in many}, np.random.default_rng(0))
