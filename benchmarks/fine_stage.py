@@ -68,7 +68,7 @@ def main() -> None:
     if args.lookahead < 1:
         raise SystemExit(f"--lookahead must be >= 1, got {args.lookahead}")
     if not args.fine.is_file():
-        raise SystemExit(f"--fine: no model file {args.fine} (train one: sketch2pose train ppo_lstm_fine)")
+        raise SystemExit(f"--fine: no model file {args.fine} (train one: sketch2pose train fine_stage)")
     model = load_model(DEFAULT_MODEL)
     coarse = Lookahead(model, args.lookahead) if args.lookahead > 1 else model
     agents = {"coarse agent": coarse, "coarse + fine stage": TwoStage(coarse, FineStage.load(args.fine))}

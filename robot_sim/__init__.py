@@ -12,7 +12,7 @@ ensure_backend()
 from robot_sim.arm import Cell, CellPart, build_spec, metric_part  # noqa: E402
 from robot_sim.assets import ARM_XML, SCENE_XML, home_q  # noqa: E402
 from robot_sim.errors import GraspError, PlanningError, RobotError, RobotModelError  # noqa: E402
-from robot_sim.executor import Contact, ExecutionReport, ExecutorConfig, PartReport, assemble  # noqa: E402
+from robot_sim.executor import ExecutorConfig, assemble  # noqa: E402
 from robot_sim.kinematics import ArmKinematics, IKConfig, IKResult  # noqa: E402
 from robot_sim.layout import ASSEMBLY_SPOT, AssemblyFrame, choose_assembly_frame, start_poses  # noqa: E402
 from robot_sim.planner import (  # noqa: E402
@@ -26,6 +26,7 @@ from robot_sim.planner import (  # noqa: E402
     plan_grasp,
     plan_trajectory,
 )
+from robot_sim.reports import Contact, ExecutionReport, PartReport  # noqa: E402
 
 __all__ = [
     "ARM_XML",

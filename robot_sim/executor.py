@@ -29,7 +29,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 from robot_sim.arm import Cell, metric_part
@@ -38,6 +37,7 @@ from robot_sim.errors import GraspError, PlanningError, RobotError
 from robot_sim.kinematics import ArmKinematics
 from robot_sim.layout import choose_assembly_frame, start_poses, world_mesh
 from robot_sim.planner import (
+    Grasp,
     PlannerConfig,
     Trajectory,
     Waypoint,
@@ -46,12 +46,13 @@ from robot_sim.planner import (
     plan_grasp,
     plan_trajectory,
 )
+from robot_sim.reports import Contact, ExecutionReport, PartReport
+from robot_sim.runner import Runner, Video, pose_error
 from sketch2pose.cad.parts import Part
 from sketch2pose.geometry.poses import as_pose
 
+__all__ = ["Contact", "ExecutionReport", "ExecutorConfig", "PartReport", "assemble", "plan_all", "plan_pick", "plan_place"]
 log = logging.getLogger(__name__)
-
-import mujoco  # noqa: E402  (robot_sim.arm has set MUJOCO_GL)
 
 
 @dataclass(frozen=True)
@@ -77,229 +78,6 @@ class ExecutorConfig:
     camera: str = "overview"
     return_home: bool = True
     planner: PlannerConfig = field(default_factory=PlannerConfig)
-
-
-@dataclass(frozen=True)
-class Contact:
-    """An arm geom touching something during a motion.
-
-    Attributes:
-        arm_geom: the arm's geom.
-        other_geom: the table, floor or a part's geom.
-        waypoint: the waypoint being moved to or held at.
-        time: first sim time the pair touched in that waypoint [s].
-    """
-
-    arm_geom: str
-    other_geom: str
-    waypoint: str
-    time: float
-
-
-@dataclass(frozen=True)
-class PartReport:
-    """How one part went.
-
-    Attributes:
-        name: the part.
-        placed: it was released at its place pose.
-        error_pos: |t_achieved - t_target| in the assembly frame [m] (NaN if not placed).
-        error_pos_units: the same in the part's units.
-        units: the part's units.
-        error_rot_deg: rotation angle between achieved and target orientation [deg].
-        within_tolerance: placed and both errors within the executor's tolerances.
-        contacts: contacts of arm geoms with the table or parts during its pick and place.
-        sim_time: simulated time of its pick and place [s].
-        wall_time: wall-clock time of its pick and place, video included [s].
-        failure_waypoint: the waypoint that could not be planned (None when planned).
-        failure_reason: why (None when planned).
-        T_assembly_part: the achieved pose in the assembly frame [part units] (None if not placed).
-        grasp_overlap: how far the pads reached over the part [m].
-    """
-
-    name: str
-    placed: bool
-    error_pos: float
-    error_pos_units: float
-    units: str
-    error_rot_deg: float
-    within_tolerance: bool
-    contacts: tuple[Contact, ...] = ()
-    sim_time: float = 0.0
-    wall_time: float = 0.0
-    failure_waypoint: str | None = None
-    failure_reason: str | None = None
-    T_assembly_part: np.ndarray | None = None
-    grasp_overlap: float = float("nan")
-
-
-@dataclass(frozen=True)
-class ExecutionReport:
-    """The whole run.
-
-    Attributes:
-        parts: one report per part, in manual order.
-        T_world_assembly: where the assembly frame was put [m].
-        flipped: the assembly was built upside down.
-        success: every part placed within tolerance.
-        sim_time: simulated time [s].
-        wall_time: wall-clock time, planning and video included [s].
-        plan_time: wall-clock time spent planning [s].
-        video_path: the MP4 written (None without video).
-        frames: video frames written.
-        home_contacts: arm contacts while going home after the last part.
-    """
-
-    parts: tuple[PartReport, ...]
-    T_world_assembly: np.ndarray
-    flipped: bool
-    success: bool
-    sim_time: float
-    wall_time: float
-    plan_time: float
-    video_path: Path | None = None
-    frames: int = 0
-    home_contacts: tuple[Contact, ...] = ()
-
-    @property
-    def contacts(self) -> tuple[Contact, ...]:
-        return tuple(c for p in self.parts for c in p.contacts) + self.home_contacts
-
-    def summary(self) -> str:
-        """A plain-text table of the run."""
-        rows = [f"{'part':<12} {'placed':<6} {'pos [mm]':>9} {'pos [units]':>11} {'rot [deg]':>9} {'contacts':>8}  note"]
-        for p in self.parts:
-            note = "" if p.failure_reason is None else f"{p.failure_waypoint}: {p.failure_reason}"
-            rows.append(
-                f"{p.name:<12} {'yes' if p.placed else 'no':<6} {1e3 * p.error_pos:>9.3f} {p.error_pos_units:>8.3f} {p.units:<2} "
-                f"{p.error_rot_deg:>9.3f} {len(p.contacts):>8}  {note}"
-            )
-        rows.append(
-            f"{'all placed within tolerance' if self.success else 'NOT all placed within tolerance'}; "
-            f"{'upside down' if self.flipped else 'upright'} at {np.round(self.T_world_assembly[:3, 3], 4).tolist()} m; "
-            f"sim {self.sim_time:.1f} s, wall {self.wall_time:.1f} s (planning {self.plan_time:.2f} s), {self.frames} frames"
-        )
-        return "\n".join(rows)
-
-    def to_dict(self) -> dict:
-        """JSON-ready summary."""
-        return {
-            "success": self.success,
-            "flipped": self.flipped,
-            "T_world_assembly": self.T_world_assembly.tolist(),
-            "sim_time_s": self.sim_time,
-            "wall_time_s": self.wall_time,
-            "plan_time_s": self.plan_time,
-            "video": None if self.video_path is None else str(self.video_path),
-            "frames": self.frames,
-            "parts": [
-                {
-                    "name": p.name,
-                    "placed": p.placed,
-                    "error_pos_m": p.error_pos,
-                    "error_pos_units": p.error_pos_units,
-                    "units": p.units,
-                    "error_rot_deg": p.error_rot_deg,
-                    "within_tolerance": p.within_tolerance,
-                    "contacts": [c.__dict__ for c in p.contacts],
-                    "sim_time_s": p.sim_time,
-                    "wall_time_s": p.wall_time,
-                    "failure_waypoint": p.failure_waypoint,
-                    "failure_reason": p.failure_reason,
-                    "grasp_overlap_m": p.grasp_overlap,
-                }
-                for p in self.parts
-            ],
-            "home_contacts": [c.__dict__ for c in self.home_contacts],
-        }
-
-
-class _Video:
-    """Frames of one camera into an MP4 (H.264 through imageio-ffmpeg)."""
-
-    def __init__(self, model: mujoco.MjModel, path: Path, size: tuple[int, int], fps: int, camera: str) -> None:
-        import imageio.v2 as imageio
-
-        if camera not in [model.camera(i).name for i in range(model.ncam)]:
-            raise RobotError(f"scene has no camera {camera!r}; cameras: {[model.camera(i).name for i in range(model.ncam)]}")
-        w, h = size
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        model.vis.quality.shadowsize = 0  # shadow maps are ~30x slower on OSMesa
-        self.renderer = mujoco.Renderer(model, height=h, width=w)
-        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        self.camera = camera
-        self.writer = imageio.get_writer(str(self.path), fps=fps, codec="libx264", quality=7, macro_block_size=8)
-        self.frames = 0
-
-    def frame(self, data: mujoco.MjData) -> None:
-        self.renderer.update_scene(data, camera=self.camera)
-        self.writer.append_data(self.renderer.render())
-        self.frames += 1
-
-    def close(self) -> None:
-        self.writer.close()
-        self.renderer.close()
-
-
-class _Runner:
-    """Steps the physics along trajectories: servo commands, events, contacts, video, progress."""
-
-    def __init__(self, cell: Cell, video: _Video | None, fps: int, bar: tqdm) -> None:
-        self.cell, self.video, self.bar = cell, video, bar
-        self.dt = cell.model.opt.timestep
-        self.frame_dt = 1.0 / fps
-        self.next_frame = 0.0
-        self.contacts: dict[tuple[str, str, str], float] = {}
-
-    def _tick(self, name: str, held: str | None) -> None:
-        cell = self.cell
-        mujoco.mj_step(cell.model, cell.data)
-        if cell.data.ncon:
-            for a, b in cell.arm_contacts(held):
-                self.contacts.setdefault((a, b, name), float(cell.data.time))
-        if self.video is not None and cell.data.time + 1e-9 >= self.next_frame:
-            self.video.frame(cell.data)
-            self.next_frame += self.frame_dt
-
-    def hold(self, duration: float, q: np.ndarray, opening: float, name: str = "settle") -> None:
-        self.cell.command(q, opening)
-        n = round(duration / self.dt)
-        for _ in range(n):
-            self._tick(name, None)
-        self.bar.update(n * self.dt)
-
-    def run(self, traj: Trajectory, part: str | None, on_event) -> None:
-        """Follow the trajectory; `part` is the one being picked and placed (the gripper touching
-        it is not a contact worth reporting)."""
-        cell, lead = self.cell, self.cell.servo_lead
-        for seg in traj.segments:
-            if seg.event is not None:
-                on_event(seg.event)
-            t_now = cell.data.time
-            n = round((seg.t1 - t_now) / self.dt)
-            if n <= 0:
-                continue
-            ts = t_now + self.dt * np.arange(1, n + 1)  # the time each step ends at
-            u = seg.q(ts) + lead[None] * seg.qd(ts)
-            w = seg.opening(ts)
-            for k in range(n):
-                cell.command(u[k], w[k])
-                self._tick(seg.name, part)
-            self.bar.update(n * self.dt)
-
-    def take_contacts(self) -> tuple[Contact, ...]:
-        out = tuple(Contact(a, b, w, t) for (a, b, w), t in sorted(self.contacts.items(), key=lambda kv: kv[1]))
-        self.contacts = {}
-        return out
-
-
-def _pose_error(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
-    """Position [m] and rotation [deg] difference of two poses."""
-    dp = float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3]))
-    dr = float(np.degrees(Rotation.from_matrix(T_a[:3, :3].T @ T_b[:3, :3]).magnitude()))
-    return dp, dr
 
 
 def assemble(
@@ -349,9 +127,9 @@ def assemble(
     cell = Cell(mparts, T_start, scene_xml)
     kin = ArmKinematics()
     q_home = home_q(Path(scene_xml))
-    video = None if video_path is None else _Video(cell.model, Path(video_path), cfg.video_size, cfg.fps, cfg.camera)
+    video = None if video_path is None else Video(cell.model, Path(video_path), cfg.video_size, cfg.fps, cfg.camera)
     bar = tqdm(total=None, unit="sim s", disable=not progress, desc="assembling", bar_format="{desc}: {n:.1f} sim s {postfix}")
-    runner = _Runner(cell, video, cfg.fps, bar)
+    runner = Runner(cell, video, cfg.fps, bar)
     plan_time = 0.0
     reports: dict[str, PartReport] = {}
     try:
@@ -359,7 +137,7 @@ def assemble(
         # Dry run of the plan for every part (parts at their settled poses), so an unreachable
         # part is known before the arm moves and the progress bar knows the length.
         t0 = time.perf_counter()
-        dry = _plan_all(kin, cell, mparts, T_wt, q_home, pcfg, seed)
+        dry = plan_all(kin, cell, mparts, T_wt, q_home, pcfg, seed)
         plan_time += time.perf_counter() - t0
         bar.total = round(cell.data.time + sum(d[1] for d in dry if d[1] is not None) + 2.0, 1)
         # {total} without a format spec: tqdm sets total to None once n passes it.
@@ -369,10 +147,10 @@ def assemble(
         failed = None
         for p, (pick, _, err) in zip(mparts, dry):
             if failed is not None:
-                reports[p.name] = _not_placed(p, None, f"not attempted: part '{failed}' failed before it")
+                reports[p.name] = not_placed(p, None, f"not attempted: part '{failed}' failed before it")
                 continue
             if err is not None:
-                reports[p.name] = _not_placed(p, err.waypoint, err.reason)
+                reports[p.name] = not_placed(p, err.waypoint, err.reason)
                 failed = p.name
                 continue
             bar.set_postfix_str(p.name)
@@ -381,7 +159,7 @@ def assemble(
             try:
                 grasp, traj = pick(cell.data.time, cell.part_pose(p.name), q_cmd)
             except (PlanningError, GraspError) as exc:
-                reports[p.name] = _not_placed(p, getattr(exc, "waypoint", "grasp"), getattr(exc, "reason", str(exc)))
+                reports[p.name] = not_placed(p, getattr(exc, "waypoint", "grasp"), getattr(exc, "reason", str(exc)))
                 failed = p.name
                 continue
             plan_time += time.perf_counter() - t0
@@ -393,28 +171,21 @@ def assemble(
             t0 = time.perf_counter()
             try:
                 others = [world_mesh(m.mesh, cell.part_pose(m.name)) for m in mparts if m.name != p.name]
-                z_top = max(float(m.bounds[1, 2]) for m in others) if others else 0.0
-                wps = place_waypoints(measured, traj.segments[-1].T_world_tcp, T_wt[p.name], placed_meshes, z_top, p.mesh, pcfg)
-                traj2 = plan_trajectory(kin, wps, q_cmd, part=p.name, t_start=cell.data.time, config=pcfg, seed=seed)
+                traj2 = plan_place(kin, p, measured, traj, T_wt[p.name], placed_meshes, others, cell.data.time, pcfg, seed)
             except PlanningError as exc:
-                reports[p.name] = _not_placed(p, exc.waypoint, exc.reason)
+                reports[p.name] = not_placed(p, exc.waypoint, exc.reason)
                 failed = p.name
                 continue
             plan_time += time.perf_counter() - t0
             runner.run(traj2, p.name, lambda ev, name=p.name: cell.fix(name) if ev == "release" else None)
             q_cmd = traj2.q_end
             placed_meshes.append(world_mesh(p.mesh, T_wt[p.name]))
-            reports[p.name] = PartReport(
-                p.name,
-                True,
-                np.nan,
-                np.nan,
-                p.units,
-                np.nan,
-                False,
-                runner.take_contacts(),
-                cell.data.time - t_part,
-                time.perf_counter() - w_part,
+            reports[p.name] = replace(
+                not_placed(p, None, None),
+                placed=True,
+                contacts=runner.take_contacts(),
+                sim_time=cell.data.time - t_part,
+                wall_time=time.perf_counter() - w_part,
                 grasp_overlap=grasp.overlap,
             )
         home_contacts: tuple[Contact, ...] = ()
@@ -439,61 +210,82 @@ def assemble(
         r = reports[p.name]
         if r.placed:
             T_ach = T_aw @ cell.part_pose(p.name)
-            dp, dr = _pose_error(T_ach, T_ap[p.name])
+            dp, dr = pose_error(T_ach, T_ap[p.name])
             T_units = T_ach.copy()
             T_units[:3, 3] /= p.to_m
             ok = dp <= cfg.tol_pos and dr <= cfg.tol_rot_deg
-            r = PartReport(
-                r.name,
-                True,
-                dp,
-                dp / p.to_m,
-                p.units,
-                dr,
-                ok,
-                r.contacts,
-                r.sim_time,
-                r.wall_time,
-                None,
-                None,
-                T_units,
-                r.grasp_overlap,
+            r = replace(
+                r, error_pos=dp, error_pos_units=dp / p.to_m, error_rot_deg=dr, within_tolerance=ok, T_assembly_part=T_units
             )
         out.append(r)
     return ExecutionReport(
-        tuple(out),
-        T_wa,
-        flipped,
-        all(r.within_tolerance for r in out),
-        float(cell.data.time),
-        time.perf_counter() - wall0,
-        plan_time,
-        None if video is None else video.path,
-        0 if video is None else video.frames,
-        home_contacts,
+        parts=tuple(out),
+        T_world_assembly=T_wa,
+        flipped=flipped,
+        success=all(r.within_tolerance for r in out),
+        sim_time=float(cell.data.time),
+        wall_time=time.perf_counter() - wall0,
+        plan_time=plan_time,
+        video_path=None if video is None else video.path,
+        frames=0 if video is None else video.frames,
+        home_contacts=home_contacts,
     )
 
 
-def _not_placed(p, waypoint: str | None, reason: str) -> PartReport:
+def not_placed(p, waypoint: str | None, reason: str | None) -> PartReport:
+    """The report of a part not (yet) placed: errors NaN, the failed waypoint and why."""
     return PartReport(p.name, False, np.nan, np.nan, p.units, np.nan, False, failure_waypoint=waypoint, failure_reason=reason)
 
 
-def _plan_all(kin: ArmKinematics, cell: Cell, mparts, T_wt, q_home, pcfg: PlannerConfig, seed: int):
-    """For each part: (pick planner, planned duration, PlanningError or None), chaining the arm's
-    configuration from part to part as the execution will."""
+def plan_pick(
+    kin: ArmKinematics,
+    p,
+    T_now: np.ndarray,
+    T_target: np.ndarray,
+    placed: list,
+    closing_ref: np.ndarray,
+    q0: np.ndarray,
+    t0: float,
+    pcfg: PlannerConfig,
+    seed: int,
+) -> tuple[Grasp, Trajectory]:
+    """The grasp of part p lying at T_now [world, m] for its place at T_target, and the arm's
+    trajectory from q0 [rad] at time t0 [s] to it."""
+    g = plan_grasp(p.mesh, T_now, T_target, placed, closing_ref=closing_ref, config=pcfg, name=p.name)
+    return g, plan_trajectory(kin, pick_waypoints(g, T_now, pcfg), q0, part=p.name, t_start=t0, config=pcfg, seed=seed)
+
+
+def plan_place(
+    kin: ArmKinematics,
+    p,
+    grasp: Grasp,
+    pick: Trajectory,
+    T_target: np.ndarray,
+    placed: list,
+    others: list,
+    t0: float,
+    pcfg: PlannerConfig,
+    seed: int,
+) -> Trajectory:
+    """The trajectory that carries part p, held by `grasp` where `pick` ended, to T_target [world, m]
+    above everything else on the table (`others`: world meshes) and into its place among `placed`."""
+    z_top = max(float(m.bounds[1, 2]) for m in others) if others else 0.0
+    wps = place_waypoints(grasp, pick.segments[-1].T_world_tcp, T_target, placed, z_top, p.mesh, pcfg)
+    return plan_trajectory(kin, wps, pick.q_end, part=p.name, t_start=t0, config=pcfg, seed=seed)
+
+
+def plan_all(kin: ArmKinematics, cell: Cell, mparts, T_wt, q_home, pcfg: PlannerConfig, seed: int):
+    """The dry run: for each part, (pick planner, planned duration, PlanningError or None), with
+    plan_pick and plan_place as the run uses them, chaining the arm's configuration from part to
+    part as the execution will."""
     out = []
     q = q_home.copy()
-    placed = []
+    placed: list = []
     start = {p.name: cell.part_pose(p.name) for p in mparts}
     closing_ref = kin.fk(q_home)[:3, 1]
 
     def make_pick(p, placed_now):
-        def pick(t0: float, T_now: np.ndarray, q0: np.ndarray):
-            g = plan_grasp(p.mesh, T_now, T_wt[p.name], placed_now, closing_ref=closing_ref, config=pcfg, name=p.name)
-            traj = plan_trajectory(kin, pick_waypoints(g, T_now, pcfg), q0, part=p.name, t_start=t0, config=pcfg, seed=seed)
-            return g, traj
-
-        return pick
+        return lambda t0, T_now, q0: plan_pick(kin, p, T_now, T_wt[p.name], placed_now, closing_ref, q0, t0, pcfg, seed)
 
     failed = False
     for p in mparts:
@@ -504,9 +296,7 @@ def _plan_all(kin: ArmKinematics, cell: Cell, mparts, T_wt, q_home, pcfg: Planne
         try:
             g, traj = pick(0.0, start[p.name], q)
             others = [world_mesh(m.mesh, start[m.name]) for m in mparts if m.name != p.name] + placed
-            z_top = max(float(m.bounds[1, 2]) for m in others) if others else 0.0
-            wps = place_waypoints(g, traj.segments[-1].T_world_tcp, T_wt[p.name], placed, z_top, p.mesh, pcfg)
-            traj2 = plan_trajectory(kin, wps, traj.q_end, part=p.name, config=pcfg, seed=seed)
+            traj2 = plan_place(kin, p, g, traj, T_wt[p.name], placed, others, 0.0, pcfg, seed)
         except GraspError as exc:
             out.append((pick, None, PlanningError(p.name, "grasp", str(exc))))
             failed = True

@@ -1,6 +1,6 @@
 """Side by side: the episode figures of `sketch2pose evaluate` result folders, setting by setting.
 
-python scripts/compare_evaluations.py results/eval_v9 results/eval_v10
+python scripts/compare_evaluations.py results/eval_model results/eval_lookahead/k8
 """
 
 from __future__ import annotations

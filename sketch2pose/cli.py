@@ -7,16 +7,19 @@ import json
 import logging
 import sys
 from pathlib import Path
-
-import cv2
-import numpy as np
+from typing import TYPE_CHECKING
 
 from sketch2pose.errors import Sketch2PoseError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 log = logging.getLogger("sketch2pose")
 
 
 def _write_rgb(path: Path, rgb: np.ndarray) -> None:
+    import cv2
+
     cv2.imwrite(str(path), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
 
 
@@ -49,6 +52,8 @@ def _overlay_with(path: str, drawing_lines: np.ndarray, out: Path, name: str) ->
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    import cv2
+
     from sketch2pose.drawing.render import LineRenderer
     from sketch2pose.drawing.scene import Scene
     from sketch2pose.drawing.sketch import load_sketch
@@ -126,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     ls = sub.add_parser("list", help="list the bundled assemblies")
     ls.set_defaults(func=cmd_list)
     t = sub.add_parser("train", help="train an agent from a YAML config (a name in sketch2pose/training/configs/ or a path)")
-    t.add_argument("config", help="CONFIG.yaml, or a bundled config name: ppo_lstm, ppo, ppo_discrete, dqn")
+    t.add_argument("config", help="CONFIG.yaml, or a bundled config: agent_stage1, agent_stage2, fine_stage, baselines/dqn, ...")
     t.add_argument("--run", help="run folder (default runs/<name>)")
     t.add_argument("--resume", action="store_true", help="continue from the run folder's last checkpoint")
     t.add_argument("--timesteps", type=int, help="total reinforcement-learning steps (overrides the config)")
@@ -159,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument(
         "--fine",
-        help="a fine-stage agent's model.zip (sketch2pose.agents.fine_stage): it takes over where the stop test fires, on a zoomed view",
+        help="a fine-stage model.zip (e.g. assets/models/ppo_lstm_fine/model.zip): it takes over where the stop test fires",
     )
     ev.add_argument("--fine-lookahead", type=int, default=1, help="the fine stage's candidates per step (1: its policy alone)")
     ev.set_defaults(func=cmd_evaluate)
@@ -198,7 +203,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         raise Sketch2PoseError(f"--fine-lookahead must be >= 1 (1 = the fine policy alone), got {args.fine_lookahead}")
     fine = Path(args.fine) if args.fine else None
     if fine is not None and not fine.is_file():
-        raise Sketch2PoseError(f"--fine: no model file {fine} (train one: sketch2pose train ppo_lstm_fine)")
+        raise Sketch2PoseError(f"--fine: no model file {fine} (train one: sketch2pose train fine_stage)")
     evaluate(model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead, fine, args.fine_lookahead)
     print(f"wrote {Path(args.out) / 'evaluation.json'} and {Path(args.out) / 'evaluation.md'}")
     return 0
@@ -232,6 +237,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def print_errors(problem, found: dict, truth: dict) -> list[dict]:
+    import numpy as np
+
     from sketch2pose.geometry.poses import pose_errors
 
     cam = problem.camera

@@ -70,3 +70,26 @@ def test_errors_are_messages_not_tracebacks(tmp_path):
         text=True,
     )
     assert r.returncode == 2 and "--poses" in r.stderr
+
+
+def test_help_answers_without_the_heavy_imports():
+    """`sketch2pose --help` and every subcommand's --help import neither numpy, torch nor mujoco
+    (those take seconds on a loaded machine); `python -m sketch2pose` is the same command."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from sketch2pose.cli import build_parser\n"
+        "p = build_parser()\n"
+        "for cmd in ([], ['render'], ['list'], ['train'], ['solve'], ['evaluate'], ['demo']):\n"
+        "    try:\n"
+        "        p.parse_args([*cmd, '--help'])\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "print(sorted(m for m in ('numpy', 'torch', 'mujoco', 'cv2', 'gymnasium') if m in sys.modules))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip().splitlines()[-1] == "[]"
+    r = subprocess.run([sys.executable, "-m", "sketch2pose", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and "solve" in r.stdout

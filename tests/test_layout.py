@@ -93,14 +93,20 @@ def test_layers_import_only_the_layers_before_them():
             continue
         for d in deps:
             theirs = layer(d)
-            if d.startswith("robot_sim") or theirs in TOP_LEVEL or (theirs is not None and LAYERS.index(theirs) > LAYERS.index(mine)):
+            if (
+                d.startswith("robot_sim")
+                or theirs in TOP_LEVEL
+                or (theirs is not None and LAYERS.index(theirs) > LAYERS.index(mine))
+            ):
                 bad.append(f"{name} -> {d}")
     assert not bad, bad
 
 
 def test_robot_sim_reads_sketch2pose_never_the_reverse_below_the_cli():
     g = graph()
-    bad = [f"{n} -> {d}" for n, deps in g.items() if layer(n) not in (*TOP_LEVEL, None) for d in deps if d.startswith("robot_sim")]
+    bad = [
+        f"{n} -> {d}" for n, deps in g.items() if layer(n) not in (*TOP_LEVEL, None) for d in deps if d.startswith("robot_sim")
+    ]
     assert not bad, bad
 
 

@@ -22,7 +22,15 @@ from sketch2pose.errors import Sketch2PoseError, choices_message
 ALGOS = ("recurrent_ppo", "ppo", "dqn")
 DEFAULT_MODEL = ASSETS_DIR / "models" / "ppo_lstm" / "model.zip"  # the shipped coarse agent
 FINE_MODEL = ASSETS_DIR / "models" / "ppo_lstm_fine" / "model.zip"  # the shipped fine stage
-POLICY_KEYS = ("features_width", "features_dim", "fuse_after", "net_arch", "lstm_hidden_size", "enable_critic_lstm", "log_std_init")
+POLICY_KEYS = (
+    "features_width",
+    "features_dim",
+    "fuse_after",
+    "net_arch",
+    "lstm_hidden_size",
+    "enable_critic_lstm",
+    "log_std_init",
+)
 
 
 def algo_class(algo: str) -> tuple[type, str]:
@@ -75,7 +83,10 @@ def read_config(model_path: str | Path) -> dict:
     """The `config.yaml` beside a saved model (a mapping with at least `algo`)."""
     cfg_file = Path(model_path).parent / "config.yaml"
     if not cfg_file.is_file():
-        raise Sketch2PoseError(f"no config.yaml beside {model_path}: a saved agent is a folder with model.zip and the config.yaml it was trained with")
+        raise Sketch2PoseError(
+            f"no config.yaml beside {model_path}: a saved agent is a folder with model.zip "
+            "and the config.yaml it was trained with"
+        )
     try:
         cfg = yaml.safe_load(cfg_file.read_text())
     except yaml.YAMLError as exc:

@@ -2,7 +2,7 @@
 
 `scripts/make_assets.py` turns each design into meshes and an assembly file under
 assets/parts/<assembly>/. Each part's file frame is its bounding-box centre with the design
-axes, so the assembled pose of a part is a pure translation (as in ../shared/data/freecad_sample).
+axes, so the assembled pose of a part is a pure translation (as in tests/data/freecad_sample).
 """
 
 from __future__ import annotations

@@ -82,7 +82,7 @@ def erase_squares(lines: np.ndarray, rows: np.ndarray, cols: np.ndarray, gap_px:
 
 def gaps(every_px: int = 10, gap_px: int = 2) -> Callable:
     """Breaks in the lines: about one line pixel in every_px gets a gap_px-wide square cleared
-    around it. (Before session 12 the square was gap_px + 1 wide: "2-px gaps" were 3 px.)"""
+    around it."""
 
     def f(lines: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         rows, cols = np.nonzero(lines)

@@ -74,8 +74,8 @@ class EnvConfig:
             data that wants many independent states (`BCConfig.independent_rounds`).
         reference_goal_weight: share of episodes whose goal is drawn the way the solver reads a
             user's drawing into the agent's view: at 224 px over the view box, with a random
-            nuance (`nuances.PERTURBATIONS`, "clean" included), read by `load_sketch` and
-            redrawn (`nuances.reference_goal`); the rest draw the goal directly at render_size.
+            nuance (`perturb.PERTURBATIONS`, "clean" included), read by `load_sketch` and
+            redrawn (`perturb.reference_goal`); the rest draw the goal directly at render_size.
             The agent trained on direct drawings only reads the redrawn ones worse (65 % -> 30 %
             success on the seen assemblies).
     """

@@ -53,7 +53,7 @@ from sketch2pose.problem import load_poses, load_problem
 
 log = logging.getLogger(__name__)
 SWEEP_GOALS = ("1", "4", "16", "all")
-BASELINE_RUNS = ("dqn", "ppo_discrete", "ppo", "ppo_lstm_scratch", "ppo_lstm_seen", "ppo_lstm_proc_small")
+BASELINE_RUNS = ("dqn", "ppo_discrete", "ppo", "ppo_lstm_scratch")  # Table 1: same budget, no warm start
 MODEL_FREE = ("fig8_sweep",)  # experiments whose models are their own runs, not --model
 __all__ = ["EXPERIMENTS", "FREECAD_SAMPLE", "Run", "evaluate"]
 
@@ -129,7 +129,7 @@ def ablation(run: Run) -> dict:
 
 
 def fig7(run: Run) -> dict:
-    """Trajectory length per training episode (TensorBoard charts/episode_length) of the baselines and the shipped agent's stages."""
+    """Trajectory length per training episode (TensorBoard charts/episode_length): the baselines, the shipped agent's stages."""
     main_model, runs_dir, out = run.model_path, run.runs_dir, run.out
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
@@ -241,7 +241,9 @@ def sec45(run: Run) -> dict:
     model, n = run.model, run.n
     unseen = episodes(model, env_config(run.model_path, sources=("unseen",), **BENCH_START), n)
     rows = {
-        "seen, new goals": summarise(episodes(model, env_config(run.model_path, sources=("seen",), **BENCH_START, **NEW_GOALS), n)),
+        "seen, new goals": summarise(
+            episodes(model, env_config(run.model_path, sources=("seen",), **BENCH_START, **NEW_GOALS), n)
+        ),
         "unseen, assembled goals": summarise(unseen),
     }
     for task in sorted({r.task for r in unseen}):

@@ -11,7 +11,11 @@ from sketch2pose.agents.rollout import POSE_OK_DEG, POSE_OK_PLANE
 
 def plt_agg():
     """matplotlib.pyplot on the Agg backend (files only, no display)."""
-    plt = plt_agg()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     return plt
 
 
@@ -81,7 +85,8 @@ def markdown(results: dict) -> str:
         lines.extend(
             [
                 f"Where the stop test fired, the fine stage `{f['model']}` (lookahead {f['lookahead']}) took over on its zoomed "
-                "view (`sketch2pose.agents.fine_stage`); the errors are those of its closest drawing, steps and drawings include it "
+                "view (`sketch2pose.agents.fine_stage`); the errors are those of its closest drawing, steps and drawings "
+                "include it "
                 "(Table 1 and the ablation: the policies alone).",
                 "",
             ]

@@ -5,10 +5,9 @@ action bounds, symmetry-aware; `sketch2pose.envs.actions.expert_action`) exists 
 Round 0 follows the expert with action noise (states near its path); later rounds follow the
 policy being trained (DAgger: the states the policy visits, labelled by the expert). The first
 `independent_rounds` rounds instead collect independent states: every state a fresh reset (its
-start offset drawn anew), labelled by the expert, with no trajectory; a feed-forward probe cloned
-on such states read new goals twice as often as the trajectory recipe at a third of its CPU time
-(`scripts/bc_probe.py`, README; part of that gap was the image scaling of `batch_obs`, fixed
-since; v9, the shipped agent, clones 40k independent states, then DAgger). They carry no return,
+start offset drawn anew), labelled by the expert, with no trajectory: they cover the start
+distribution more evenly than trajectories do for the same CPU time (docs/experiments.md; the
+shipped agent clones 50k independent states, then DAgger). They carry no return,
 so the value head learns from the later rounds only. The policy's mean action regresses the
 expert's (MSE); the value head regresses the discounted return of the rollouts. Recurrent
 policies train on chunks of the rollout stream, the LSTM reset at episode
@@ -218,8 +217,8 @@ def _concat(a: _Data | None, b: _Data) -> _Data:
 def batch_obs(obs: dict[str, np.ndarray], idx: np.ndarray, device: torch.device | str = "cpu") -> dict[str, torch.Tensor]:
     """A batch of stored uint8 observations as the policy's forward pass takes them: raw values
     as floats, since SB3's `extract_features` scales images to [0, 1] itself (`predict` feeds the
-    same). Before session 7 the warm start divided by 255 here as well, so every warm-started
-    agent up to v8 was cloned on drawings 255 x fainter than those it saw when acting."""
+    same): scaling here as well would clone the policy on drawings 255 x fainter than those it
+    sees when acting."""
     return {k: torch.as_tensor(v[idx], device=device).float() for k, v in obs.items()}
 
 

@@ -1,4 +1,3 @@
-
 import numpy as np
 import pytest
 
@@ -150,7 +149,7 @@ def test_evaluate_runs_both_stages_and_records_the_fine_model(tmp_path):
     fine = FINE_MODEL
     res = evaluate(DEFAULT_MODEL, tmp_path, experiments=("sec45",), n=3, fine_model=fine)
     row = res["sec45"]["seen, new goals"]
-    assert res["fine"]["model"] == str(fine) and len(res["fine"]["model_sha256"]) == 64
+    assert res["fine"]["model"] == "assets/models/ppo_lstm_fine/model.zip" and len(res["fine"]["model_sha256"]) == 64
     # The fine stage ran on every episode whose stop test fired, and only there.
     assert row["fine_runs"] == round(row["success_rate"] * 3)
     assert "fine stage" in (tmp_path / "evaluation.md").read_text()

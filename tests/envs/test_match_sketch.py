@@ -224,7 +224,7 @@ def test_goal_pool_fixes_the_goals_of_each_task():
 
 
 def test_supersampled_observations_place_lines_within_a_pixel():
-    from sketch2pose.envs.match_sketch import observe
+    from sketch2pose.envs.observation import observe
 
     def centroid(row: int) -> float:
         mask = np.zeros((64, 64), bool)

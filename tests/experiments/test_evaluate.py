@@ -69,9 +69,7 @@ def test_the_shipped_agent_steps_toward_the_goal_from_far():
     from sketch2pose.experiments.protocol import env_config, step_errors
 
     model = load_model(DEFAULT_MODEL)
-    cfg = env_config(
-        DEFAULT_MODEL, sources=("seen",), start_translation_frac=(0.24, 0.24), start_rotation_deg=(24.0, 24.0)
-    )
+    cfg = env_config(DEFAULT_MODEL, sources=("seen",), start_translation_frac=(0.24, 0.24), start_rotation_deg=(24.0, 24.0))
     far = step_errors(model, cfg, 8)
     assert far["episodes"] == 8 and far["median_relative_error_all"] < 0.8
 

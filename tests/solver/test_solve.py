@@ -16,7 +16,7 @@ from tests.datasets import FREECAD
 
 
 def _freecad_problems():
-    return sorted(p for p in FREECAD / "problems".glob("goal_*.json") if not p.name.endswith(".truth.json"))
+    return sorted(p for p in (FREECAD / "problems").glob("goal_*.json") if not p.name.endswith(".truth.json"))
 
 
 def _adds_ok(problem, name, T, truth):
@@ -25,6 +25,7 @@ def _adds_ok(problem, name, T, truth):
     return e.adds < 0.1 * e.diameter
 
 
+@pytest.mark.slow  # 3.5 min; benchmarks/solve.py measures the same in make bench, test_cli_* solves one here
 def test_freecad_problems_with_the_shipped_agent():
     """BOP's rule: at least 4 of the 5 FreeCAD-drawn problems within ADD-S < 0.1 d."""
     assert DEFAULT_MODEL.is_file(), "the shipped agent is missing: see README (train agent_stage1, then agent_stage2 --ship)"

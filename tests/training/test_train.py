@@ -174,7 +174,9 @@ def test_init_from_starts_the_network_from_a_saved_model(tmp_path):
         train(other, run=tmp_path / "d")
 
 
-@pytest.mark.parametrize("path", sorted(CONFIG_DIR.rglob("*.yaml")), ids=lambda p: p.relative_to(CONFIG_DIR).with_suffix("").as_posix())
+@pytest.mark.parametrize(
+    "path", sorted(CONFIG_DIR.rglob("*.yaml")), ids=lambda p: p.relative_to(CONFIG_DIR).with_suffix("").as_posix()
+)
 def test_every_bundled_config_is_valid(path):
     cfg = TrainConfig.load(path)
     assert cfg.name == path.stem

@@ -41,10 +41,6 @@ hyperparams:
   ent_coef: 0.0
   target_kl: 0.02
 warm_start:
-  # Try 1 (3 rounds x 20k, 3 epochs, value_coef 0.5): action MSE 0.25, 7 % success: the value
-  # loss (MSE ~2.5) drowned the action loss in the shared CNN. Try 2 (value_coef 0.02, 2 x 30k,
-  # 6 epochs): MSE 0.10, 10 % success, the part drifting along view_dir (median 350 mm): the
-  # depth action is not observable. Now depth_action: false (the solver settles depth by contact).
   steps_per_round: 50000
   rounds: 2
   independent_rounds: 1

@@ -1,12 +1,20 @@
-# PPO, Discrete(12) actions (thesis baseline); trained from scratch like the thesis's baselines.
+# Table 1 baseline (thesis section 4.1): PPO on Discrete(12) actions, from scratch.
+# Every Table 1 agent gets the same budget: 10k environment steps (the RL steps of the shipped
+# agent's stage 1), the same training environment as agent_stage1 and no warm start, so that the
+# rows differ only in the algorithm; the shipped agent's row adds its warm start (its budget is
+# printed beside it). The thesis's hyperparameters: gamma 0.975, lr 1e-4, batch 100.
 name: ppo_discrete
 algo: ppo
 seed: 0
-total_timesteps: 3000
+total_timesteps: 10000
 n_envs: 2
 vec_env: subproc
 env:
   sources: [procedural, seen]
+  procedural_pool: 20000
+  procedural_weight: 0.5
+  goal_mode: sampled
+  task_repeats: 4
   image_size: 64
   action_type: discrete
   start_translation_frac: [0.0, 0.35]
@@ -15,6 +23,7 @@ env:
   depth_action: false
 policy:
   features_width: 32
+  fuse_after: 2
   features_dim: 256
   net_arch: [256]
 hyperparams:
@@ -24,8 +33,8 @@ hyperparams:
   batch_size: 100
   n_steps: 200
   n_epochs: 4
-checkpoint_every: 1500
-eval_every: 1500
+checkpoint_every: 2500
+eval_every: 5000
 eval_episodes: 10
 eval_env:
   sources: [seen]

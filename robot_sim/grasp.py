@@ -1,0 +1,235 @@
+"""Grasps: where the gripper closes on a part, from above, clear of the table and the placed parts.
+
+Units: [m], [rad]; poses are 4x4 (T_world_part, T_world_tcp).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+
+from robot_sim.assets import (
+    FINGER_HALF_WIDTH,
+    FINGER_OPENING_MAX,
+    FINGER_THICKNESS,
+    PAD_HALF_HEIGHT,
+    PALM_ABOVE_TCP,
+    PALM_HALF,
+    TCP_TO_FINGERTIP,
+)
+from robot_sim.errors import GraspError
+from robot_sim.kinematics import IKConfig
+from robot_sim.layout import heights, transform
+
+TABLE_Z = 0.0  # the table's top face in the world [m]
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Speeds, clearances and timing of pick and place.
+
+    Attributes:
+        approach_height: pre-grasp height above the grasp and retreat height above the place [m].
+        place_clearance: the carried part's underside above the placed parts before the last descent [m].
+        carry_clearance: the carried part's underside above everything on the table while carried [m].
+        v_transit: mean tcp speed of lift, carry and pre-place moves [m/s].
+        v_approach: mean tcp speed of the final descents and the retreat [m/s].
+        w_max: mean tool rotation speed [rad/s].
+        qd_max: mean speed of the fastest joint in joint-space moves [rad/s].
+        qd_limit: peak joint speed allowed anywhere; slower moves are stretched to meet it [rad/s].
+        min_duration: shortest move [s].
+        sample_dt: time between IK samples of a straight move [s].
+        max_joint_jump: largest joint change between neighbouring IK samples [rad].
+        grasp_hold: time at the grasp pose while the fingers close [s].
+        settle: time at the place pose before release, for the servos to settle [s].
+        release_hold: time at the place pose while the fingers open [s].
+        grasp_depth: preferred depth of the tcp below the part's top [m].
+        finger_clearance: least gap between fingers/palm and the table or placed parts [m].
+        open_margin: extra opening on each side of the part while approaching [m].
+        squeeze: closed opening is this much less than the part's width [m].
+        ik: IK settings for the samples.
+    """
+
+    approach_height: float = 0.06
+    place_clearance: float = 0.03
+    carry_clearance: float = 0.03
+    v_transit: float = 0.30
+    v_approach: float = 0.10
+    w_max: float = 1.5
+    qd_max: float = 1.0
+    qd_limit: float = 2.5
+    min_duration: float = 0.4
+    sample_dt: float = 0.04
+    max_joint_jump: float = 0.25
+    grasp_hold: float = 0.35
+    settle: float = 0.35
+    release_hold: float = 0.3
+    grasp_depth: float = 0.012
+    finger_clearance: float = 0.002
+    open_margin: float = 0.012
+    squeeze: float = 0.0005
+    ik: IKConfig = field(default_factory=lambda: IKConfig(restarts=0))
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """A top-down grasp of a part.
+
+    Attributes:
+        T_part_tcp: the tcp pose in the part's file frame [m].
+        width: pad-to-pad opening when closed on the part [m].
+        open_width: pad-to-pad opening while approaching and after release [m].
+        height: tcp height above the part's underside [m].
+        overlap: how far the pads reach over the part along the tool axis [m] (<= 0: above it;
+            the weld holds the part all the same).
+    """
+
+    T_part_tcp: np.ndarray
+    width: float
+    open_width: float
+    height: float
+    overlap: float
+
+
+def _yaw(v: np.ndarray) -> float:
+    return float(np.arctan2(v[1], v[0]))
+
+
+def _wrap(a: float) -> float:
+    return float((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _tool_down(p: np.ndarray, closing: np.ndarray) -> np.ndarray:
+    """T_world_tcp at p with the tool axis down and the fingers closing along `closing` (horizontal)."""
+    y = np.array([closing[0], closing[1], 0.0])
+    y /= np.linalg.norm(y)
+    z = np.array([0.0, 0.0, -1.0])
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
+    T[:3, 3] = p
+    return T
+
+
+def _box_points(centre: np.ndarray, u: np.ndarray, n: np.ndarray, u_range: tuple[float, float], half_n: float) -> np.ndarray:
+    """World xy points covering the rectangle centre + a u + b n, a in u_range, |b| <= half_n."""
+    a = np.linspace(u_range[0], u_range[1], 6)
+    b = np.linspace(-half_n, half_n, 5)
+    A, B = np.meshgrid(a, b)
+    return centre[None, :2] + A.reshape(-1, 1) * u[None, :2] + B.reshape(-1, 1) * n[None, :2]
+
+
+def _obstacle_top(obstacles: Sequence[trimesh.Trimesh], xy: np.ndarray) -> float:
+    if not obstacles:
+        return TABLE_Z
+    z = heights(obstacles, xy, top=True)
+    return float(np.nanmax(np.r_[z, TABLE_Z]))
+
+
+def _gripper_floor(obstacles: Sequence[trimesh.Trimesh], T_tcp: np.ndarray, width: float, open_width: float, h: float) -> float:
+    """Lowest tcp height above the part's underside (placed at T_tcp's part) for which fingers and
+    palm clear the obstacles, given the tcp's height over the underside is h now [m]."""
+    p, u, n = T_tcp[:3, 3], T_tcp[:3, 1], T_tcp[:3, 0]
+    bottom = p[2] - h  # the part's underside
+    # MuJoCo collides the arm with each placed part's convex hull, not with its mesh.
+    obstacles = [o.convex_hull for o in obstacles]
+    need = 0.0
+    for side in (1.0, -1.0):
+        xy = _box_points(p, side * u, n, (0.5 * width, 0.5 * open_width + FINGER_THICKNESS), FINGER_HALF_WIDTH)
+        need = max(need, _obstacle_top(obstacles, xy) - bottom + TCP_TO_FINGERTIP)
+    xy = _box_points(p, u, n, (-PALM_HALF[1], PALM_HALF[1]), PALM_HALF[0])
+    need = max(need, _obstacle_top(obstacles, xy) - bottom - PALM_ABOVE_TCP)
+    return need
+
+
+def plan_grasp(
+    mesh: trimesh.Trimesh,
+    T_world_start: np.ndarray,
+    T_world_place: np.ndarray,
+    placed: Sequence[trimesh.Trimesh] = (),
+    *,
+    closing_ref: Sequence[float] = (-1.0, 0.0, 0.0),
+    config: PlannerConfig | None = None,
+    name: str = "part",
+) -> Grasp:
+    """A top-down grasp of a part (mesh in its file frame [m]) at T_world_start that also fits
+    at T_world_place among the placed parts (world meshes).
+
+    The fingers close along the horizontal direction in which the part is narrowest; the tcp
+    goes grasp_depth below the part's top unless the fingers or palm would then touch the table
+    at the start or a placed part at the place pose. Of the two opposite closing directions the
+    one nearer `closing_ref` (the tcp's y axis at home) is taken, so the wrist stays near home.
+    """
+    cfg = config or PlannerConfig()
+    closing_ref = np.asarray(closing_ref, float)
+    V = transform(T_world_start, mesh.vertices)
+    z_b, z_t = float(V[:, 2].min()), float(V[:, 2].max())
+    H = z_t - z_b
+    # Part axes seen from above first, so ties go to the part's own axes.
+    axes = [T_world_start[:3, k] for k in range(3) if np.linalg.norm(T_world_start[:2, k]) > 0.5]
+    cands = [np.array([a[0], a[1]]) / np.linalg.norm(a[:2]) for a in axes]
+    cands += [np.array([np.cos(t), np.sin(t)]) for t in np.arange(0.0, np.pi, np.pi / 36)]
+    widths = np.array([np.ptp(V[:, :2] @ d) for d in cands])
+    limit = FINGER_OPENING_MAX - 2 * cfg.open_margin
+    best = int(np.argmin(widths + 1e-4 * (np.arange(len(cands)) >= len(axes))))
+    if widths[best] > limit:
+        raise GraspError(
+            f"part '{name}' is {widths[best] * 1e3:.1f} mm wide in its narrowest horizontal direction; "
+            f"the gripper takes parts up to {limit * 1e3:.0f} mm (opening {FINGER_OPENING_MAX * 1e3:.0f} mm less margins)"
+        )
+    d = np.array([*cands[best], 0.0])
+    n = np.array([-d[1], d[0], 0.0])
+    full_width = float(widths[best])
+    open_width = min(FINGER_OPENING_MAX, full_width + 2 * cfg.open_margin)
+    a, b = V[:, :2] @ d[:2], V[:, :2] @ n[:2]
+    centre_xy = 0.5 * (a.min() + a.max()) * d[:2] + 0.5 * (b.min() + b.max()) * n[:2]
+    R_move = T_world_place[:3, :3] @ T_world_start[:3, :3].T  # start -> place (a yaw)
+
+    world_part = trimesh.Trimesh(V, mesh.faces, process=False)
+
+    def pad_width(h: float, closing: np.ndarray) -> float:
+        """Pad-to-pad width when closed at tcp height h: the part's section across the pads'
+        middle; the full width when the pads are above the part (they close on nothing)."""
+        lo, hi = max(0.0, h - PAD_HALF_HEIGHT), min(H, h + PAD_HALF_HEIGHT)
+        if hi - lo <= 0.0:
+            return full_width
+        section = world_part.section(plane_origin=[0, 0, z_b + 0.5 * (lo + hi)], plane_normal=[0, 0, 1])
+        if section is None or len(section.vertices) == 0:
+            return full_width
+        return min(full_width, float(np.ptp(section.vertices[:, :2] @ closing[:2])))
+
+    options = []
+    for sign in (1.0, -1.0):
+        closing = sign * d
+        h = H - min(cfg.grasp_depth, 0.5 * H)
+        width = full_width
+        # Raise the tcp until fingers (closed to the width at their height) and palm clear the
+        # table at the start and the placed parts at the place pose; the width changes with the
+        # height, so a few rounds.
+        for _ in range(4):
+            T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
+            T_place = T_world_place @ np.linalg.inv(T_world_start) @ T_grasp
+            floor_start = _gripper_floor((), T_grasp, width, open_width, h)
+            floor_place = _gripper_floor(placed, T_place, width, open_width, h)
+            h_new = max(h, floor_start + cfg.finger_clearance, floor_place + cfg.finger_clearance)
+            width_new = pad_width(h_new, closing)
+            if h_new == h and width_new >= width - 1e-9:
+                break
+            h, width = h_new, min(width, width_new)
+        T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
+        cost = max(abs(_wrap(_yaw(closing) - _yaw(closing_ref))), abs(_wrap(_yaw(R_move @ closing) - _yaw(closing_ref))))
+        options.append((cost, h, width, T_grasp))
+    _, h, width, T_grasp = min(options, key=lambda o: o[0])
+    overlap = min(H, h + PAD_HALF_HEIGHT) - max(0.0, h - PAD_HALF_HEIGHT)
+    return Grasp(
+        T_part_tcp=np.linalg.inv(T_world_start) @ T_grasp,
+        width=max(0.0, width - cfg.squeeze),
+        open_width=open_width,
+        height=h,
+        overlap=float(overlap),
+    )
+
+
+# -- waypoints ------------------------------------------------------------------------------

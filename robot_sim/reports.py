@@ -1,0 +1,143 @@
+"""What an assembly run reports: per part and for the whole run (units in each field's docstring)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Contact:
+    """An arm geom touching something during a motion.
+
+    Attributes:
+        arm_geom: the arm's geom.
+        other_geom: the table, floor or a part's geom.
+        waypoint: the waypoint being moved to or held at.
+        time: first sim time the pair touched in that waypoint [s].
+    """
+
+    arm_geom: str
+    other_geom: str
+    waypoint: str
+    time: float
+
+
+@dataclass(frozen=True)
+class PartReport:
+    """How one part went.
+
+    Attributes:
+        name: the part.
+        placed: it was released at its place pose.
+        error_pos: |t_achieved - t_target| in the assembly frame [m] (NaN if not placed).
+        error_pos_units: the same in the part's units.
+        units: the part's units.
+        error_rot_deg: rotation angle between achieved and target orientation [deg].
+        within_tolerance: placed and both errors within the executor's tolerances.
+        contacts: contacts of arm geoms with the table or parts during its pick and place.
+        sim_time: simulated time of its pick and place [s].
+        wall_time: wall-clock time of its pick and place, video included [s].
+        failure_waypoint: the waypoint that could not be planned (None when planned).
+        failure_reason: why (None when planned).
+        T_assembly_part: the achieved pose in the assembly frame [part units] (None if not placed).
+        grasp_overlap: how far the pads reached over the part [m].
+    """
+
+    name: str
+    placed: bool
+    error_pos: float
+    error_pos_units: float
+    units: str
+    error_rot_deg: float
+    within_tolerance: bool
+    contacts: tuple[Contact, ...] = ()
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+    failure_waypoint: str | None = None
+    failure_reason: str | None = None
+    T_assembly_part: np.ndarray | None = None
+    grasp_overlap: float = float("nan")
+
+
+@dataclass(frozen=True)
+class ExecutionReport:
+    """The whole run.
+
+    Attributes:
+        parts: one report per part, in manual order.
+        T_world_assembly: where the assembly frame was put [m].
+        flipped: the assembly was built upside down.
+        success: every part placed within tolerance.
+        sim_time: simulated time [s].
+        wall_time: wall-clock time, planning and video included [s].
+        plan_time: wall-clock time spent planning [s].
+        video_path: the MP4 written (None without video).
+        frames: video frames written.
+        home_contacts: arm contacts while going home after the last part.
+    """
+
+    parts: tuple[PartReport, ...]
+    T_world_assembly: np.ndarray
+    flipped: bool
+    success: bool
+    sim_time: float
+    wall_time: float
+    plan_time: float
+    video_path: Path | None = None
+    frames: int = 0
+    home_contacts: tuple[Contact, ...] = ()
+
+    @property
+    def contacts(self) -> tuple[Contact, ...]:
+        return tuple(c for p in self.parts for c in p.contacts) + self.home_contacts
+
+    def summary(self) -> str:
+        """A plain-text table of the run."""
+        rows = [f"{'part':<12} {'placed':<6} {'pos [mm]':>9} {'pos [units]':>11} {'rot [deg]':>9} {'contacts':>8}  note"]
+        for p in self.parts:
+            note = "" if p.failure_reason is None else f"{p.failure_waypoint}: {p.failure_reason}"
+            rows.append(
+                f"{p.name:<12} {'yes' if p.placed else 'no':<6} {1e3 * p.error_pos:>9.3f} {p.error_pos_units:>8.3f} {p.units:<2} "
+                f"{p.error_rot_deg:>9.3f} {len(p.contacts):>8}  {note}"
+            )
+        rows.append(
+            f"{'all placed within tolerance' if self.success else 'NOT all placed within tolerance'}; "
+            f"{'upside down' if self.flipped else 'upright'} at {np.round(self.T_world_assembly[:3, 3], 4).tolist()} m; "
+            f"sim {self.sim_time:.1f} s, wall {self.wall_time:.1f} s (planning {self.plan_time:.2f} s), {self.frames} frames"
+        )
+        return "\n".join(rows)
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary."""
+        return {
+            "success": self.success,
+            "flipped": self.flipped,
+            "T_world_assembly": self.T_world_assembly.tolist(),
+            "sim_time_s": self.sim_time,
+            "wall_time_s": self.wall_time,
+            "plan_time_s": self.plan_time,
+            "video": None if self.video_path is None else str(self.video_path),
+            "frames": self.frames,
+            "parts": [
+                {
+                    "name": p.name,
+                    "placed": p.placed,
+                    "error_pos_m": p.error_pos,
+                    "error_pos_units": p.error_pos_units,
+                    "units": p.units,
+                    "error_rot_deg": p.error_rot_deg,
+                    "within_tolerance": p.within_tolerance,
+                    "contacts": [c.__dict__ for c in p.contacts],
+                    "sim_time_s": p.sim_time,
+                    "wall_time_s": p.wall_time,
+                    "failure_waypoint": p.failure_waypoint,
+                    "failure_reason": p.failure_reason,
+                    "grasp_overlap_m": p.grasp_overlap,
+                }
+                for p in self.parts
+            ],
+            "home_contacts": [c.__dict__ for c in self.home_contacts],
+        }

@@ -1,0 +1,103 @@
+"""Stepping the physics along planned trajectories, with contacts, video frames and progress."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+from tqdm import tqdm
+
+from robot_sim.arm import Cell
+from robot_sim.errors import RobotError
+from robot_sim.planner import Trajectory
+from robot_sim.reports import Contact
+
+
+class Video:
+    """Frames of one camera into an MP4 (H.264 through imageio-ffmpeg)."""
+
+    def __init__(self, model: mujoco.MjModel, path: Path, size: tuple[int, int], fps: int, camera: str) -> None:
+        import imageio.v2 as imageio
+
+        if camera not in [model.camera(i).name for i in range(model.ncam)]:
+            raise RobotError(f"scene has no camera {camera!r}; cameras: {[model.camera(i).name for i in range(model.ncam)]}")
+        w, h = size
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        model.vis.quality.shadowsize = 0  # shadow maps are ~30x slower on OSMesa
+        self.renderer = mujoco.Renderer(model, height=h, width=w)
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        self.camera = camera
+        self.writer = imageio.get_writer(str(self.path), fps=fps, codec="libx264", quality=7, macro_block_size=8)
+        self.frames = 0
+
+    def frame(self, data: mujoco.MjData) -> None:
+        self.renderer.update_scene(data, camera=self.camera)
+        self.writer.append_data(self.renderer.render())
+        self.frames += 1
+
+    def close(self) -> None:
+        self.writer.close()
+        self.renderer.close()
+
+
+class Runner:
+    """Steps the physics along trajectories: servo commands, events, contacts, video, progress."""
+
+    def __init__(self, cell: Cell, video: Video | None, fps: int, bar: tqdm) -> None:
+        self.cell, self.video, self.bar = cell, video, bar
+        self.dt = cell.model.opt.timestep
+        self.frame_dt = 1.0 / fps
+        self.next_frame = 0.0
+        self.contacts: dict[tuple[str, str, str], float] = {}
+
+    def _tick(self, name: str, held: str | None) -> None:
+        cell = self.cell
+        mujoco.mj_step(cell.model, cell.data)
+        if cell.data.ncon:
+            for a, b in cell.arm_contacts(held):
+                self.contacts.setdefault((a, b, name), float(cell.data.time))
+        if self.video is not None and cell.data.time + 1e-9 >= self.next_frame:
+            self.video.frame(cell.data)
+            self.next_frame += self.frame_dt
+
+    def hold(self, duration: float, q: np.ndarray, opening: float, name: str = "settle") -> None:
+        self.cell.command(q, opening)
+        n = round(duration / self.dt)
+        for _ in range(n):
+            self._tick(name, None)
+        self.bar.update(n * self.dt)
+
+    def run(self, traj: Trajectory, part: str | None, on_event) -> None:
+        """Follow the trajectory; `part` is the one being picked and placed (the gripper touching
+        it is not a contact worth reporting)."""
+        cell, lead = self.cell, self.cell.servo_lead
+        for seg in traj.segments:
+            if seg.event is not None:
+                on_event(seg.event)
+            t_now = cell.data.time
+            n = round((seg.t1 - t_now) / self.dt)
+            if n <= 0:
+                continue
+            ts = t_now + self.dt * np.arange(1, n + 1)  # the time each step ends at
+            u = seg.q(ts) + lead[None] * seg.qd(ts)
+            w = seg.opening(ts)
+            for k in range(n):
+                cell.command(u[k], w[k])
+                self._tick(seg.name, part)
+            self.bar.update(n * self.dt)
+
+    def take_contacts(self) -> tuple[Contact, ...]:
+        out = tuple(Contact(a, b, w, t) for (a, b, w), t in sorted(self.contacts.items(), key=lambda kv: kv[1]))
+        self.contacts = {}
+        return out
+
+
+def pose_error(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
+    """Position [m] and rotation [deg] difference of two poses."""
+    dp = float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3]))
+    dr = float(np.degrees(Rotation.from_matrix(T_a[:3, :3].T @ T_b[:3, :3]).magnitude()))
+    return dp, dr
