@@ -29,12 +29,12 @@ def test_bad_symmetry_lists_choices():
     assert Symmetry.from_dict(Symmetry("nfold", n=4).to_dict()) == Symmetry("nfold", n=4)
 
 
-def test_detected_symmetry_agrees_with_the_declared_ones():
-    from sketch2pose.cad.library import list_assemblies, load_assembly
+def _detected_symmetries_agree(names: list[str]) -> None:
+    from sketch2pose.cad.library import load_assembly
     from sketch2pose.geometry.symmetry import detect_symmetry
 
     agree = total = 0
-    for name in list_assemblies():
+    for name in names:
         for part in load_assembly(name).parts:
             d = detect_symmetry(part.mesh)
             total += 1
@@ -47,6 +47,18 @@ def test_detected_symmetry_agrees_with_the_declared_ones():
                 _, dist, _ = part.mesh.nearest.on_surface(v[:: max(1, len(v) // 300)])
                 assert dist.max() < 0.02 * part.size, part.name
     assert agree >= 0.8 * total
+
+
+def test_detected_symmetry_agrees_with_the_declared_ones_on_four_assemblies():
+    # continuous (peg, pulley, axle), 2-fold (plate), 5- and 6-fold (knob, stud, nut, bolt)
+    _detected_symmetries_agree(["plate_peg", "pulley_axle", "knob_stud", "nut_bolt"])
+
+
+@pytest.mark.slow  # 105 s: every bundled part
+def test_detected_symmetry_agrees_with_the_declared_ones():
+    from sketch2pose.cad.library import list_assemblies
+
+    _detected_symmetries_agree(list_assemblies())
 
 
 def test_nearest_equivalent_pose_undoes_a_turn_about_the_symmetry_axis():
