@@ -2,6 +2,10 @@ import os
 import warnings
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
+# One thread each for torch's BLAS and Mesa's llvmpipe: two xdist workers that each spread over
+# both cores oversubscribe the machine (the default run took 8.1 min with them, 4.6 min without).
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("LP_NUM_THREADS", "1")
 
 import numpy as np
 import pytest
