@@ -1,9 +1,8 @@
 import numpy as np
 import pytest
-import yaml
 
 from sketch2pose.agents.lookahead import Lookahead, actor_for, lookahead_actor, policy_std, random_search_actor
-from sketch2pose.agents.models import DEFAULT_MODEL, load_model
+from sketch2pose.agents.models import DEFAULT_MODEL, load_agent
 from sketch2pose.agents.rollout import model_actor, run_episode
 from sketch2pose.envs.match_sketch import MatchSketchEnv
 from sketch2pose.errors import Sketch2PoseError
@@ -13,8 +12,8 @@ BENCH = {"sources": ["seen"], "goal_mode": "sampled", "start_translation_frac": 
 
 @pytest.fixture(scope="module")
 def shipped():
-    model = load_model(DEFAULT_MODEL)
-    cfg = yaml.safe_load((DEFAULT_MODEL.parent / "config.yaml").read_text())["env"]
+    saved = load_agent(DEFAULT_MODEL)
+    model, cfg = saved.model, saved.config["env"]
     return model, {**cfg, **BENCH, "max_steps": 12}
 
 

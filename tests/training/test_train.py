@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import yaml
 
-from sketch2pose.agents.models import DEFAULT_MODEL, load_model
+from sketch2pose.agents.models import DEFAULT_MODEL, load_agent, load_model
 from sketch2pose.agents.rollout import model_actor, run_episode
 from sketch2pose.cad.library import ASSETS_DIR
 from sketch2pose.envs.match_sketch import MatchSketchEnv
@@ -135,8 +135,8 @@ def test_the_shipped_model_solves_a_seen_episode():
     assert DEFAULT_MODEL.stat().st_size < 30 * 2**20
     for f in ("config.yaml", "summary.json"):
         assert (DEFAULT_MODEL.parent / f).is_file()
-    model = load_model(DEFAULT_MODEL)
-    cfg = yaml.safe_load((DEFAULT_MODEL.parent / "config.yaml").read_text())["env"]
+    saved = load_agent(DEFAULT_MODEL)
+    model, cfg = saved.model, saved.config["env"]
     bench = {"sources": ["seen"], "goal_mode": "assembled", "start_translation_frac": [0.3, 0.3], "start_rotation_deg": [30, 30]}
     env = MatchSketchEnv({**cfg, **bench})
     results = [run_episode(env, model_actor(model), seed) for seed in range(5)]
