@@ -4,7 +4,7 @@ reads the last degrees on a zoomed drawing.
 Why: the coarse agent's view box is the part plus 0.6 x its size on every side, drawn at 64 px;
 its stop test (0.25 px) accepts 5 deg errors in 70 % of poses and 8 deg in 20 %
 (`benchmarks/stop_test.py`), and the coarse policy's steps near the goal are as coarse as the
-drawing (median 6.5 deg at its stop). The fine agent (`configs/ppo_lstm_fine.yaml`) is the same
+drawing (median 6.5 deg at its stop). The fine agent (`training/configs/fine_stage.yaml`) is the same
 network cloned on a box of the part plus 0.15 x its size, drawn at 128 px and averaged to 64, with
 unit actions of 4 deg / 3 % of the size: errors look 3-4 x larger there.
 

@@ -172,8 +172,8 @@ def random_pair(rng: np.random.Generator, mates: tuple[str, ...] = DEFAULT_MATES
         slot running the length of a rail, mostly hidden inside it;
       - "under": a stepped pin comes up through one of the base's holes from below, its head
         under the base (hidden from an ISO view from above).
-    The default pair draws "hole" (60 % of bases with holes) or "top", the same pairs as before
-    the other mates existed (every agent up to v12 trained on them).
+    The default pair draws "hole" (60 % of bases with holes) or "top", the pool of the agents
+    trained before the other mates existed.
     """
     mates = tuple(mates)
     bad = [m for m in mates if m not in MATES]

@@ -26,8 +26,8 @@ class EnvConfig:
             ones, so with the 10 seen pairs only 1 episode in 11 is procedural).
         procedural_seed: seed of the procedural pool.
         procedural_mates: how a procedural pair's moved part meets its base (`partgen.MATES`:
-            "hole", "top", "slot", "under"); the default two are the pairs every agent up to v12
-            trained on, the same pool as before the others existed.
+            "hole", "top", "slot", "under"); the default two keep the pool of agents trained
+            before the other mates existed.
         image_size: drawing side [px]. 64 by default: the CNN's cost grows with the pixel count and
             PPO-LSTM on 2 CPU cores needs thousands of steps per minute; 224 works.
         supersample: the environment draws, compares and tests success at image_size x this

@@ -161,7 +161,7 @@ def solve_step(
 
 
 def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True) -> Path:
-    """RESULT.json and, beside it, overlay_step_NN.png (sketch blue, found red, both black)."""
+    """RESULT.json and, beside it, RESULT_overlay_step_NN.png (sketch blue, found red, both black)."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result.to_json(problem.units), indent=1, default=float))

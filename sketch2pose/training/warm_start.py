@@ -60,9 +60,9 @@ class BCConfig:
         loss: "mse": mean of |a - e|^2 over the batch (a the policy's mean action, e the
             expert's); "relative": mean of |a - e|^2 / (|e|^2 + relative_eps^2). Repeated steps
             converge where |a - e| < |e|, and under MSE the saturated steps far from the goal
-            dominate (the MSE-trained v2 errs by 1.8 x the expert's step at 3 deg / 3 % offsets,
-            0.34 x at 12 deg). Tried in v5: worse at every offset (results/eval_v5), as the 64 px
-            drawings hardly show those last degrees; kept for drawings that do.
+            dominate; "relative" weighs the small steps near it. At 64 px it did worse at every
+            offset (docs/experiments.md), as the drawings hardly show those last degrees; it is
+            kept for drawings that do.
         relative_eps: floor of the relative loss's denominator [action units; 0.1 = 1.5 deg].
         independent_rounds: the first this many rounds collect independent states (see the
             module docstring) instead of rollouts.

@@ -1,5 +1,5 @@
-# Ablation (reduced scale): a warm start on the 10 seen pairs only, against ppo_lstm_proc_small,
-# the same warm start on procedural parts + the seen pairs (1 round of 15k samples, 4 epochs, no RL).
+# Ablation (reduced scale): a warm start on procedural parts + the 10 seen pairs, against
+# ppo_lstm_seen, the same warm start on the seen pairs only (1 round of 15k samples, 4 epochs, no RL).
 name: ppo_lstm_proc_small
 algo: recurrent_ppo
 seed: 0
