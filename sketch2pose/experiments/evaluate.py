@@ -79,6 +79,23 @@ class Run:
     freecad_dir: Path | None
 
 
+def training_budget(model_path: Path) -> dict:
+    """What training a saved agent took, from the records beside it (and in `init_from/` for a
+    shipped two-stage agent): RL steps, expert-labelled warm-start states, wall time [s], stages."""
+    stages = [d for d in (model_path.parent / "init_from", model_path.parent) if (d / "summary.json").is_file()]
+    if not stages:
+        return {}
+    out: dict = {"train_timesteps": 0, "train_expert_states": 0, "train_wall_seconds": 0.0, "train_stages": []}
+    for d in stages:
+        s = json.loads((d / "summary.json").read_text())
+        ws = (read_config(d / "model.zip").get("warm_start") or {}) if (d / "config.yaml").is_file() else {}
+        out["train_timesteps"] += s.get("timesteps") or 0
+        out["train_expert_states"] += int(ws.get("steps_per_round", 0)) * int(ws.get("rounds", 0))
+        out["train_wall_seconds"] += s.get("wall_seconds_total") or 0.0
+        out["train_stages"].append(s.get("name"))
+    return out
+
+
 def table1(run: Run) -> dict:
     """The thesis's Table 1: the baselines (runs/<name>) and the shipped agent on the seen assemblies, new goals."""
     main_model, runs_dir, n = run.model_path, run.runs_dir, run.n
@@ -91,17 +108,7 @@ def table1(run: Run) -> dict:
         model = load_model(path)
         cfg = env_config(path, sources=("seen",), **BENCH_START, **NEW_GOALS)
         rows[name] = summarise(episodes(model, cfg, n))
-        summary = path.parent / "summary.json"
-        if summary.is_file():
-            s = json.loads(summary.read_text())
-            rows[name]["train_timesteps"] = s.get("timesteps")
-            rows[name]["train_wall_seconds"] = s.get("wall_seconds_total")
-            first = path.parent / "init_from" / "summary.json"
-            if first.is_file():  # a shipped two-stage training: count both stages
-                f = json.loads(first.read_text())
-                rows[name]["train_timesteps"] = (s.get("timesteps") or 0) + (f.get("timesteps") or 0)
-                rows[name]["train_wall_seconds"] = (s.get("wall_seconds_total") or 0.0) + (f.get("wall_seconds_total") or 0.0)
-                rows[name]["train_stages"] = [f.get("name"), s.get("name")]
+        rows[name].update(training_budget(path))
     return rows
 
 

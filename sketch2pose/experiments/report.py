@@ -108,8 +108,9 @@ def markdown(results: dict) -> str:
                 continue
             if v.get("train_timesteps") is not None:
                 wall = v.get("train_wall_seconds") or 0.0
-                stages = f", stages {' + '.join(v['train_stages'])}" if v.get("train_stages") else ""
-                k = f"{k} ({v['train_timesteps']} RL steps, {wall / 60:.0f} min training{stages})"
+                stages = f", stages {' + '.join(v['train_stages'])}" if len(v.get("train_stages") or []) > 1 else ""
+                expert = f" + {v['train_expert_states']} expert-labelled states" if v.get("train_expert_states") else ""
+                k = f"{k} ({v['train_timesteps']} RL steps{expert}, {wall / 60:.0f} min training{stages})"
             drawings = f"{v['mean_drawings']:.0f}" if "mean_drawings" in v else "-"
             lines.append(
                 f"| {k} | {v['success_rate']:.2f} | {_fmt(v.get('pose_ok_rate'))} | {v['mean_steps']:.1f} | {drawings} | "

@@ -110,3 +110,13 @@ def test_gaps_are_as_wide_as_named():
         assert (~out).sum() == gap * gap
     corner = erase_squares(lines, np.array([0]), np.array([0]), 2)
     assert (~corner).sum() == 1  # clipped at the border
+
+
+def test_the_shipped_agents_budget_counts_both_stages():
+    from sketch2pose.agents.models import DEFAULT_MODEL
+    from sketch2pose.experiments.evaluate import training_budget
+
+    b = training_budget(DEFAULT_MODEL)
+    # stage 1: 2 rounds of 50k states and 10k PPO steps; stage 2: 6 DAgger rounds of 20k, no PPO
+    assert b["train_timesteps"] == 10_000 and b["train_expert_states"] == 220_000
+    assert len(b["train_stages"]) == 2 and b["train_wall_seconds"] > 3600
