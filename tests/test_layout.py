@@ -116,3 +116,19 @@ def test_every_layer_is_a_subpackage_and_modules_stay_small():
             assert (ROOT / "sketch2pose" / sub / "__init__.py").is_file(), sub
     big = {n: len(p.read_text().splitlines()) for n, p in modules().items() if len(p.read_text().splitlines()) > MAX_LINES}
     assert not big, f"modules over {MAX_LINES} lines: {big}"
+
+
+def test_nothing_reads_a_sibling_folder_of_the_repository():
+    """The repository stands alone: no tracked text file points at the team's folder beside it."""
+    import subprocess
+
+    sibling = "/".join(("..", "shared"))  # spelled apart so that this file does not match itself
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    bad = []
+    for f in files:
+        path = ROOT / f
+        if path.suffix in (".py", ".md", ".ipynb", ".sh", ".toml", ".yaml", ".json", ".cfg", "") and path.is_file():
+            text = path.read_text(errors="ignore")
+            if sibling in text:
+                bad.append(f)
+    assert not bad, bad

@@ -44,7 +44,6 @@ def sketch2pose_commands() -> list[list[str]]:
 def test_the_readme_has_the_two_commands_and_is_a_guide():
     assert ["make", "demo"] in commands() and ["make", "test"] in commands()
     assert 200 <= len(README.splitlines()) <= 300
-    assert "../shared" not in README
 
 
 @pytest.mark.parametrize("argv", sketch2pose_commands(), ids=lambda a: " ".join(a[:2]))
