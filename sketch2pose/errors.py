@@ -25,6 +25,10 @@ class SketchError(Sketch2PoseError):
     """A sketch image is missing, not an image, blank, or of the wrong size."""
 
 
+class ModelError(Sketch2PoseError):
+    """A saved agent (model zip and its config.yaml) is missing, damaged or does not fit its config."""
+
+
 class ProblemError(Sketch2PoseError):
     """A problem or assembly file does not follow the expected format."""
 

@@ -2,8 +2,10 @@
 
 A saved agent is a folder written by `sketch2pose train` (or shipped from one): `model.zip`
 (SB3's zip) and `config.yaml` (the recipe it was trained with: algorithm, environment, network).
-The network is rebuilt from the config (`policy_kwargs`), so loading never unpickles a class
-reference stored in the zip: a model keeps loading after the code that defined its class moved.
+The network is rebuilt from the config (`build_policy`) and only its weights are read from the
+zip (`sketch2pose.agents.model_zip`), so loading never unpickles anything: a crafted zip cannot
+run code, and a model keeps loading after the code that defined its class moved. Loading builds
+the policy alone (no optimiser, no rollout buffer): what inference needs.
 """
 
 from __future__ import annotations
@@ -15,9 +17,11 @@ from typing import Any
 
 import yaml
 
+from sketch2pose.agents.model_zip import load_state, read_model_zip
 from sketch2pose.cad.library import ASSETS_DIR
 from sketch2pose.envs.config import EnvConfig
-from sketch2pose.errors import Sketch2PoseError, choices_message
+from sketch2pose.envs.spaces import action_space, observation_space
+from sketch2pose.errors import ModelError, Sketch2PoseError, choices_message
 
 ALGOS = ("recurrent_ppo", "ppo", "dqn")
 DEFAULT_MODEL = ASSETS_DIR / "models" / "ppo_lstm" / "model.zip"  # the shipped coarse agent
@@ -83,16 +87,16 @@ def read_config(model_path: str | Path) -> dict:
     """The `config.yaml` beside a saved model (a mapping with at least `algo`)."""
     cfg_file = Path(model_path).parent / "config.yaml"
     if not cfg_file.is_file():
-        raise Sketch2PoseError(
+        raise ModelError(
             f"no config.yaml beside {model_path}: a saved agent is a folder with model.zip "
             "and the config.yaml it was trained with"
         )
     try:
         cfg = yaml.safe_load(cfg_file.read_text())
-    except yaml.YAMLError as exc:
-        raise Sketch2PoseError(f"{cfg_file} is not valid YAML: {exc}") from None
+    except (yaml.YAMLError, UnicodeDecodeError, RecursionError) as exc:
+        raise ModelError(f"{cfg_file} is not valid YAML: {exc}") from None
     if not isinstance(cfg, dict) or cfg.get("algo") not in ALGOS:
-        raise Sketch2PoseError(f"{cfg_file} must be a mapping whose algo is one of {', '.join(ALGOS)}")
+        raise ModelError(f"{cfg_file} must be a mapping whose algo is one of {', '.join(ALGOS)}")
     return cfg
 
 
@@ -102,7 +106,7 @@ def model_file(path: str | Path) -> Path:
     if p.is_dir():
         p = p / "model.zip"
     if not p.is_file():
-        raise Sketch2PoseError(f"model not found: {p} (expected a model.zip written by sketch2pose train, or its folder)")
+        raise ModelError(f"model not found: {p} (expected a model.zip written by sketch2pose train, or its folder)")
     return p
 
 
@@ -110,18 +114,70 @@ def sha256(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def load_sb3(cls: type, path: Path, config: dict, **kwargs: Any) -> Any:
-    """`cls.load(path)` with the network rebuilt from `config`, not unpickled from the zip."""
-    action_type = "discrete" if config["algo"] == "dqn" else config.get("env", {}).get("action_type", "continuous")
-    custom = {"policy_kwargs": policy_kwargs(config["algo"], config.get("policy", {}), action_type)}
-    return cls.load(path, custom_objects=custom, **kwargs)
+def _no_optimizer(params: Any, **kwargs: Any) -> None:
+    """The optimiser of an inference-only policy: none (and none of torch.optim's imports)."""
+    return None
+
+
+def build_policy(config: dict, inference: bool = True) -> Any:
+    """The SB3 policy network `config` describes (algorithm, env spaces, `policy` settings), freshly initialised.
+
+    `inference`: built without an optimiser (a policy that only predicts).
+    """
+    cls, policy_name = algo_class(config["algo"])
+    env = EnvConfig.from_dict(_env_spec(config))
+    kwargs = policy_kwargs(config["algo"], config.get("policy") or {}, env.action_type)
+    if config["algo"] != "dqn":
+        kwargs["use_sde"] = bool((config.get("hyperparams") or {}).get("use_sde", False))
+    if inference:
+        kwargs["optimizer_class"] = _no_optimizer
+    policy_cls = cls.policy_aliases[policy_name]
+    return policy_cls(observation_space(env), action_space(env), lambda _: 0.0, **kwargs)
+
+
+def _env_spec(config: dict) -> dict:
+    spec = dict(config.get("env") or {})
+    if config["algo"] == "dqn":
+        spec["action_type"] = "discrete"
+    return spec
+
+
+@dataclass(frozen=True, eq=False)
+class PolicyModel:
+    """A trained policy for inference: SB3's `predict` without the algorithm around it.
+
+    Attributes:
+        policy: the SB3 policy (an `ActorCriticPolicy`, `RecurrentActorCriticPolicy` or `DQNPolicy`).
+        algo: the algorithm it was trained with (one of ALGOS).
+        num_timesteps: reinforcement-learning steps it was trained for.
+    """
+
+    policy: Any
+    algo: str
+    num_timesteps: int = 0
+
+    @property
+    def observation_space(self) -> Any:
+        return self.policy.observation_space
+
+    @property
+    def action_space(self) -> Any:
+        return self.policy.action_space
+
+    @property
+    def recurrent(self) -> bool:
+        return self.algo == "recurrent_ppo"
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False) -> Any:
+        """(action, next LSTM state) as SB3's `model.predict`."""
+        return self.policy.predict(observation, state, episode_start, deterministic)
 
 
 @dataclass(frozen=True)
 class SavedAgent:
-    """A loaded agent: the SB3 model, its file and the config it was trained with."""
+    """A loaded agent: its policy, its file and the config it was trained with."""
 
-    model: Any
+    model: PolicyModel
     path: Path
     config: dict = field(repr=False)
 
@@ -131,20 +187,32 @@ class SavedAgent:
 
     def env_config(self, **overrides: Any) -> EnvConfig:
         """The environment the agent was trained on (`env` of its config), with overrides; DQN's discrete actions kept."""
-        spec = {**self.config.get("env", {}), **overrides}
+        spec = {**_env_spec(self.config), **overrides}
         if self.algo == "dqn":
             spec["action_type"] = "discrete"
         return EnvConfig.from_dict(spec)
 
 
-def load_agent(path: str | Path, env: Any = None) -> SavedAgent:
-    """Load the agent saved at `path` (a model.zip or its folder) with its config, on the CPU."""
+def load_agent(path: str | Path) -> SavedAgent:
+    """Load the agent saved at `path` (a model.zip or its folder) with its config, on the CPU, for inference.
+
+    Nothing in the zip is unpickled (see `sketch2pose.agents.model_zip`): the network is built
+    from config.yaml and its weights are read with `weights_only=True`.
+    """
     p = model_file(path)
     config = read_config(p)
-    cls, _ = algo_class(config["algo"])
-    return SavedAgent(load_sb3(cls, p, config, env=env, device="cpu"), p, config)
+    saved = read_model_zip(p)
+    try:
+        policy = build_policy(config)
+    except Sketch2PoseError as exc:
+        raise ModelError(f"{p.parent / 'config.yaml'}: {exc}") from None
+    except (TypeError, ValueError, RuntimeError) as exc:  # a setting of the wrong type reaching torch
+        raise ModelError(f"{p.parent / 'config.yaml'}: its policy/env settings do not build a network: {exc}") from None
+    load_state(policy, saved.policy, p)
+    policy.set_training_mode(False)
+    return SavedAgent(PolicyModel(policy, config["algo"], saved.num_timesteps), p, config)
 
 
-def load_model(path: str | Path, env: Any = None) -> Any:
-    """The SB3 model of `load_agent(path)`."""
-    return load_agent(path, env).model
+def load_model(path: str | Path) -> PolicyModel:
+    """The policy of `load_agent(path)`."""
+    return load_agent(path).model

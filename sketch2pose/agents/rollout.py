@@ -44,7 +44,7 @@ class EpisodeResult:
 
 
 def is_recurrent(model: object) -> bool:
-    return type(model).__name__ == "RecurrentPPO"
+    return bool(getattr(model, "recurrent", False)) or type(model).__name__ == "RecurrentPPO"
 
 
 @dataclass(frozen=True, eq=False)

@@ -25,7 +25,6 @@ from typing import Any, ClassVar
 import cv2
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
 from sketch2pose.drawing.distance import moved_part_distance, thesis_distance
@@ -40,6 +39,7 @@ from sketch2pose.envs.actions import (
 )
 from sketch2pose.envs.config import EnvConfig
 from sketch2pose.envs.observation import observe
+from sketch2pose.envs.spaces import action_space, observation_space
 from sketch2pose.envs.tasks import PROCEDURAL, Task, assembly_tasks, procedural_task
 from sketch2pose.errors import Sketch2PoseError
 
@@ -68,16 +68,8 @@ class MatchSketchEnv(gym.Env):
             cfg = EnvConfig.from_dict({**cfg.to_dict(), **overrides})
         self.config = cfg
         self.render_mode = render_mode
-        n = cfg.image_size
-        img = spaces.Box(0, 255, (2, n, n), np.uint8)
-        obs = {"goal": img, "current": img}
-        if cfg.diff:
-            obs["diff"] = img
-        self.observation_space = spaces.Dict(obs)
-        if cfg.action_type == "continuous":
-            self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
-        else:
-            self.action_space = spaces.Discrete(12)
+        self.observation_space = observation_space(cfg)
+        self.action_space = action_space(cfg)
         self._fixed_tasks = assembly_tasks([s for s in cfg.sources if s != PROCEDURAL])
         self._procedural = PROCEDURAL in cfg.sources
         self._scenes: OrderedDict[str, _SceneEntry] = OrderedDict()

@@ -20,7 +20,8 @@ from pathlib import Path
 
 import yaml
 
-from sketch2pose.agents.models import ALGOS, algo_class, load_sb3, policy_kwargs
+from sketch2pose.agents.model_zip import read_model_zip
+from sketch2pose.agents.models import ALGOS, algo_class, policy_kwargs
 from sketch2pose.agents.rollout import model_actor, run_episode, summarise
 from sketch2pose.cad.library import ASSETS_DIR
 from sketch2pose.envs.config import EnvConfig
@@ -184,6 +185,18 @@ def _init_weights(model, init_from: str) -> None:
     print(f"network initialised from {p}")
 
 
+def resume_from(model, checkpoint: Path) -> None:
+    """Continue `model` (built from the run's config) from a checkpoint zip without unpickling it:
+    weights and optimiser state through SB3's `set_parameters` (weights_only), the step count
+    from the zip's plain metadata (`sketch2pose.agents.model_zip`)."""
+    saved = read_model_zip(checkpoint)
+    try:
+        model.set_parameters(str(checkpoint), exact_match=True, device=model.device)
+    except (RuntimeError, ValueError, KeyError) as exc:
+        raise Sketch2PoseError(f"checkpoint {checkpoint} does not fit this run's network (config changed?): {exc}") from None
+    model.num_timesteps = saved.num_timesteps
+
+
 def _latest_checkpoint(folder: Path) -> Path | None:
     ckpts = sorted(folder.glob("model_*_steps.zip"), key=lambda f: int(re.findall(r"_(\d+)_steps", f.name)[0]))
     return ckpts[-1] if ckpts else None
@@ -269,15 +282,15 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
     total = timesteps if timesteps is not None else cfg.total_timesteps
     ckpt = _latest_checkpoint(run / "checkpoints") if resume else None
     t0 = time.time()
+    model = cls(
+        policy, env, seed=cfg.seed, device=device, tensorboard_log=str(run / "tb"), policy_kwargs=cfg.policy_kwargs(),
+        **cfg.hyperparams,
+    )  # fmt: skip
     if ckpt is not None:
         print(f"resuming from {ckpt}")
-        model = load_sb3(cls, ckpt, cfg.to_dict(), env=env, device=device, tensorboard_log=str(run / "tb"))
+        resume_from(model, ckpt)
         remaining = max(0, total - model.num_timesteps)
     else:
-        model = cls(
-            policy, env, seed=cfg.seed, device=device, tensorboard_log=str(run / "tb"), policy_kwargs=cfg.policy_kwargs(),
-            **cfg.hyperparams,
-        )  # fmt: skip
         remaining = total
         if cfg.init_from:
             _init_weights(model, cfg.init_from)
