@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from sketch2pose import schema
 from sketch2pose.cad.parts import Part, check_units, load_part
 from sketch2pose.drawing.sketch import Sketch, load_sketch
-from sketch2pose.errors import ProblemError, Sketch2PoseError
+from sketch2pose.errors import CameraError, ProblemError, Sketch2PoseError
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import as_pose
 from sketch2pose.geometry.symmetry import Symmetry, detect_symmetry
@@ -57,44 +56,57 @@ class Problem:
         return load_sketch(self.steps[k].sketch, self.camera)
 
 
-def _read(path: Path) -> dict:
-    if not path.is_file():
-        raise ProblemError(f"problem file not found: {path}")
-    text = path.read_text()
-    try:
-        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        raise ProblemError(f"problem file {path} is not valid {'JSON' if path.suffix == '.json' else 'YAML'}: {exc}") from None
-    if not isinstance(data, dict):
-        raise ProblemError(f"problem file {path} must hold a mapping with keys {', '.join(REQUIRED)}")
-    return data
+OPTIONAL = ("base_sketch", "name", "description")
+PART_KEYS, STEP_KEYS = ("name", "mesh", "pose", "symmetry"), ("sketch", "adds")
+MAX_PARTS = 1000  # an assembly manual of more parts is split into sub-assemblies
+# A part drawn more than this many image sizes across, or under MIN_PART_PX, means units_per_px
+# is not in the problem's units (and would ask the renderer for that many line samples).
+MAX_PART_IMAGES, MIN_PART_PX = 100.0, 2.0
+
+
+def _read(path: Path, what: str = "problem file") -> dict:
+    return schema.read_mapping(path, what, ProblemError)
+
+
+def _check_scale(camera: CameraSpec, parts: list[Part], units: str, path: Path) -> None:
+    longest = max(camera.image_size)
+    for part in parts:
+        px = part.size / camera.units_per_px
+        if px > MAX_PART_IMAGES * longest or px < MIN_PART_PX:
+            raise CameraError(
+                f"{path}: at camera.units_per_px {camera.units_per_px:g} {units} part '{part.name}' ({part.size:.4g} {units} "
+                f"across) is drawn {px:.3g} px across on a {longest} px image; units_per_px must be in the problem's units "
+                f"('{units}') per pixel"
+            )
 
 
 def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
-    """Read and validate a problem file (JSON, or YAML with the same keys)."""
+    """Read and validate a problem file (JSON, or YAML with the same keys; see docs/problem_format.md)."""
     path = Path(path)
-    data = _read(path)
-    missing = [k for k in REQUIRED if k not in data]
-    if missing:
-        raise ProblemError(f"problem file {path} lacks {', '.join(missing)}; expected keys: {', '.join(REQUIRED)}")
+    data = schema.mapping(_read(path), str(path), ProblemError, required=REQUIRED, optional=OPTIONAL)
     units = check_units(data["units"])
     cam_spec = data["camera"]
     unscaled = tuple(k for k in ("units_per_px", "center_world") if isinstance(cam_spec, dict) and k not in cam_spec)
     if unscaled:
         # Fitted at solve time from the drawing of the placed parts (sketch2pose.drawing.camera_fit).
         cam_spec = {"units_per_px": 1.0, "center_world": [0.0, 0.0, 0.0], **cam_spec}
-    camera = CameraSpec.from_dict(cam_spec)
-    if not isinstance(data["parts"], list) or not data["parts"]:
-        raise ProblemError(f"'parts' of {path} must be a non-empty list of {{name, mesh[, pose]}}")
+    try:
+        camera = CameraSpec.from_dict(cam_spec)
+    except CameraError as exc:
+        raise CameraError(f"{path}: {exc}") from None
+    specs = schema.sequence(
+        data["parts"], f"{path}: parts", ProblemError, what="parts {name, mesh[, pose, symmetry]}", max_len=MAX_PARTS
+    )
     parts, known = [], {}
-    for i, spec in enumerate(data["parts"]):
-        if not isinstance(spec, dict) or "name" not in spec or "mesh" not in spec:
-            raise ProblemError(f"part {i} of {path} needs 'name' and 'mesh', got {spec!r}")
-        name = str(spec["name"])
+    for i, spec in enumerate(specs):
+        where = f"{path}: parts[{i}]"
+        spec = schema.mapping(spec, where, ProblemError, required=PART_KEYS[:2], optional=PART_KEYS[2:])
+        name = schema.string(spec["name"], f"{where}.name", ProblemError, max_len=200)
         if any(p.name == name for p in parts):
             raise ProblemError(f"part name '{name}' appears twice in {path}")
+        mesh = schema.relative_file(spec["mesh"], f"{where}.mesh", ProblemError, path.parent)
         try:
-            part = load_part(path.parent / spec["mesh"], units, name, Symmetry.from_dict(spec.get("symmetry")))
+            part = load_part(mesh, units, name, Symmetry.from_dict(spec.get("symmetry")))
             if "symmetry" not in spec:
                 # Not declared: found from the mesh (declare "none" to switch this off).
                 part = replace(part, symmetry=detect_symmetry(part.mesh))
@@ -103,32 +115,38 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
         parts.append(part)
         if spec.get("pose") is not None:
             known[name] = as_pose(spec["pose"], f"pose of part '{name}' in {path}")
+    if "units_per_px" not in unscaled:
+        _check_scale(camera, parts, units, path)
     names = [p.name for p in parts]
-    if not isinstance(data["steps"], list) or not data["steps"]:
-        raise ProblemError(f"'steps' of {path} must be a non-empty list of {{sketch, adds}}")
-    steps = []
-    for k, st in enumerate(data["steps"]):
-        if not isinstance(st, dict) or "sketch" not in st or "adds" not in st:
-            raise ProblemError(f"step {k} of {path} needs 'sketch' and 'adds', got {st!r}")
-        if st["adds"] not in names:
-            raise ProblemError(
-                f"step {k} of {path} adds part '{st['adds']}', which is not listed in 'parts' ({', '.join(names)})"
-            )
-        if st["adds"] in known:
-            raise ProblemError(f"step {k} of {path} adds part '{st['adds']}', which already has a pose")
-        sketch = path.parent / st["sketch"]
+    steps_spec = schema.sequence(data["steps"], f"{path}: steps", ProblemError, what="steps {sketch, adds}", max_len=MAX_PARTS)
+    steps: list[Step] = []
+    for k, st in enumerate(steps_spec):
+        where = f"{path}: steps[{k}]"
+        st = schema.mapping(st, where, ProblemError, required=STEP_KEYS)
+        adds = st["adds"]
+        if not isinstance(adds, str) or adds not in names:
+            raise ProblemError(f"{where} adds part {adds!r}, which is not listed in 'parts' ({', '.join(names)})"[:300])
+        if adds in known:
+            raise ProblemError(f"{where} adds part '{adds}', which already has a pose")
+        earlier = next((j for j, s in enumerate(steps) if s.adds == adds), None)
+        if earlier is not None:
+            raise ProblemError(f"{where} adds part '{adds}', which step {earlier} already adds; each part is added once")
+        sketch = schema.relative_file(st["sketch"], f"{where}.sketch", ProblemError, path.parent)
         if check_sketches:
             load_sketch(sketch, camera)  # existence, readability and size, with the sketch module's errors
-        steps.append(Step(sketch, st["adds"]))
+        steps.append(Step(sketch, adds))
     if not known:
         raise ProblemError(f"no part of {path} has a pose: the base part must be placed (give it a 'pose')")
     return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled)
 
 
 def load_poses(path: str | Path) -> dict[str, np.ndarray]:
-    """Read {"poses": {name: 4x4}} (truth files, or poses to draw)."""
+    """Read {"poses": {name: 4x4}} (truth files, or poses to draw); other top-level keys are allowed (notes)."""
     path = Path(path)
-    data = _read(path)
+    data = _read(path, "poses file")
     if "poses" not in data or not isinstance(data["poses"], dict):
         raise ProblemError(f'poses file {path} must hold {{"poses": {{name: 4x4}}}}')
-    return {str(k): as_pose(v, f"pose of '{k}' in {path}") for k, v in data["poses"].items()}
+    bad = [k for k in data["poses"] if not isinstance(k, str)]
+    if bad:
+        raise ProblemError(f"poses file {path}: part names must be strings, got {bad[0]!r}")
+    return {k: as_pose(v, f"pose of '{k}' in {path}") for k, v in data["poses"].items()}

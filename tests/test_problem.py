@@ -50,12 +50,46 @@ def test_reads_the_freecad_problems():
         (lambda d: d["camera"].pop("view_dir"), CameraError, "view_dir"),
         (lambda d: d["parts"][1].update(mesh="../parts/missing.stl"), MeshError, "part 'peg'.*not found"),
         (lambda d: d["parts"][0].pop("pose"), ProblemError, "base part must be placed"),
-        (lambda d: d["parts"][1].pop("mesh"), ProblemError, "needs 'name' and 'mesh'"),
+        (lambda d: d["parts"][1].pop("mesh"), ProblemError, r"parts\[1\] lacks mesh"),
+        # types the reader checks (each once failed deeper, or was taken silently)
+        (lambda d: d["parts"][1].update(mesh=3), ProblemError, r"parts\[1\].mesh must be a non-empty string"),
+        (lambda d: d["steps"][0].update(sketch=["a.png"]), ProblemError, r"steps\[0\].sketch must be"),
+        (lambda d: d.update(units=["mm"]), UnitsError, "valid choices"),
+        (lambda d: d["camera"].update(image_size=[None, 224]), CameraError, "an integer"),
+        (lambda d: d["camera"].update(image_size=[224.5, 224]), CameraError, "an integer"),
+        (lambda d: d["camera"].update(units_per_px="0.5"), CameraError, "units_per_px must be a finite number"),
+        (lambda d: d["camera"].update(units_per_px=True), CameraError, "units_per_px must be a finite number"),
+        (lambda d: d["camera"].update(units_per_px=1e-12), CameraError, "drawn .* px across"),
+        (lambda d: d["camera"].update(center_world=[1e308, 0, 0]), CameraError, "center_world.* <= 1e"),
+        (lambda d: d["parts"][1].update(symmetry={"kind": "nfold", "axis": "z", "n": 4}), ProblemError, "symmetry.axis"),
+        (lambda d: d["parts"][1].update(symmetry={"kind": "nfold", "n": 4.5}), ProblemError, "symmetry.n must be an integer"),
+        (lambda d: d.update(unit="mm"), ProblemError, r"unknown keys \['unit'\]"),
+        (lambda d: d["parts"][1].update(colour="red"), ProblemError, r"parts\[1\]: unknown keys \['colour'\]"),
+        (lambda d: d["camera"].update(fov=30), CameraError, r"unknown keys \['fov'\]"),
+        (lambda d: d["steps"].append(dict(d["steps"][0])), ProblemError, "which step 0 already adds"),
+        (
+            lambda d: d["parts"][0].update(pose=[["1", 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]),
+            ProblemError,
+            "numbers only",
+        ),
+        (lambda d: d["parts"][1].update(mesh="x" * 300 + ".stl"), ProblemError, "too long for a file name"),
     ],
 )
 def test_bad_problem_files(problem_dir, change, error, message):
     with pytest.raises(error, match=message):
         load_problem(_write(problem_dir, change))
+
+
+def test_not_a_problem_text(problem_dir):
+    bad = problem_dir / "problems" / "bad.json"
+    bad.write_bytes(b'{"units": "mm\xff"}')
+    with pytest.raises(ProblemError, match="not UTF-8"):
+        load_problem(bad)
+    bad.write_text("[" * 1000 + "]" * 1000)
+    with pytest.raises(ProblemError, match="nests too deeply|must hold a mapping"):
+        load_problem(bad)
+    with pytest.raises(ProblemError, match="cannot be opened|not found"):
+        load_problem(problem_dir / ("y" * 300 + ".json"))
 
 
 def test_not_json(problem_dir):

@@ -28,7 +28,7 @@ class MeshWarning(UserWarning):
 
 def check_units(units: object) -> str:
     """Return `units` when valid ("mm" or "m"), else raise UnitsError listing the choices."""
-    if units not in UNITS_TO_METRES:
+    if not isinstance(units, str) or units not in UNITS_TO_METRES:
         raise UnitsError(choices_message("units", units, UNITS_TO_METRES))
     return str(units)
 

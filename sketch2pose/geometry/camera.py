@@ -12,22 +12,19 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sketch2pose import schema
 from sketch2pose.errors import CameraError
 
 ISO_VIEW_DIR = np.array([1.0, 1.0, 1.0]) / np.sqrt(3.0)
 ISO_SCREEN_RIGHT = np.array([-1.0, 1.0, 0.0]) / np.sqrt(2.0)
 ISO_SCREEN_UP = np.array([-1.0, -1.0, 2.0]) / np.sqrt(6.0)
+MIN_SIZE_PX, MAX_SIZE_PX = 8, 4096  # image_size bounds [px]: 4096^2 px drawings take ~0.3 GB of buffers
+AXES = ("view_dir", "screen_right", "screen_up")
 _REQUIRED = ("view_dir", "screen_right", "screen_up", "units_per_px", "image_size", "center_world")
 
 
-def _vec3(spec: dict, key: str) -> tuple[float, float, float]:
-    try:
-        v = np.asarray(spec[key], dtype=float)
-    except (TypeError, ValueError):
-        raise CameraError(f"camera '{key}' must be 3 numbers, got {spec[key]!r}") from None
-    if v.shape != (3,) or not np.isfinite(v).all():
-        raise CameraError(f"camera '{key}' must be 3 finite numbers, got {spec[key]!r}")
-    return (float(v[0]), float(v[1]), float(v[2]))
+def _size(value: object, i: int) -> int:
+    return schema.integer(value, f"camera.image_size[{i}]", CameraError, lo=MIN_SIZE_PX, hi=MAX_SIZE_PX)
 
 
 @dataclass(frozen=True)
@@ -65,35 +62,31 @@ class CameraSpec:
         if not np.isfinite(self.units_per_px) or self.units_per_px <= 0:
             raise CameraError(f"camera 'units_per_px' must be > 0, got {self.units_per_px!r}")
         w, h = self.image_size
-        if int(w) != w or int(h) != h or w < 8 or h < 8 or w > 4096 or h > 4096:
+        if int(w) != w or int(h) != h or not (MIN_SIZE_PX <= w <= MAX_SIZE_PX and MIN_SIZE_PX <= h <= MAX_SIZE_PX):
             raise CameraError(f"camera 'image_size' must be two integers in [8, 4096], got {self.image_size!r}")
 
     # -- construction -------------------------------------------------------------------------
     @classmethod
     def from_dict(cls, spec: dict) -> CameraSpec:
-        """Read the camera block of a problem file (keys of PROBLEM.md)."""
-        if not isinstance(spec, dict):
-            raise CameraError(f"the camera must be a mapping with keys {', '.join(_REQUIRED)}")
+        """Read the camera block of a problem file (keys of docs/problem_format.md)."""
+        spec = schema.mapping(spec, "camera", CameraError, required=_REQUIRED, optional=("projection",))
         projection = spec.get("projection", "orthographic")
         if projection != "orthographic":
             raise CameraError(f"camera projection {projection!r} is not supported; valid choices: 'orthographic'")
-        missing = [k for k in _REQUIRED if k not in spec]
-        if missing:
-            raise CameraError(f"camera spec lacks {', '.join(missing)}; expected keys: {', '.join(_REQUIRED)}")
         size = spec["image_size"]
         if not isinstance(size, (list, tuple)) or len(size) != 2:
             raise CameraError(f"camera 'image_size' must be [width, height], got {size!r}")
-        try:
-            upp = float(spec["units_per_px"])
-        except (TypeError, ValueError):
-            raise CameraError(f"camera 'units_per_px' must be a number, got {spec['units_per_px']!r}") from None
+        w, h = (
+            schema.integer(x, f"camera.image_size[{i}]", CameraError, lo=MIN_SIZE_PX, hi=MAX_SIZE_PX) for i, x in enumerate(size)
+        )
+        axes = {
+            k: schema.vector(spec[k], f"camera.{k}", CameraError, max_abs=10.0) for k in ("view_dir", "screen_right", "screen_up")
+        }
         return cls(
-            view_dir=_vec3(spec, "view_dir"),
-            screen_right=_vec3(spec, "screen_right"),
-            screen_up=_vec3(spec, "screen_up"),
-            units_per_px=upp,
-            image_size=(int(size[0]), int(size[1])),
-            center_world=_vec3(spec, "center_world"),
+            **axes,
+            units_per_px=schema.number(spec["units_per_px"], "camera.units_per_px", CameraError, lo=0.0, lo_open=True),
+            image_size=(w, h),
+            center_world=schema.vector(spec["center_world"], "camera.center_world", CameraError),
         )
 
     def to_dict(self) -> dict:

@@ -16,13 +16,23 @@ from scipy.spatial.transform import Rotation
 
 from sketch2pose.errors import ProblemError
 from sketch2pose.geometry.symmetry import Symmetry
+from sketch2pose.schema import MAX_COORDINATE
 
 
 def as_pose(matrix: object, what: str = "pose") -> np.ndarray:
-    """Validate and return a 4x4 rigid transform as float64 (ProblemError when it is not one)."""
+    """Validate and return a 4x4 rigid transform as float64 (ProblemError when it is not one).
+
+    A matrix from a file must be 4 rows of 4 numbers (JSON numbers: not strings, not booleans),
+    its translation within +-schema.MAX_COORDINATE [units]."""
+    if not isinstance(matrix, np.ndarray):
+        rows = matrix if isinstance(matrix, (list, tuple)) else None
+        if rows is None or len(rows) != 4 or not all(isinstance(r, (list, tuple)) and len(r) == 4 for r in rows):
+            raise ProblemError(f"{what} must be a 4x4 matrix (4 rows of 4 numbers), got {str(matrix)[:80]}")
+        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for r in rows for x in r):
+            raise ProblemError(f"{what} must hold numbers only, got {str(matrix)[:80]}")
     try:
         T = np.asarray(matrix, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise ProblemError(f"{what} must be a 4x4 matrix of numbers: {exc}") from None
     if T.shape != (4, 4) or not np.isfinite(T).all():
         raise ProblemError(f"{what} must be a finite 4x4 matrix, got shape {T.shape}")
@@ -31,6 +41,8 @@ def as_pose(matrix: object, what: str = "pose") -> np.ndarray:
         raise ProblemError(f"{what}: the upper 3x3 block is not a rotation (orthonormal, det +1)")
     if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-9):
         raise ProblemError(f"{what}: the last row must be [0, 0, 0, 1], got {T[3].tolist()}")
+    if np.abs(T[:3, 3]).max() > MAX_COORDINATE:
+        raise ProblemError(f"{what}: translation {T[:3, 3].tolist()} is beyond +-{MAX_COORDINATE:g} units, no assembly")
     return T
 
 

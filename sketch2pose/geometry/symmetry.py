@@ -7,9 +7,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from sketch2pose import schema
 from sketch2pose.errors import ProblemError, choices_message
 
 KINDS = ("none", "nfold", "continuous")
+MAX_ORDER = 360  # an n-fold symmetry finer than 1 deg is declared "continuous"
 
 
 @dataclass(frozen=True)
@@ -47,15 +49,13 @@ class Symmetry:
         if spec is None or spec == "none":
             return cls()
         if not isinstance(spec, dict):
-            raise ProblemError(f"a symmetry must be 'none' or a mapping with 'kind', got {spec!r}")
-        unknown = set(spec) - {"kind", "axis", "origin", "n"}
-        if unknown:
-            raise ProblemError(f"unknown symmetry keys {sorted(unknown)}; valid keys: kind, axis, origin, n")
+            raise ProblemError(f"a symmetry must be 'none' or a mapping with 'kind', got {spec!r}"[:200])
+        spec = schema.mapping(spec, "symmetry", ProblemError, optional=("kind", "axis", "origin", "n"))
         return cls(
-            kind=spec.get("kind", "none"),
-            axis=tuple(spec.get("axis", (0.0, 0.0, 1.0))),
-            origin=tuple(spec.get("origin", (0.0, 0.0, 0.0))),
-            n=int(spec.get("n", 1)),
+            kind=schema.choice(spec.get("kind", "none"), "symmetry.kind", ProblemError, KINDS),
+            axis=schema.vector(spec.get("axis", [0.0, 0.0, 1.0]), "symmetry.axis", ProblemError),
+            origin=schema.vector(spec.get("origin", [0.0, 0.0, 0.0]), "symmetry.origin", ProblemError),
+            n=schema.integer(spec.get("n", 1), "symmetry.n", ProblemError, lo=1, hi=MAX_ORDER),
         )
 
     def to_dict(self) -> dict:

@@ -24,7 +24,7 @@ def test_bad_symmetry_lists_choices():
         Symmetry("mirror")
     with pytest.raises(ProblemError, match="n >= 2"):
         Symmetry("nfold", n=1)
-    with pytest.raises(ProblemError, match="unknown symmetry keys"):
+    with pytest.raises(ProblemError, match="symmetry: unknown keys"):
         Symmetry.from_dict({"kind": "nfold", "n": 2, "order": 3})
     assert Symmetry.from_dict(Symmetry("nfold", n=4).to_dict()) == Symmetry("nfold", n=4)
 
