@@ -15,6 +15,7 @@ if TYPE_CHECKING:
     import numpy as np
 
 log = logging.getLogger("sketch2pose")
+FORCE_HELP = "replace existing files in the output that this command did not write (inputs are never replaced)"
 
 
 def _write_rgb(path: Path, rgb: np.ndarray) -> None:
@@ -51,6 +52,11 @@ def _overlay_with(path: str, drawing_lines: np.ndarray, out: Path, name: str) ->
     return target
 
 
+def problem_inputs(problem) -> list[Path]:
+    """Every file a problem reads: the problem file, its meshes and its sketches."""
+    return [problem.path, *(p.source for p in problem.parts if p.source is not None), *(s.sketch for s in problem.steps)]
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     import cv2
 
@@ -58,14 +64,19 @@ def cmd_render(args: argparse.Namespace) -> int:
     from sketch2pose.drawing.scene import Scene
     from sketch2pose.drawing.sketch import load_sketch
     from sketch2pose.drawing.viz import overlay
+    from sketch2pose.outputs import Outputs
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     if _is_problem(args.target):
         from sketch2pose.problem import load_poses, load_problem
 
         problem = load_problem(args.target)
+        outputs = Outputs("render", [*problem_inputs(problem), args.poses, args.overlay], force=args.force)
+        outputs.folder(out)
+        for k in range(len(problem.steps)):
+            outputs.claim(out / f"step_{k:02d}.png")
+            outputs.claim(out / f"step_{k:02d}_overlay.png")
         poses = dict(problem.known)
         if args.poses:
             given = load_poses(args.poses)
@@ -100,6 +111,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         from sketch2pose.drawing.manual import write_manual
 
         assembly = load_assembly(args.target)
+        outputs = Outputs("render", [p.source for p in assembly.parts] + [args.overlay], force=args.force)
+        outputs.folder(out, empty_or_ours=True)
         camera = assembly.camera(args.size or 224)
         paths = write_manual(assembly, out, camera)
         written.extend(paths.values())
@@ -109,11 +122,28 @@ def cmd_render(args: argparse.Namespace) -> int:
 
             last = draw_manual(assembly, camera, hidden=not args.no_hidden)[-1]
     if args.overlay and last is not None:
+        outputs.claim(out / "overlay.png")
         written.append(_overlay_with(args.overlay, last.lines, out, "overlay.png"))
+    outputs.record()
     for p in written:
         print(p)
     print(f"wrote {len(written)} files to {out.resolve()}")
     return 0
+
+
+def bounded(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi] (the message says the range)."""
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer from {lo} to {hi}, got {text!r}") from None
+        if not lo <= n <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer from {lo} to {hi}, got {n}")
+        return n
+
+    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -125,8 +155,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--poses", help='POSES.json: {"poses": {name: 4x4}} for the parts to find')
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--overlay", help="another drawing (PNG/JPEG/BMP/SVG) to draw over the last step in two colours")
-    r.add_argument("--size", type=int, help="image size [px] (default: the problem's / 224)")
+    r.add_argument("--size", type=bounded(8, 4096), help="image size [px] (default: the problem's / 224)")
     r.add_argument("--no-hidden", action="store_true", help="leave hidden lines out")
+    r.add_argument("--force", action="store_true", help=FORCE_HELP)
     r.set_defaults(func=cmd_render)
     ls = sub.add_parser("list", help="list the bundled assemblies")
     ls.set_defaults(func=cmd_list)
@@ -134,9 +165,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("config", help="CONFIG.yaml, or a bundled config: agent_stage1, agent_stage2, fine_stage, baselines/dqn, ...")
     t.add_argument("--run", help="run folder (default runs/<name>)")
     t.add_argument("--resume", action="store_true", help="continue from the run folder's last checkpoint")
-    t.add_argument("--timesteps", type=int, help="total reinforcement-learning steps (overrides the config)")
+    t.add_argument("--timesteps", type=bounded(0, 10**10), help="total reinforcement-learning steps (overrides the config)")
     t.add_argument("--device", choices=("auto", "cpu", "cuda"), help="where the network trains (overrides the config)")
     t.add_argument("--ship", help="copy the finished model, config and logs into this folder (e.g. assets/models/ppo_lstm)")
+    t.add_argument("--force", action="store_true", help="start the run folder over (its checkpoints and model are deleted)")
     t.set_defaults(func=cmd_train)
     so = sub.add_parser("solve", help="find the pose of every part a problem's steps add (Algorithm 1)")
     so.add_argument("problem", help="PROBLEM.json (format: docs/problem_format.md)")
@@ -144,13 +176,17 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--truth", help="TRUTH.json: also print the errors against these poses")
     so.add_argument("--method", default="agent+refine", help="agent+refine (default), agent, or refine (no agent)")
     so.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
-    so.add_argument("--seed", type=int, default=0)
-    so.add_argument("--lookahead", type=int, default=1, help="candidates per agent step (1: the policy alone)")
+    so.add_argument("--seed", type=bounded(0, 2**32 - 1), default=0)
+    so.add_argument("--lookahead", type=bounded(1, 256), default=1, help="candidates per agent step (1: the policy alone)")
+    so.add_argument("--force", action="store_true", help=FORCE_HELP)
     so.set_defaults(func=cmd_solve)
     ev = sub.add_parser("evaluate", help="the thesis's experiments: JSON, markdown and plots under --out")
     ev.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
-    ev.add_argument("--out", default="results", help="output folder (default results/)")
-    ev.add_argument("--episodes", type=int, default=50, help="episodes per setting")
+    ev.add_argument(
+        "--out", default="out/evaluation", help="output folder (default out/evaluation; results/ holds the committed figures)"
+    )
+    ev.add_argument("--force", action="store_true", help=FORCE_HELP)
+    ev.add_argument("--episodes", type=bounded(1, 100_000), default=50, help="episodes per setting")
     ev.add_argument(
         "--only", nargs="+", help="experiments: table1 ablation fig7 fig8 fig8_sweep fig9 sec45 step_error robustness freecad"
     )
@@ -158,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--freecad", help="folder of FreeCAD-drawn problems (default tests/data/freecad_sample/problems)")
     ev.add_argument(
         "--lookahead",
-        type=int,
+        type=bounded(1, 256),
         default=1,
         help="candidates per step drawn from the policy and scored by the drawing distance (1: the policy alone)",
     )
@@ -166,21 +202,28 @@ def build_parser() -> argparse.ArgumentParser:
         "--fine",
         help="a fine-stage model.zip (e.g. assets/models/ppo_lstm_fine/model.zip): it takes over where the stop test fires",
     )
-    ev.add_argument("--fine-lookahead", type=int, default=1, help="the fine stage's candidates per step (1: its policy alone)")
+    ev.add_argument(
+        "--fine-lookahead", type=bounded(1, 256), default=1, help="the fine stage's candidates per step (1: its policy alone)"
+    )
     ev.set_defaults(func=cmd_evaluate)
     de = sub.add_parser("demo", help="draw a bundled assembly's manual, solve it, and have the arm assemble it")
     de.add_argument("assembly", nargs="?", default="table", help="a bundled assembly (default: table)")
     de.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     de.add_argument("--no-video", action="store_true", help="skip the arm and its video")
     de.add_argument("--method", default="agent+refine", help="agent+refine (default), agent, or refine")
+    de.add_argument("--force", action="store_true", help=FORCE_HELP)
     de.set_defaults(func=cmd_demo)
     return ap
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from sketch2pose.demo import run_demo
+    from sketch2pose.outputs import Outputs
 
+    outputs = Outputs("demo", force=args.force)
+    outputs.folder(Path(args.out), empty_or_ours=True)
     run_demo(args.assembly, args.out, video=not args.no_video, method=args.method)
+    outputs.record()
     return 0
 
 
@@ -204,7 +247,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     fine = Path(args.fine) if args.fine else None
     if fine is not None and not fine.is_file():
         raise Sketch2PoseError(f"--fine: no model file {fine} (train one: sketch2pose train fine_stage)")
+    from sketch2pose.outputs import Outputs
+
+    outputs = Outputs("evaluate", [model, fine, freecad], force=args.force)
+    outputs.folder(Path(args.out), empty_or_ours=True)
     evaluate(model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead, fine, args.fine_lookahead)
+    outputs.record()
     print(f"wrote {Path(args.out) / 'evaluation.json'} and {Path(args.out) / 'evaluation.md'}")
     return 0
 
@@ -212,6 +260,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_solve(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from sketch2pose.outputs import Outputs
     from sketch2pose.problem import load_poses, load_problem
     from sketch2pose.solver.solve import SolverConfig, solve, write_result
 
@@ -219,8 +268,15 @@ def cmd_solve(args: argparse.Namespace) -> int:
     kw = {"method": args.method, "seed": args.seed, "agent_lookahead": args.lookahead}
     if args.model:
         kw["model"] = Path(args.model)
-    result = solve(problem, SolverConfig(**kw))
-    out = write_result(result, problem, Path(args.out))
+    config = SolverConfig(**kw)
+    truth = load_poses(args.truth) if args.truth else None
+    outputs = Outputs("solve", [*problem_inputs(problem), args.truth, args.model], force=args.force)
+    out = outputs.claim(Path(args.out))
+    for k in range(len(problem.steps)):
+        outputs.claim(out.parent / f"{out.stem}_overlay_step_{k:02d}.png")
+    result = solve(problem, config)
+    write_result(result, problem, out)
+    outputs.record()
     for s in result.steps:
         print(
             f"step {s.index} {s.part}: {s.status} agent steps {s.agent_steps}, renders {s.renders}, "
@@ -231,7 +287,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if args.truth:
         from dataclasses import replace
 
-        print_errors(replace(problem, camera=result.camera or problem.camera), result.poses, load_poses(args.truth))
+        print_errors(replace(problem, camera=result.camera or problem.camera), result.poses, truth)
     print(f"wrote {out}")
     return 0 if all(s.status == "ok" for s in result.steps) and len(result.steps) == len(problem.steps) else 1
 
@@ -262,9 +318,13 @@ def print_errors(problem, found: dict, truth: dict) -> list[dict]:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from sketch2pose.training.train import TrainConfig, ship, train
+    from sketch2pose.training.train import TrainConfig, prepare_run_folder, ship, ship_outputs, train
 
     cfg = TrainConfig.load(args.config)
+    run = Path(args.run or Path("runs") / cfg.name)
+    prepare_run_folder(run, resume=args.resume, force=args.force)
+    if args.ship:
+        ship_outputs(run, Path(args.ship), force=args.force)
     if args.device:
         from dataclasses import replace
 
@@ -272,7 +332,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     model = train(cfg, run=args.run, resume=args.resume, timesteps=args.timesteps)
     print(f"model: {model}")
     if args.ship:
-        print(f"shipped to {ship(model.parent, args.ship)}")
+        print(f"shipped to {ship(model.parent, args.ship, force=args.force)}")
     return 0
 
 

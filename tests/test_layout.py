@@ -10,7 +10,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("sketch2pose", "robot_sim")
 # Pipeline order: a layer imports only the layers before it (and itself).
-LAYERS = ("errors", "schema", "geometry", "cad", "drawing", "problem", "envs", "agents", "training", "solver", "experiments")
+LAYERS = ("errors", "schema", "outputs", "geometry", "cad", "drawing", "problem", "envs", "agents", "training", "solver", "experiments")
 TOP_LEVEL = ("cli", "demo", "__init__", "__main__")  # orchestration: may import any layer
 MAX_LINES = 400
 
@@ -112,7 +112,7 @@ def test_robot_sim_reads_sketch2pose_never_the_reverse_below_the_cli():
 
 def test_every_layer_is_a_subpackage_and_modules_stay_small():
     for sub in LAYERS:
-        if sub not in ("errors", "schema", "problem"):
+        if sub not in ("errors", "schema", "outputs", "problem"):
             assert (ROOT / "sketch2pose" / sub / "__init__.py").is_file(), sub
     big = {n: len(p.read_text().splitlines()) for n, p in modules().items() if len(p.read_text().splitlines()) > MAX_LINES}
     assert not big, f"modules over {MAX_LINES} lines: {big}"

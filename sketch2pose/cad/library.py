@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from sketch2pose import schema
 from sketch2pose.cad.parts import Part, check_units, load_part
 from sketch2pose.errors import ProblemError, choices_message
 from sketch2pose.geometry.camera import CameraSpec
@@ -71,39 +72,37 @@ class Assembly:
         return CameraSpec.fit(self.assembled_points(), image_size, margin=0.05, pad=motion_range * self.size)
 
 
-def _read_yaml(path: Path) -> dict:
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ProblemError(f"assembly file {path} is not valid YAML: {exc}") from None
-    if not isinstance(data, dict):
-        raise ProblemError(f"assembly file {path} must hold a mapping with keys name, units, parts")
-    return data
+ASSEMBLY_KEYS = ("units", "parts", "name", "split", "description", "generator")
+ASSEMBLY_PART_KEYS = ("name", "mesh", "pose", "symmetry")
 
 
 def load_assembly_file(path: str | Path) -> Assembly:
-    """Read an assembly file (YAML: name, split, units, parts[name, mesh, symmetry, pose])."""
+    """Read an assembly file (YAML: units, parts[name, mesh, symmetry, pose]; name, split, description, generator)."""
     path = Path(path)
-    if not path.is_file():
-        raise ProblemError(f"assembly file not found: {path}")
-    data = _read_yaml(path)
-    for key in ("units", "parts"):
-        if key not in data:
-            raise ProblemError(f"assembly file {path} lacks '{key}'; expected keys: name, split, units, parts")
+    data = schema.read_mapping(path, "assembly file", ProblemError)
+    data = schema.mapping(data, str(path), ProblemError, required=ASSEMBLY_KEYS[:2], optional=ASSEMBLY_KEYS[2:])
     units = check_units(data["units"])
     split = data.get("split", "seen")
     if split not in SPLITS:
         raise ProblemError(choices_message("split", split, SPLITS) + f" in {path}")
     parts, assembled = [], {}
-    for i, spec in enumerate(data["parts"]):
-        if not isinstance(spec, dict) or "name" not in spec or "mesh" not in spec:
-            raise ProblemError(f"part {i} of {path} needs 'name' and 'mesh'")
-        part = load_part(path.parent / spec["mesh"], units, spec["name"], Symmetry.from_dict(spec.get("symmetry")))
-        parts.append(part)
-        assembled[part.name] = as_pose(spec.get("pose", np.eye(4).tolist()), f"pose of part '{part.name}' in {path}")
-    return Assembly(
-        data.get("name", path.parent.name), split, data.get("description", ""), units, tuple(parts), assembled, path.parent
+    specs = schema.sequence(
+        data["parts"], f"{path}: parts", ProblemError, what="parts {name, mesh[, pose, symmetry]}", max_len=1000
     )
+    for i, spec in enumerate(specs):
+        where = f"{path}: parts[{i}]"
+        spec = schema.mapping(spec, where, ProblemError, required=ASSEMBLY_PART_KEYS[:2], optional=ASSEMBLY_PART_KEYS[2:])
+        name = schema.string(spec["name"], f"{where}.name", ProblemError, max_len=200)
+        if name in assembled:
+            raise ProblemError(f"part name '{name}' appears twice in {path}")
+        mesh = schema.relative_file(spec["mesh"], f"{where}.mesh", ProblemError, path.parent)
+        part = load_part(mesh, units, name, Symmetry.from_dict(spec.get("symmetry")))
+        parts.append(part)
+        pose = spec.get("pose")
+        assembled[name] = np.eye(4) if pose is None else as_pose(pose, f"pose of part '{name}' in {path}")
+    name = schema.string(data.get("name", path.parent.name), f"{path}: name", ProblemError, max_len=200)
+    description = str(data.get("description") or "")
+    return Assembly(name, split, description, units, tuple(parts), assembled, path.parent)
 
 
 def list_assemblies(split: str | None = None) -> list[str]:

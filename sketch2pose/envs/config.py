@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
+from sketch2pose import schema
 from sketch2pose.cad.partgen import DEFAULT_MATES, MATES
 from sketch2pose.envs.actions import FRAMES
 from sketch2pose.errors import Sketch2PoseError, choices_message
@@ -12,6 +13,50 @@ from sketch2pose.errors import Sketch2PoseError, choices_message
 DISTANCES = ("chamfer", "thesis")
 ACTION_TYPES = ("continuous", "discrete")
 GOAL_MODES = ("assembled", "sampled")
+
+
+# Types and ranges of the settings read from configs (validated where they enter, `from_dict`).
+_INTS = {
+    "procedural_pool": (1, 10**6), "procedural_seed": (0, 2**32 - 1), "image_size": (32, 512), "supersample": (1, 8),
+    "goal_pool": (1, 10**6), "goal_seed": (0, 2**32 - 1), "max_steps": (1, 10**6), "scene_cache": (1, 1000),
+    "task_repeats": (1, 10**6),
+}  # fmt: skip
+_FLOATS = {
+    "procedural_weight": (0.0, 1.0), "max_translation_frac": (0.0, 10.0), "max_rotation_deg": (0.0, 180.0),
+    "goal_translation_frac": (0.0, 10.0), "goal_rotation_deg": (0.0, 180.0), "success_px": (0.0, 1e3),
+    "time_penalty": (-1e6, 1e6), "success_bonus": (-1e6, 1e6), "fail_penalty": (-1e6, 1e6), "residual_px": (0.0, 1e3),
+    "motion_range": (0.0, 100.0), "view_jitter_frac": (0.0, 10.0), "reference_goal_weight": (0.0, 1.0),
+}  # fmt: skip
+_PAIRS = {"start_translation_frac": (0.0, 10.0), "start_rotation_deg": (0.0, 180.0)}
+_NAMES = ("sources", "procedural_mates")
+_NULLABLE = ("procedural_weight", "goal_pool")
+
+
+def _checked(key: str, value: Any) -> Any:
+    """A setting's value in the type the dataclass holds; Sketch2PoseError naming `env.key` otherwise."""
+    where = f"env setting {key}"
+    if value is None and key in _NULLABLE:
+        return None
+    if key in _INTS:
+        return schema.integer(value, where, Sketch2PoseError, lo=_INTS[key][0], hi=_INTS[key][1])
+    if key in _FLOATS:
+        return schema.number(value, where, Sketch2PoseError, lo=_FLOATS[key][0], hi=_FLOATS[key][1])
+    if key in _PAIRS:
+        lo, hi = _PAIRS[key]
+        pair = schema.vector(value, where, Sketch2PoseError, n=2, max_abs=hi)
+        if not lo <= pair[0] <= pair[1]:
+            raise Sketch2PoseError(f"{where} must be [low, high] with {lo:g} <= low <= high <= {hi:g}, got {list(pair)}")
+        return pair
+    if key in _NAMES:
+        items = [value] if isinstance(value, str) else value
+        if not isinstance(items, (list, tuple)) or not all(isinstance(x, str) for x in items):
+            raise Sketch2PoseError(f"{where} must be a name or a list of names, got {value!r}"[:200])
+        return tuple(items)
+    if isinstance(getattr(EnvConfig, key, None), bool) and not isinstance(value, bool):
+        raise Sketch2PoseError(f"{where} must be true or false, got {value!r}"[:200])
+    if isinstance(getattr(EnvConfig, key, None), str) and not isinstance(value, str):
+        raise Sketch2PoseError(f"{where} must be a string, got {value!r}"[:200])
+    return value
 
 
 @dataclass(frozen=True)
@@ -145,15 +190,15 @@ class EnvConfig:
 
     @classmethod
     def from_dict(cls, spec: dict | None) -> EnvConfig:
+        """Settings from a config's `env` mapping, each checked for its type and range."""
+        if spec is not None and not isinstance(spec, dict):
+            raise Sketch2PoseError(f"env settings must be a mapping of setting: value, got {spec!r}"[:200])
         spec = dict(spec or {})
         names = {f.name for f in fields(cls)}
         unknown = sorted(set(spec) - names)
         if unknown:
             raise Sketch2PoseError(f"unknown env settings {unknown}; valid settings: {', '.join(sorted(names))}")
-        for key in ("sources", "start_translation_frac", "start_rotation_deg", "procedural_mates"):
-            if key in spec:
-                spec[key] = tuple(spec[key]) if not isinstance(spec[key], str) else (spec[key],)
-        return cls(**spec)
+        return cls(**{k: _checked(k, v) for k, v in spec.items()})
 
     def to_dict(self) -> dict:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}

@@ -26,6 +26,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from sketch2pose import schema
 from sketch2pose.envs.match_sketch import MatchSketchEnv
 from sketch2pose.errors import Sketch2PoseError, choices_message
 
@@ -103,12 +104,33 @@ class BCConfig:
 
     @classmethod
     def from_dict(cls, spec: dict | None) -> BCConfig:
+        """Settings from a config's `warm_start` mapping, each checked for its type and range."""
+        if spec is not None and not isinstance(spec, dict):
+            raise Sketch2PoseError(f"warm_start must be a mapping of setting: value (or null), got {spec!r}"[:200])
         spec = dict(spec or {})
         names = set(cls.__dataclass_fields__)
         unknown = sorted(set(spec) - names)
         if unknown:
             raise Sketch2PoseError(f"unknown warm_start settings {unknown}; valid settings: {', '.join(sorted(names))}")
-        return cls(**spec)
+        checked = {}
+        for key, value in spec.items():
+            default, where = getattr(cls, key), f"warm_start.{key}"
+            if isinstance(default, bool):
+                if not isinstance(value, bool):
+                    raise Sketch2PoseError(f"{where} must be true or false, got {value!r}"[:200])
+                checked[key] = value
+            elif isinstance(default, int):
+                checked[key] = schema.integer(value, where, Sketch2PoseError, lo=0, hi=10**8)
+            elif isinstance(default, float):
+                checked[key] = schema.number(value, where, Sketch2PoseError, lo=-1e6, hi=1e6)
+            else:
+                checked[key] = value
+        for key in ("steps_per_round", "epochs", "batch_size", "chunk", "max_episode_steps"):
+            if checked.get(key, 1) < 1:
+                raise Sketch2PoseError(f"warm_start.{key} must be at least 1, got {checked[key]}")
+        if checked.get("lr", 1.0) <= 0:
+            raise Sketch2PoseError(f"warm_start.lr must be positive, got {checked['lr']}")
+        return cls(**checked)
 
 
 @dataclass
@@ -297,11 +319,18 @@ def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str
 
 
 def _save_round(folder: Path, k: int, new: _Data, model, history: list, rng: np.random.Generator, spec: dict) -> None:
-    """Round k's data and model, then `rounds.json` (written last: it marks the round done)."""
+    """Round k's data and model, then `rounds.json` (written last: it marks the round done). Each
+    file goes to a temporary name first, then is renamed: a kill leaves whole files only."""
     folder.mkdir(parents=True, exist_ok=True)
     arrays = {"actions": new.actions, "starts": new.starts, "returns": new.returns}
-    np.savez_compressed(folder / f"round_{k}_data.npz", **arrays, **{f"obs_{key}": v for key, v in new.obs.items()})
-    model.save(folder / f"round_{k}_model.zip")
+    tmp = folder / f".round_{k}_data.npz.tmp"
+    with tmp.open("wb") as f:
+        np.savez_compressed(f, **arrays, **{f"obs_{key}": v for key, v in new.obs.items()})
+    tmp.replace(folder / f"round_{k}_data.npz")
+    tmp = folder / f".round_{k}_model.zip.tmp"
+    with tmp.open("wb") as f:
+        model.save(f)
+    tmp.replace(folder / f"round_{k}_model.zip")
     tmp = folder / "rounds.json.tmp"
     tmp.write_text(json.dumps({"config": spec, "history": history, "rng": rng.bit_generator.state}))
     tmp.replace(folder / "rounds.json")
