@@ -29,6 +29,10 @@ class ModelError(Sketch2PoseError):
     """A saved agent (model zip and its config.yaml) is missing, damaged or does not fit its config."""
 
 
+class RenderError(Sketch2PoseError):
+    """A drawing cannot be made within the renderer's limits (line samples, image size)."""
+
+
 class ProblemError(Sketch2PoseError):
     """A problem or assembly file does not follow the expected format."""
 

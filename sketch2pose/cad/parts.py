@@ -18,6 +18,10 @@ log = logging.getLogger(__name__)
 
 UNITS_TO_METRES = {"mm": 1e-3, "m": 1.0}
 MESH_FORMATS = (".stl", ".obj", ".ply")
+# A vendor mesh of a small part has a few hundred thousand triangles; beyond these limits the
+# edge extraction and drawing would take minutes and GBs (decimate such a mesh first).
+MAX_TRIANGLES = 5_000_000
+MAX_MESH_BYTES = 1024 * 2**20
 # Plausible part sizes (bounding-box diagonal) [m]: a 0.2 mm speck to a 5 m beam.
 PLAUSIBLE_SIZE_M = (2e-4, 5.0)
 
@@ -219,14 +223,19 @@ def _read_mesh(path: Path) -> trimesh.Trimesh:
         raise MeshError(f"mesh file not found: {path}; expected an existing {'/'.join(MESH_FORMATS)} file")
     if path.suffix.lower() not in MESH_FORMATS:
         raise MeshError(choices_message("mesh format", path.suffix, MESH_FORMATS) + f" (file {path})")
-    if path.stat().st_size == 0:
+    size = path.stat().st_size
+    if size == 0:
         raise MeshError(f"mesh file {path} is empty (0 bytes); expected triangles")
+    if size > MAX_MESH_BYTES:
+        raise MeshError(f"mesh file {path} is {size / 2**20:.0f} MiB, over the {MAX_MESH_BYTES // 2**20} MiB limit; decimate it")
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types on corrupt input
         raise MeshError(f"could not read mesh {path}: {exc}; expected a valid {path.suffix.upper()[1:]} file") from None
     if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", ())) == 0:
         raise MeshError(f"mesh {path} holds no triangles; expected a surface mesh")
+    if len(loaded.faces) > MAX_TRIANGLES:
+        raise MeshError(f"mesh {path} has {len(loaded.faces)} triangles, over the {MAX_TRIANGLES} limit; decimate it")
     return loaded
 
 
@@ -252,6 +261,10 @@ def make_part(
     extent = clean.bounds[1] - clean.bounds[0]
     if len(clean.faces) == 0 or np.sort(extent)[0] <= 1e-9 * max(extent.max(), 1e-30):
         raise MeshError(f"{label} has zero volume (extent {extent.tolist()} {units}); expected a solid")
+    centred = clean.vertices - clean.vertices.mean(axis=0)
+    spread = np.linalg.svd(centred[:: max(1, len(centred) // 20000)], compute_uv=False)
+    if len(spread) < 3 or spread[2] <= 1e-9 * spread[0]:
+        raise MeshError(f"{label} is flat (all its vertices lie in one plane); expected a solid")
     if clean.is_watertight and abs(clean.volume) <= 1e-12 * extent.prod():
         raise MeshError(f"{label} has zero volume; expected a closed solid")
     if not clean.is_watertight:

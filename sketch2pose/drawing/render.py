@@ -17,6 +17,7 @@ import numpy as np
 
 from sketch2pose.cad.parts import Part
 from sketch2pose.drawing.scene import Scene
+from sketch2pose.errors import RenderError
 
 
 @dataclass(frozen=True)
@@ -128,6 +129,39 @@ def _part_segments(part: Part, T: np.ndarray, camera_project, view_dir: np.ndarr
     )
 
 
+def clip_to_view(
+    a: np.ndarray, b: np.ndarray, phase0: np.ndarray, dphase: np.ndarray, w: int, h: int, margin: float = 2.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Segments (a, b: (E, 3) col, row, depth) cut to the image box grown by `margin` [px] (Liang-Barsky);
+    returns the cut (a, b, phase0, dphase) and the indices of the segments kept.
+
+    Why: samples are spaced along a segment's projected length, so a segment far outside the image
+    (a part far off the view, or a units_per_px far too small) would ask for any number of them.
+    Segments inside the box are returned untouched; those crossing it start and end at the box,
+    their dash phase moved along; those outside are dropped.
+    """
+    lo = np.array([-margin, -margin])
+    hi = np.array([w + margin, h + margin])
+    inside = ((a[:, :2] >= lo) & (a[:, :2] <= hi) & (b[:, :2] >= lo) & (b[:, :2] <= hi)).all(1)
+    if inside.all():
+        return a, b, phase0, dphase, np.arange(len(a))
+    d = b[:, :2] - a[:, :2]
+    t0, t1 = np.zeros(len(a)), np.ones(len(a))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for k in range(2):
+            for p, q in ((-d[:, k], a[:, k] - lo[k]), (d[:, k], hi[k] - a[:, k])):
+                r = q / p
+                parallel = p == 0
+                t0 = np.where(~parallel & (p < 0), np.maximum(t0, r), t0)
+                t1 = np.where(~parallel & (p > 0), np.minimum(t1, r), t1)
+                t1 = np.where(parallel & (q < 0), -1.0, t1)  # parallel to this edge of the box and outside it
+    keep = np.flatnonzero(inside | (t0 <= t1))
+    t0, t1 = np.where(inside, 0.0, t0)[keep], np.where(inside, 1.0, t1)[keep]
+    a, b, phase0, dphase = a[keep], b[keep], phase0[keep], dphase[keep]
+    seg = b - a
+    return a + t0[:, None] * seg, a + t1[:, None] * seg, phase0 + t0 * dphase, (t1 - t0) * dphase, keep
+
+
 def stamp(shape: tuple[int, int], cols: np.ndarray, rows: np.ndarray, width: int) -> np.ndarray:
     """Draw points as width x width squares centred on their continuous coordinates."""
     h, w = shape
@@ -141,6 +175,9 @@ def stamp(shape: tuple[int, int], cols: np.ndarray, rows: np.ndarray, width: int
         kernel = np.ones((width, width), np.uint8)
         canvas = cv2.dilate(canvas, kernel, anchor=(width - 1, width - 1))
     return canvas[width:, width:].astype(bool)
+
+
+MAX_LINE_SAMPLES = 50_000_000  # ~2.4 GB of float64 sample coordinates and their masks
 
 
 class LineRenderer:
@@ -193,7 +230,14 @@ class LineRenderer:
         dphase = np.concatenate([s.dphase for s in segs])
         t2 = time.perf_counter()
         h, w = depth.shape
+        a, b, phase0, dphase, kept = clip_to_view(a, b, phase0, dphase, w, h)
         length = np.hypot(*(b[:, :2] - a[:, :2]).T)
+        n_samples = int(np.ceil(length / style.sample_spacing_px).sum()) + len(length)
+        if n_samples > MAX_LINE_SAMPLES:
+            raise RenderError(
+                f"the drawing needs {n_samples:.3g} line samples, over the {MAX_LINE_SAMPLES:.0e} limit: the parts have too "
+                "many edges for this image size (decimate the mesh, or draw a smaller image)"
+            )
         n = np.ceil(length / style.sample_spacing_px).astype(np.int64) + 1
         seg_id = np.repeat(np.arange(len(n)), n)
         first = np.cumsum(n) - n
@@ -219,7 +263,7 @@ class LineRenderer:
         owner = None
         if owners:
             owner = np.full((h, w), -1, np.int8)
-            part_of_sample = np.repeat(np.repeat(drawn, [len(s.a) for s in segs]), n)
+            part_of_sample = np.repeat(np.repeat(drawn, [len(s.a) for s in segs])[kept], n)
             for i in drawn:
                 mine = part_of_sample == i
                 own = stamp((h, w), col[vis & mine], row[vis & mine], style.visible_width_px)

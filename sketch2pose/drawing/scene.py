@@ -21,7 +21,7 @@ from scipy.spatial.transform import Rotation
 
 from sketch2pose.cad.parts import Part
 from sketch2pose.drawing.gl import ensure_backend, make_context
-from sketch2pose.errors import CameraError, ProblemError, UnitsError, choices_message
+from sketch2pose.errors import CameraError, MeshError, ProblemError, UnitsError, choices_message
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import as_pose
 
@@ -129,7 +129,13 @@ class Scene:
         self.camera = camera
         self.scale = 1.0 / camera.view_size[1]
         self.index = {p.name: i for i, p in enumerate(parts)}
-        self.model = build_spec(parts, camera, self.scale).compile()
+        try:
+            self.model = build_spec(parts, camera, self.scale).compile()
+        except ValueError as exc:  # MuJoCo's compiler: e.g. "mesh volume is too small" for a speck of a part
+            detail = " ".join(str(exc).split())
+            named = [p.name for i, p in enumerate(parts) if f"mesh{i}" in detail.split()]
+            which = f"part '{named[0]}'" if named else "a part"
+            raise MeshError(f"MuJoCo cannot compile {which}: {detail[:200]}; expected a closed solid of plausible size") from None
         self.data = mujoco.MjData(self.model)
         self._poses = {p.name: np.eye(4) for p in parts}
         self._visible = np.ones(len(parts), bool)

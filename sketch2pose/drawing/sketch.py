@@ -15,6 +15,8 @@ from sketch2pose.errors import SketchError, choices_message
 from sketch2pose.geometry.camera import CameraSpec
 
 FORMATS = (".png", ".jpg", ".jpeg", ".bmp", ".svg")
+# A scanned A4 page at 600 dpi is 35 Mpx; a drawing is read at the camera's size (<= 4096 px a side).
+MAX_PIXELS = 64 * 10**6
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +61,27 @@ def _read_svg(path: Path, size: tuple[int, int] | None) -> np.ndarray:
     except Exception as exc:
         raise SketchError(f"could not rasterise SVG {path}: {exc}; expected a valid SVG drawing") from None
     return cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_UNCHANGED)
+
+
+def _check_header(path: Path, label: str, camera: CameraSpec | None) -> None:
+    """Refuse an image by its header before decoding it: a size other than the camera's, or more
+    than MAX_PIXELS (a few bytes of PNG can claim 20000 x 20000 px, 400 MB decoded)."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as im:
+            w, h = im.size
+    except Image.DecompressionBombError:
+        raise SketchError(f"{label} claims more pixels than PIL decodes; a sketch may have {MAX_PIXELS // 10**6} Mpx") from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError):
+        return  # not an image PIL reads by its header: the decoder below reports what is wrong
+    if camera is not None and (w, h) != tuple(camera.image_size):
+        raise SketchError(
+            f"{label} is {w}x{h} px but the camera spec says image_size {list(camera.image_size)}; "
+            "give a sketch of that size or fix the camera's image_size and units_per_px"
+        )
+    if w * h > MAX_PIXELS:
+        raise SketchError(f"{label} is {w}x{h} px, over the {MAX_PIXELS // 10**6} Mpx a sketch may have; scale it down")
 
 
 def _to_grey(img: np.ndarray, label: str) -> np.ndarray:
@@ -170,13 +193,14 @@ def load_sketch(
         if suffix == ".svg":
             img = _read_svg(path, camera.image_size if camera else None)
         else:
+            _check_header(path, label, camera)
             img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
             if img is None:
                 from PIL import Image, UnidentifiedImageError
 
                 try:
                     img = np.asarray(Image.open(path))
-                except (UnidentifiedImageError, OSError):
+                except (UnidentifiedImageError, OSError, ValueError, SyntaxError, Image.DecompressionBombError):
                     raise SketchError(f"{label} is not a readable image; expected {', '.join(FORMATS)}") from None
             elif img.ndim == 3 and img.shape[2] >= 3:
                 img = img[..., [2, 1, 0, *range(3, img.shape[2])]]  # BGR(A) -> RGB(A)

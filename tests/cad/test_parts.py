@@ -111,3 +111,15 @@ def test_million_triangle_mesh_draws():
     r = np.hypot(xs - 111.5, ys - 111.5)
     assert d.lines.sum() > 500 and np.ptp(r) < 4  # one clean circular outline
     assert len(p.physics_mesh(20000).faces) <= 20000
+
+
+def test_flat_meshes_are_refused():
+    import pytest
+    import trimesh
+
+    from sketch2pose.cad.parts import make_part
+    from sketch2pose.errors import MeshError
+
+    slanted = trimesh.Trimesh([[0, 0, 0], [1, 0.2, 0.3], [0.1, 1, 0.5]], [[0, 1, 2]], process=False)
+    with pytest.raises(MeshError, match="flat"):
+        make_part("triangle", slanted)

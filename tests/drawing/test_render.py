@@ -126,3 +126,32 @@ def test_nist_mesh_draws(tmp_path):
     with Scene([hole, peg], cam) as s:
         d = LineRenderer(s).draw({"round_peg_16mm_loose": T})
     assert d.visible.any() and d.hidden.any()
+
+
+def test_segments_are_cut_to_the_view_before_sampling():
+    import numpy as np
+
+    from sketch2pose.drawing.render import clip_to_view
+
+    a = np.array([[10.0, 10.0, 0.0], [-1e12, 50.0, 0.0], [-1e9, -1e9, 0.0]])
+    b = np.array([[20.0, 20.0, 1.0], [1e12, 50.0, 2.0], [-1e9 + 1, -1e9, 0.0]])
+    ca, cb, p0, dp, kept = clip_to_view(a, b, np.zeros(3), np.array([14.0, 2e12, 1.0]), 100, 100)
+    assert kept.tolist() == [0, 1]  # the segment far outside is dropped
+    assert np.array_equal(ca[0], a[0]) and np.array_equal(cb[0], b[0])  # inside: untouched
+    assert np.allclose(ca[1, :2], [-2.0, 50.0]) and np.allclose(cb[1, :2], [102.0, 50.0])
+    assert np.isclose(dp[1], 104.0) and np.isclose(p0[1], 1e12 - 2.0)  # the dash phase moves with the cut
+
+
+def test_a_tiny_pixel_size_draws_without_asking_for_billions_of_samples():
+    import numpy as np
+    import trimesh
+
+    from sketch2pose.cad.parts import make_part
+    from sketch2pose.drawing.render import LineRenderer
+    from sketch2pose.drawing.scene import Scene
+    from sketch2pose.geometry.camera import CameraSpec
+
+    part = make_part("box", trimesh.creation.box((100.0, 60.0, 40.0)))
+    with Scene([part], CameraSpec(units_per_px=1e-6, image_size=(64, 64), center_world=(50.0, 30.0, 20.0))) as scene:
+        d = LineRenderer(scene).draw({"box": np.eye(4)})
+    assert d.image.shape == (64, 64)  # a corner of the box, 1e8 px away from the others

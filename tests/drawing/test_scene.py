@@ -42,3 +42,23 @@ def test_scene_errors():
         Scene([p, p], cam)
     with Scene([p], cam) as s, pytest.raises(ProblemError, match="valid choices: 'p'"):
         s.set_pose("nope", np.eye(4))
+
+
+def test_a_speck_of_a_part_is_a_mesh_error_not_a_mujoco_traceback():
+    import warnings
+
+    import pytest
+    import trimesh
+
+    from sketch2pose.cad.parts import make_part
+    from sketch2pose.drawing.scene import Scene
+    from sketch2pose.errors import MeshError
+    from sketch2pose.geometry.camera import CameraSpec
+
+    speck = trimesh.creation.box((1.0, 1.0, 1.0))
+    speck.apply_scale(1e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        parts = [make_part("plate", trimesh.creation.box((100.0, 100.0, 100.0))), make_part("speck", speck)]
+    with pytest.raises(MeshError, match="MuJoCo cannot compile part 'speck'"):
+        Scene(parts, CameraSpec(units_per_px=1.0, image_size=(64, 64)))

@@ -100,3 +100,23 @@ def test_specks_are_removed_and_dashes_kept():
     dots[r[keep], c[keep]] = 0
     with pytest.raises(SketchError, match="isolated dots"):
         load_sketch(dots)
+
+
+def test_a_header_claiming_a_huge_image_is_refused_before_decoding(tmp_path):
+    import struct
+    import zlib
+
+    import pytest
+
+    from sketch2pose.drawing.sketch import load_sketch
+    from sketch2pose.errors import SketchError
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    for side, match in ((20000, "more pixels|Mpx"), (9000, "Mpx a sketch may have")):
+        header = struct.pack(">IIBBBBB", side, side, 8, 0, 0, 0, 0)
+        png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(b"\0" * 64)) + chunk(b"IEND", b"")
+        (tmp_path / "huge.png").write_bytes(png)
+        with pytest.raises(SketchError, match=match):
+            load_sketch(tmp_path / "huge.png")
