@@ -56,7 +56,7 @@ def test_a_speck_of_a_part_is_a_mesh_error_not_a_mujoco_traceback():
     from sketch2pose.geometry.camera import CameraSpec
 
     speck = trimesh.creation.box((1.0, 1.0, 1.0))
-    speck.apply_scale(1e-3)
+    speck.apply_scale(1e-4)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         parts = [make_part("plate", trimesh.creation.box((100.0, 100.0, 100.0))), make_part("speck", speck)]
