@@ -220,6 +220,7 @@ def _init_weights(model, init_from: str) -> None:
         if len(parts) > 2 and parts[0] == "runs":
             hint = f" (a run's model exists once that run is trained: sketch2pose train {parts[1]} --run runs/{parts[1]})"
         raise Sketch2PoseError(f"init_from: model not found: {init_from}{hint}")
+    read_model_zip(p)  # a damaged or crafted zip is refused here, with its reason
     try:
         model.set_parameters(str(p), exact_match=True, device=model.device)
     except (RuntimeError, ValueError, KeyError) as exc:
