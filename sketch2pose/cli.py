@@ -351,7 +351,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except Sketch2PoseError as exc:
-        print(f"sketch2pose: error: {exc}", file=sys.stderr)
+        # One line, whatever a library put in the message (YAML errors quote the file over lines).
+        print(f"sketch2pose: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
 
 

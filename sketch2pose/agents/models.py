@@ -15,8 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from sketch2pose import schema
 from sketch2pose.agents.model_zip import load_state, read_model_zip
 from sketch2pose.cad.library import ASSETS_DIR
 from sketch2pose.envs.config import EnvConfig
@@ -54,13 +53,31 @@ def algo_class(algo: str) -> tuple[type, str]:
     raise Sketch2PoseError(choices_message("algo", algo, ALGOS))
 
 
+def _policy_value(key: object, value: Any) -> Any:
+    where = f"policy.{key}"
+    if key in ("features_width", "features_dim", "lstm_hidden_size"):
+        return schema.integer(value, where, Sketch2PoseError, lo=1, hi=4096)
+    if key == "fuse_after":
+        return schema.integer(value, where, Sketch2PoseError, lo=0, hi=8)
+    if key == "log_std_init":
+        return schema.number(value, where, Sketch2PoseError, lo=-20.0, hi=5.0)
+    if key == "enable_critic_lstm" and not isinstance(value, bool):
+        raise Sketch2PoseError(f"{where} must be true or false, got {value!r}"[:200])
+    if key == "net_arch":
+        layers = schema.sequence(value, where, Sketch2PoseError, what="layer widths", min_len=0, max_len=16)
+        return [schema.integer(x, f"{where}[{i}]", Sketch2PoseError, lo=1, hi=4096) for i, x in enumerate(layers)]
+    return value
+
+
 def policy_kwargs(algo: str, policy: dict, action_type: str) -> dict:
     """SB3 `policy_kwargs` of a config's `policy` settings (see POLICY_KEYS) for `algo`."""
     import torch
 
     from sketch2pose.agents.policies import SiameseCnn
 
-    p = dict(policy)
+    if not isinstance(policy, dict):
+        raise Sketch2PoseError(f"policy settings must be a mapping of setting: value, got {policy!r}"[:200])
+    p = {k: _policy_value(k, v) for k, v in policy.items()}
     kwargs: dict[str, Any] = {
         "features_extractor_class": SiameseCnn,
         "features_extractor_kwargs": {
@@ -91,10 +108,7 @@ def read_config(model_path: str | Path) -> dict:
             f"no config.yaml beside {model_path}: a saved agent is a folder with model.zip "
             "and the config.yaml it was trained with"
         )
-    try:
-        cfg = yaml.safe_load(cfg_file.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError, RecursionError) as exc:
-        raise ModelError(f"{cfg_file} is not valid YAML: {exc}") from None
+    cfg = schema.parse(schema.read_text(cfg_file, "model config", ModelError), cfg_file, "model config", ModelError)
     if not isinstance(cfg, dict) or cfg.get("algo") not in ALGOS:
         raise ModelError(f"{cfg_file} must be a mapping whose algo is one of {', '.join(ALGOS)}")
     return cfg

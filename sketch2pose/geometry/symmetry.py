@@ -50,9 +50,9 @@ class Symmetry:
             return cls()
         if not isinstance(spec, dict):
             raise ProblemError(f"a symmetry must be 'none' or a mapping with 'kind', got {spec!r}"[:200])
-        spec = schema.mapping(spec, "symmetry", ProblemError, optional=("kind", "axis", "origin", "n"))
+        spec = schema.mapping(spec, "symmetry", ProblemError, required=("kind",), optional=("axis", "origin", "n"))
         return cls(
-            kind=schema.choice(spec.get("kind", "none"), "symmetry.kind", ProblemError, KINDS),
+            kind=schema.choice(spec["kind"], "symmetry.kind", ProblemError, KINDS),
             axis=schema.vector(spec.get("axis", [0.0, 0.0, 1.0]), "symmetry.axis", ProblemError),
             origin=schema.vector(spec.get("origin", [0.0, 0.0, 0.0]), "symmetry.origin", ProblemError),
             n=schema.integer(spec.get("n", 1), "symmetry.n", ProblemError, lo=1, hi=MAX_ORDER),

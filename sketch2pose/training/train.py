@@ -405,7 +405,7 @@ def _callbacks(cfg: TrainConfig, run: Path, log_file: Path, resumed: dict | None
 
     class Checkpoint(BaseCallback):
         """checkpoints/model_<steps>_steps.zip at the first rollout start on or after each multiple
-        of cfg.checkpoint_every steps: between rollouts, where the network, its optimiser, the
+        of cfg.checkpoint_every steps, and at the end: between rollouts, where the network, its optimiser, the
         random generators and the environments' actions so far (on-policy algorithms) tell the
         whole training state (`resume_from`). Written to a hidden temporary name in the same
         folder, then renamed: a run killed while saving leaves the previous checkpoints intact."""
@@ -428,6 +428,9 @@ def _callbacks(cfg: TrainConfig, run: Path, log_file: Path, resumed: dict | None
             if self.model.num_timesteps >= self.next:
                 self.next = (self.model.num_timesteps // self.every + 1) * self.every
                 self.save()
+
+        def _on_training_end(self) -> None:
+            self.save()  # after the last update, a rollout boundary too: a longer --timesteps continues here
 
         def save(self) -> None:
             m = self.model
@@ -522,7 +525,8 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
     if resume and log_file.is_file():
         # The evaluations of the steps to be redone go: those of the warm start unless it is done,
         # those of the reinforcement learning after the checkpoint (all of them without one).
-        lines, kept = log_file.read_text().splitlines(), []
+        text = log_file.read_text()
+        lines, kept = text.splitlines(), []
         for line in lines:
             try:
                 rec = json.loads(line)
@@ -533,10 +537,11 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
             if rec.get("phase") == "warm_start":
                 if warm.is_file():
                     kept.append(line)
-            elif ckpt is not None and rec.get("timesteps", 0) <= model.num_timesteps:
+            elif ckpt is not None and isinstance(rec.get("timesteps"), int) and rec["timesteps"] <= model.num_timesteps:
                 kept.append(line)
-        if len(kept) < len(lines):
+        if len(kept) < len(lines) or not text.endswith("\n"):
             write(log_file, "".join(f"{line}\n" for line in kept))
+        if len(kept) < len(lines):
             print(f"{log_file}: {len(lines) - len(kept)} lines of the steps to be redone left out")
     if ckpt is not None:
         remaining = max(0, total - model.num_timesteps)
