@@ -279,7 +279,7 @@ def resume_from(model, checkpoint: Path, total_timesteps: int | None = None) -> 
         )
     elif total_timesteps is None or total_timesteps > model.num_timesteps:
         env, actions = model.get_env(), arrays["actions"]
-        print(f"replaying the {len(actions)} recorded steps of the training environments")
+        print(f"replaying the {len(actions)} recorded steps of the {env.num_envs} training environments")
         model.ep_info_buffer = deque(maxlen=model._stats_window_size)
         model.ep_success_buffer = deque(maxlen=model._stats_window_size)
         obs, dones = env.reset(), np.ones(env.num_envs, bool)
