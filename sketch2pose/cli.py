@@ -318,7 +318,9 @@ def print_errors(problem, found: dict, truth: dict) -> list[dict]:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from sketch2pose.training.train import TrainConfig, prepare_run_folder, ship, ship_outputs, train
+    from sketch2pose.training.config import TrainConfig
+    from sketch2pose.training.runs import prepare_run_folder, ship, ship_outputs
+    from sketch2pose.training.train import train
 
     cfg = TrainConfig.load(args.config)
     run = Path(args.run or Path("runs") / cfg.name)

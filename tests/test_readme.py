@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from sketch2pose.cli import build_parser
-from sketch2pose.training.train import bundled_config
+from sketch2pose.training.config import bundled_config
 from tests.datasets import FREECAD
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -38,7 +38,7 @@ def test_reference_goal_reads_the_drawing_as_the_solver_does(name):
 
 def test_fig8_sweep_configs_differ_only_in_the_number_of_goals():
     from sketch2pose.experiments.evaluate import SWEEP_GOALS
-    from sketch2pose.training.train import TrainConfig
+    from sketch2pose.training.config import TrainConfig
 
     cfgs = {k: TrainConfig.load(f"fig8_goals_{k}") for k in SWEEP_GOALS}
     pools = {k: c.env.get("goal_pool") for k, c in cfgs.items()}
@@ -52,7 +52,8 @@ def test_fig8_sweep_evaluates_the_runs_it_finds(tmp_path):
 
     from sketch2pose.agents.models import DEFAULT_MODEL
     from sketch2pose.experiments.evaluate import Run, fig8_sweep
-    from sketch2pose.training.train import TrainConfig, train
+    from sketch2pose.training.config import TrainConfig
+    from sketch2pose.training.train import train
 
     cfg = TrainConfig.load("fig8_goals_4")
     hp = {**cfg.hyperparams, "n_steps": 32, "batch_size": 32, "n_epochs": 1}

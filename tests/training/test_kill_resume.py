@@ -24,7 +24,9 @@ import torch
 import yaml
 
 from sketch2pose.agents.model_zip import read_model_zip
-from sketch2pose.training.train import TrainConfig, _latest_checkpoint, train
+from sketch2pose.training.checkpoints import latest_checkpoint
+from sketch2pose.training.config import TrainConfig
+from sketch2pose.training.train import train
 
 SEED = int(os.environ.get("KILL_RESUME_SEED", "0"))
 TOTAL = 192  # RL steps: rollouts of 32, checkpoints at 64, 128 and the end
@@ -157,10 +159,10 @@ def _kill_and_resume(tmp_path: Path, kills: list[tuple[int, float]], capsys) -> 
     assert not (killed / "warm_start_rounds").exists()
 
     # a checkpoint cut short (as by a kill during a save that wrote in place) is skipped
-    last = _latest_checkpoint(killed / "checkpoints")
+    last = latest_checkpoint(killed / "checkpoints")
     torn = last.with_name("model_1000000_steps.zip")
     torn.write_bytes(last.read_bytes()[: last.stat().st_size // 2])
-    assert _latest_checkpoint(killed / "checkpoints") == last
+    assert latest_checkpoint(killed / "checkpoints") == last
     assert "skipping checkpoint" in capsys.readouterr().out
 
 

@@ -11,7 +11,9 @@ from sketch2pose.agents.rollout import model_actor, run_episode
 from sketch2pose.cad.library import ASSETS_DIR
 from sketch2pose.envs.match_sketch import MatchSketchEnv
 from sketch2pose.errors import Sketch2PoseError
-from sketch2pose.training.train import CONFIG_DIR, TrainConfig, ship, train
+from sketch2pose.training.config import CONFIG_DIR, TrainConfig
+from sketch2pose.training.runs import ship
+from sketch2pose.training.train import train
 from sketch2pose.training.warm_start import BCConfig
 
 SMOKE = {"n_steps": 32, "batch_size": 32, "n_epochs": 1}
@@ -107,7 +109,7 @@ def test_a_warm_start_stopped_midway_resumes_after_its_last_round(tmp_path, monk
 def test_the_training_device_is_checked():
     import torch
 
-    from sketch2pose.training.train import resolve_device
+    from sketch2pose.training.config import resolve_device
 
     with pytest.raises(Sketch2PoseError, match="valid choices"):
         replace(_smoke("ppo"), device="tpu")
