@@ -127,7 +127,8 @@ def prepare_run_folder(run: Path, resume: bool, force: bool) -> None:
             f"run folder {run} already holds a run ({', '.join(held)}); continue it with --resume, or give --force "
             "to start it over (its checkpoints and models are deleted)"
         )
-    for name in RUN_OUTPUTS:
+    leftovers = [p.name for p in run.glob(".*.tmp")]  # a write cut short by a kill
+    for name in (*RUN_OUTPUTS, *leftovers):
         p = run / name
         if p.is_dir():
             shutil.rmtree(p)
