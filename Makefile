@@ -2,7 +2,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 export MUJOCO_GL ?= osmesa
 
-.PHONY: setup demo test test-slow bench lint assets
+.PHONY: setup demo test test-slow bench fuzz lint assets
 
 $(VENV)/.installed: pyproject.toml scripts/setup.sh
 	bash scripts/setup.sh
@@ -26,6 +26,9 @@ bench: setup
 	$(PY) benchmarks/stop_test.py
 	$(PY) benchmarks/lookahead.py --strict
 	$(PY) benchmarks/fine_stage.py
+
+fuzz: setup
+	$(PY) benchmarks/fuzz.py --cases 2000
 
 lint: setup
 	$(VENV)/bin/ruff check sketch2pose robot_sim tests benchmarks scripts

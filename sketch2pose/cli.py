@@ -230,7 +230,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from sketch2pose.agents.models import DEFAULT_MODEL
+    from sketch2pose.agents.models import DEFAULT_MODEL, model_file
     from sketch2pose.errors import choices_message
     from sketch2pose.experiments.evaluate import EXPERIMENTS, FREECAD_SAMPLE, evaluate
 
@@ -239,7 +239,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         if e not in EXPERIMENTS:
             raise Sketch2PoseError(choices_message("experiment", e, EXPERIMENTS))
     freecad = Path(args.freecad) if args.freecad else FREECAD_SAMPLE
-    model = Path(args.model) if args.model else DEFAULT_MODEL
+    model = model_file(args.model) if args.model else DEFAULT_MODEL
     if args.lookahead < 1:
         raise Sketch2PoseError(f"--lookahead must be >= 1 (1 = the policy alone), got {args.lookahead}")
     if args.fine_lookahead < 1:

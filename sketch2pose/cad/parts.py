@@ -251,12 +251,20 @@ def make_part(
     units = check_units(units)
     label = f"part '{name}'" + (f" ({source})" if source else "")
     vertices = np.asarray(mesh.vertices, float)
-    if len(mesh.faces) == 0 or len(vertices) == 0:
+    faces = np.asarray(mesh.faces)
+    if len(faces) == 0 or len(vertices) == 0:
         raise MeshError(f"{label} has no triangles; expected a surface mesh")
+    if faces.ndim != 2 or faces.shape[1] != 3 or not np.issubdtype(faces.dtype, np.integer):
+        raise MeshError(f"{label}: faces must be triangles of vertex indices, got an array of shape {faces.shape}")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshError(
+            f"{label}: a face refers to vertex {int(faces.max() if faces.max() >= len(vertices) else faces.min())}, "
+            f"but the mesh has {len(vertices)} vertices (0 to {len(vertices) - 1}); the file is inconsistent"
+        )
     if not np.isfinite(vertices).all():
         raise MeshError(f"{label} has non-finite vertex coordinates")
     # Merge the per-face duplicate vertices of STL so edges have two faces; keeps coordinates.
-    clean = trimesh.Trimesh(vertices, np.asarray(mesh.faces), process=True, validate=False)
+    clean = trimesh.Trimesh(vertices, faces, process=True, validate=False)
     clean.remove_unreferenced_vertices()
     extent = clean.bounds[1] - clean.bounds[0]
     if len(clean.faces) == 0 or np.sort(extent)[0] <= 1e-9 * max(extent.max(), 1e-30):

@@ -52,6 +52,12 @@ def check_run_name(name: object) -> str:
     return name
 
 
+# Hyperparameters read from YAML and checked by name (SB3 asserts few of them, and only when learning).
+UNIT_INTERVAL = ("gamma", "gae_lambda", "tau", "exploration_fraction", "exploration_initial_eps", "exploration_final_eps")
+POSITIVE = ("learning_rate", "clip_range", "max_grad_norm", "target_kl")
+AT_LEAST_ONE = ("n_steps", "batch_size", "n_epochs", "buffer_size", "gradient_steps", "target_update_interval")
+
+
 def check_hyperparams(algo: str, hyperparams: dict) -> None:
     """Hyperparameter names must be keyword arguments of the algorithm's constructor (listed when not);
     those the config sets elsewhere (policy, env, seed, device, policy_kwargs) are refused."""
@@ -63,6 +69,23 @@ def check_hyperparams(algo: str, hyperparams: dict) -> None:
     unknown = sorted(set(hyperparams) - set(valid))
     if unknown:
         raise Sketch2PoseError(f"unknown hyperparams {unknown} for {algo}; valid: {', '.join(valid)}")
+    defaults = {k: p.default for k, p in inspect.signature(cls.__init__).parameters.items()}
+    for key, value in hyperparams.items():
+        where, default = f"hyperparams.{key}", defaults.get(key)
+        if key in UNIT_INTERVAL:
+            schema.number(value, where, Sketch2PoseError, lo=0.0, hi=1.0)
+        elif key in POSITIVE:
+            if not (value is None and key == "target_kl"):
+                schema.number(value, where, Sketch2PoseError, lo=0.0, lo_open=True)
+        elif isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise Sketch2PoseError(f"{where} must be true or false, got {value!r}"[:200])
+        elif isinstance(default, int) and key not in ("train_freq",):
+            schema.integer(
+                value, where, Sketch2PoseError, lo=1 if key in AT_LEAST_ONE else (-1 if key == "sde_sample_freq" else 0)
+            )
+        elif isinstance(default, float):
+            schema.number(value, where, Sketch2PoseError, lo=0.0)
 
 
 @dataclass(frozen=True)
@@ -121,7 +144,7 @@ class TrainConfig:
         schema.integer(self.n_envs, "n_envs", Sketch2PoseError, lo=1, hi=256)
         schema.integer(self.checkpoint_every, "checkpoint_every", Sketch2PoseError, lo=1, hi=10**10)
         schema.integer(self.eval_every, "eval_every", Sketch2PoseError, lo=1, hi=10**10)
-        schema.integer(self.eval_episodes, "eval_episodes", Sketch2PoseError, lo=0, hi=10**6)
+        schema.integer(self.eval_episodes, "eval_episodes", Sketch2PoseError, lo=1, hi=10**6)
         for key in ("env", "policy", "hyperparams", "eval_env"):
             if not isinstance(getattr(self, key), dict):
                 raise Sketch2PoseError(f"config '{key}' must be a mapping of setting: value, got {getattr(self, key)!r}"[:200])
