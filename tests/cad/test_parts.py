@@ -123,3 +123,16 @@ def test_flat_meshes_are_refused():
     slanted = trimesh.Trimesh([[0, 0, 0], [1, 0.2, 0.3], [0.1, 1, 0.5]], [[0, 1, 2]], process=False)
     with pytest.raises(MeshError, match="flat"):
         make_part("triangle", slanted)
+
+
+def test_faces_must_index_the_vertices():
+    import numpy as np
+    import pytest
+    import trimesh
+
+    from sketch2pose.cad.parts import make_part
+    from sketch2pose.errors import MeshError
+
+    tet = trimesh.Trimesh(np.eye(4)[:, :3], [[0, 1, 2], [0, 1, 99]], process=False, validate=False)
+    with pytest.raises(MeshError, match="refers to vertex 99, but the mesh has 4 vertices"):
+        make_part("tet", tet)

@@ -132,6 +132,51 @@ def test_bad_configs_are_explained(tmp_path):
         TrainConfig.load(bad)
 
 
+@pytest.mark.parametrize(
+    ("spec", "match"),
+    [
+        ({"hyperparams": {"n_step": 64}}, r"unknown hyperparams \['n_step'\] for ppo; valid: .*n_steps"),
+        ({"hyperparams": {"gamma": 2}}, "hyperparams.gamma must be <= 1"),
+        ({"hyperparams": {"gamma": "x"}}, "hyperparams.gamma must be a finite number"),
+        ({"hyperparams": {"n_epochs": 0}}, "hyperparams.n_epochs must be an integer >= 1"),
+        ({"hyperparams": {"seed": 3}}, "unknown hyperparams"),  # set at the top, not here
+        ({"policy": {"net_arch": [0]}}, r"policy.net_arch\[0\] must be an integer from 1"),
+        ({"policy": {"features_width": "wide"}}, "policy.features_width must be an integer"),
+        ({"env": {"image_size": 64.5}}, "env setting image_size must be an integer"),
+        ({"env": {"sources": [3]}}, "env setting sources must be a name or a list of names"),
+        ({"warm_start": {"rounds": -1}}, "warm_start.rounds must be an integer"),
+        ({"warm_start": {"lr": 0}}, "warm_start.lr must be positive"),
+        ({"total_timesteps": -5}, "total_timesteps must be an integer"),
+        ({"eval_episodes": 0}, "eval_episodes must be an integer from 1"),
+        ({"name": "../.."}, "not a run name"),
+        ({"name": "a/b"}, "not a run name"),
+    ],
+)
+def test_config_values_are_checked_where_they_are_read(tmp_path, spec, match):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"algo": "ppo", **spec}))
+    with pytest.raises(Sketch2PoseError, match=match):
+        TrainConfig.load(bad)
+
+
+def test_a_run_folder_is_resumed_or_started_over_never_mixed(tmp_path):
+    from sketch2pose.training.runs import prepare_run_folder
+
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "model_64_steps.zip").write_bytes(b"x")
+    (run / ".warm_start.zip.tmp").write_bytes(b"cut short")
+    (run / "notes.txt").write_text("the user's")
+    with pytest.raises(Sketch2PoseError, match="--resume"):
+        prepare_run_folder(run, resume=False, force=False)
+    with pytest.raises(Sketch2PoseError, match="give one of them"):
+        prepare_run_folder(run, resume=True, force=True)
+    prepare_run_folder(run, resume=True, force=False)
+    assert (run / "checkpoints").is_dir()
+    prepare_run_folder(run, resume=False, force=True)
+    assert sorted(p.name for p in run.iterdir()) == ["notes.txt"]
+
+
 def test_the_shipped_model_solves_a_seen_episode():
     assert DEFAULT_MODEL.is_file(), "ship a model: see README (train agent_stage1, then agent_stage2 --ship)"
     assert DEFAULT_MODEL.stat().st_size < 30 * 2**20
