@@ -42,11 +42,10 @@ def _is_problem(target: str) -> bool:
 def _overlay_with(path: str, drawing_lines: np.ndarray, out: Path, name: str) -> Path:
     from sketch2pose.drawing.sketch import load_sketch
     from sketch2pose.drawing.viz import overlay
+    from sketch2pose.geometry.camera import CameraSpec
 
     h, w = drawing_lines.shape
-    other = load_sketch(path)
-    if other.size != (w, h):
-        raise Sketch2PoseError(f"--overlay image {path} is {other.size[0]}x{other.size[1]} px, the drawing is {w}x{h}")
+    other = load_sketch(path, CameraSpec(image_size=(w, h)))  # an SVG is rasterised at the drawing's size
     target = out / name
     _write_rgb(target, overlay(other.lines, drawing_lines))
     return target
@@ -355,6 +354,9 @@ def main(argv: list[str] | None = None) -> int:
     except Sketch2PoseError as exc:
         # One line, whatever a library put in the message (YAML errors quote the file over lines).
         print(f"sketch2pose: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("sketch2pose: error: out of memory (an input far larger than a manual's: a mesh, image or run)", file=sys.stderr)
         return 2
 
 
