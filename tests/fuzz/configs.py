@@ -240,7 +240,9 @@ def model_zips(draw: st.DrawFn) -> tuple[str, FileSpec, bool, bool | None]:
         return (f"model.zip of {len(data)} random bytes", ("bytes", data), True, True)
     members = sorted(_model_members())
     member = draw(st.sampled_from(members))
-    needed = True if member in ("data", "policy.pth") else None  # the others are not needed to act
+    # Only policy.pth is needed to act: the loader builds the network from config.yaml and reads
+    # nothing but plain JSON from `data` (sketch2pose/agents/model_zip.py).
+    needed = True if member == "policy.pth" else None
     if kind == "member garbage":
         data = draw(st.one_of(st.binary(max_size=200), st.sampled_from((b"{}", b"[]", b"null", b'{"policy_class": 5}'))))
         return (f"model.zip with {member} = {short(data, 40)}", ("zip", MODEL_ZIP, ((member, data),)), False, needed)
