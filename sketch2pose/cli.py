@@ -263,6 +263,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from sketch2pose.problem import load_poses, load_problem
     from sketch2pose.solver.solve import SolverConfig, solve, write_result
 
+    # The output is checked against the files named on the command line first (a second, not
+    # after reading meshes), then against every file the problem reads.
+    Outputs("solve", [args.problem, args.truth, args.model], force=args.force).claim(Path(args.out))
     problem = load_problem(args.problem)
     kw = {"method": args.method, "seed": args.seed, "agent_lookahead": args.lookahead}
     if args.model:

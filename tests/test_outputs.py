@@ -73,11 +73,15 @@ def test_render_never_writes_over_a_sketch(tmp_path):
 
     local = tmp_path / "problem"
     shutil.copytree(FREECAD, local)
+    p = local / "problems" / "goal_00.json"
+    data = json.loads(p.read_text())
+    for part in data["parts"]:
+        part["symmetry"] = "none"  # declared: no detection (seconds a part) in each of the runs below
+    p.write_text(json.dumps(data))
     sketches = local / "sketches"
     truth = local / "problems" / "goal_00.truth.json"
     (sketches / "notes.png").write_bytes((sketches / "goal_00.png").read_bytes())
     (sketches / "step_00_overlay.png").write_bytes(b"the user's file")
-    p = local / "problems" / "goal_00.json"
     assert main(["render", str(p), "--poses", str(truth), "--out", str(sketches)]) == 2  # a file of the user's
     # a problem whose sketch is named as render's first output: refused even with --force
     data = json.loads(p.read_text())
