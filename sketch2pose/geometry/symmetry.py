@@ -84,6 +84,25 @@ class Symmetry:
 
 
 def detect_symmetry(mesh, tolerance: float = 0.002, samples: int = 800) -> Symmetry:
+    """`find_symmetry`, remembered per mesh (its vertex and face bytes) for this process: a batch
+    of problems names the same part files again and again, and each search takes seconds."""
+    import hashlib
+
+    key = (
+        hashlib.sha1(np.ascontiguousarray(mesh.vertices, dtype=float).tobytes()).hexdigest(),
+        hashlib.sha1(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes()).hexdigest(),
+        tolerance,
+        samples,
+    )
+    if key not in _DETECTED:
+        _DETECTED[key] = find_symmetry(mesh, tolerance, samples)
+    return _DETECTED[key]
+
+
+_DETECTED: dict[tuple, Symmetry] = {}
+
+
+def find_symmetry(mesh, tolerance: float = 0.002, samples: int = 800) -> Symmetry:
     """The rotational symmetry of a mesh about an axis of its frame through its surface centroid,
     for parts that declare none: continuous if rotations by several odd angles map the
     surface onto itself, else the largest n of (24, 20, 16, 12, 10, 8, 6, 5, 4, 3, 2) that does,
