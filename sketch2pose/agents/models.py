@@ -17,14 +17,13 @@ from typing import Any
 
 from sketch2pose import schema
 from sketch2pose.agents.model_zip import load_state, read_model_zip
-from sketch2pose.cad.library import ASSETS_DIR
+from sketch2pose.agents.shipped import DEFAULT_MODEL as DEFAULT_MODEL  # re-exported: where callers look for it
+from sketch2pose.agents.shipped import FINE_MODEL as FINE_MODEL
 from sketch2pose.envs.config import EnvConfig
 from sketch2pose.envs.spaces import action_space, observation_space
 from sketch2pose.errors import ModelError, Sketch2PoseError, choices_message
 
 ALGOS = ("recurrent_ppo", "ppo", "dqn")
-DEFAULT_MODEL = ASSETS_DIR / "models" / "ppo_lstm" / "model.zip"  # the shipped coarse agent
-FINE_MODEL = ASSETS_DIR / "models" / "ppo_lstm_fine" / "model.zip"  # the shipped fine stage
 POLICY_KEYS = (
     "features_width",
     "features_dim",

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from scipy.signal import fftconvolve
 
 from sketch2pose.errors import Sketch2PoseError
 
@@ -34,6 +33,8 @@ def _mean_pair_distance(n: np.ndarray, p: np.ndarray, method: str) -> float:
             total += np.sqrt(((pn[i : i + 2048, None, :] - pp[None]) ** 2).sum(-1)).sum()
         return total / (n_count * p_count)
     # counts[o] = #{(n, p): p - n = o} is a cross-correlation; d = sum_o counts[o] |o| / (|N||P|).
+    from scipy.signal import fftconvolve  # here: scipy.signal takes seconds to import, and only this needs it
+
     h, w = n.shape
     counts = fftconvolve(p.astype(float), n[::-1, ::-1].astype(float), mode="full")
     rows = np.arange(-(h - 1), h)[:, None]
@@ -154,6 +155,36 @@ def moved_part_distance(
     return float(np.concatenate([goal_dt[drawing_moved], dt_c[goal_moved]]).mean())
 
 
+def _correlate(image: np.ndarray, mask: np.ndarray, row0: int, col0: int, n_rows: int, n_cols: int) -> np.ndarray:
+    """C[a, b] = sum over the mask's pixels (r, c) of image[r + row0 + a, c + col0 + b], for
+    a < n_rows, b < n_cols (the image must hold every index used).
+
+    Why not an FFT of the whole mask: the mask's lines fill a small box; OpenCV's template
+    matching (float32, its own DFT) correlates with that box alone, several times faster. The
+    sums are approximate at float32 precision: they rank shifts, the best are recomputed exactly."""
+    rows, cols = np.nonzero(mask)
+    r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
+    templ = mask[r0:r1, c0:c1].astype(np.float32)
+    img = image[row0 + r0 : row0 + r1 + n_rows - 1, col0 + c0 : col0 + c1 + n_cols - 1].astype(np.float32)
+    return cv2.matchTemplate(img, templ, cv2.TM_CCORR).astype(np.float64)
+
+
+def _lowest(values: np.ndarray, radius: int, top: int) -> list[tuple[int, int]]:
+    """Indices of the `top` lowest values at least `radius` apart (Chebyshev), lowest first: the
+    lowest value, then the lowest outside the windows of those taken (the greedy walk up the
+    sorted values, without sorting them)."""
+    v = values.astype(np.float64, copy=True)
+    picks: list[tuple[int, int]] = []
+    for _ in range(top):
+        f = int(np.argmin(v))
+        if not np.isfinite(v.flat[f]):
+            break
+        i, j = np.unravel_index(f, v.shape)
+        picks.append((int(i), int(j)))
+        v[max(0, i - radius + 1) : i + radius, max(0, j - radius + 1) : j + radius] = np.inf
+    return picks
+
+
 def shifted_moved_distance(
     goal_dt: np.ndarray,
     goal_moved: np.ndarray,
@@ -169,9 +200,10 @@ def shifted_moved_distance(
     with U the goal lines no placed part explains and DT_G, DT_M, DT_P the distance transforms of
     the goal's, the moved part's and the placed parts' lines, `moved_part_distance` is
         d(s) = mean of the pooled {DT_G(m + s) : m in M} u {min(DT_P(u), DT_M(u - s)) : u in U}.
-    All shifts at once by two FFT correlations of the terms without DT_P (moved lines leaving the
-    image count as the largest goal distance); then d(s) exactly at the `top` best local minima
-    (at least `radius` px apart). Returns [(d, (rows, cols))], best first.
+    All shifts at once (those keeping M's box within the image grown by a quarter) by two
+    correlations of the terms without DT_P (moved lines leaving the image count as the largest
+    goal distance); then d(s) exactly at the `top` best local minima (at least `radius` px apart).
+    Returns [(d, (rows, cols))], best first.
     """
     g_dt = np.asarray(goal_dt, np.float64)
     m = np.asarray(moved_lines, bool)
@@ -181,24 +213,30 @@ def shifted_moved_distance(
     h, w = m.shape
     far = float(np.nanmax(np.where(np.isfinite(g_dt), g_dt, np.nan)))
     g_pad = np.pad(np.where(np.isfinite(g_dt), g_dt, far), ((h, h), (w, w)), constant_values=far)
-    # F[i, j] = sum_m DT_G(m + s), s = (i - h, j - w).
-    forward = fftconvolve(g_pad, m[::-1, ::-1].astype(float), mode="valid")
+    # The shifts searched keep the moved lines' box within the image grown by a quarter of its size.
+    rows, cols = np.nonzero(m)
+    mr_, mc_ = h // 4, w // 4  # margins [px]
+    lo_r, hi_r = max(-h, -int(rows.min()) - mr_), min(h, h - int(rows.max()) - 1 + mr_)
+    lo_c, hi_c = max(-w, -int(cols.min()) - mc_), min(w, w - int(cols.max()) - 1 + mc_)
+    n_r, n_c = hi_r - lo_r + 1, hi_c - lo_c + 1
+    # F[a, b] = sum_m DT_G(m + s), s = (lo_r + a, lo_c + b).
+    forward = _correlate(g_pad, m, h + lo_r, w + lo_c, n_r, n_c)
     m_pad = np.zeros((3 * h, 3 * w), bool)
     m_pad[h : 2 * h, w : 2 * w] = m
-    dm_pad = distance_to_lines(m_pad).astype(np.float64)
+    dm_pad = np.zeros((3 * h, 3 * w))
     if u.any():
-        # Correlating gives sum_u DT_M(u + (h, w) - s) at index (h, w) - s; the flip maps it to s.
-        reverse = fftconvolve(dm_pad, u[::-1, ::-1].astype(float), mode="valid")[::-1, ::-1]
+        # DT_M is read only where u - s falls for the shifts searched: computed on that box (and
+        # M's own, so that every line of M is in it), not on the whole padded canvas.
+        u_r, u_c = np.nonzero(u)
+        a0, a1 = min(h - hi_r + int(u_r.min()), h + int(rows.min())), max(h - lo_r + int(u_r.max()) + 1, h + int(rows.max()) + 1)
+        b0, b1 = min(w - hi_c + int(u_c.min()), w + int(cols.min())), max(w - lo_c + int(u_c.max()) + 1, w + int(cols.max()) + 1)
+        dm_pad[a0:a1, b0:b1] = distance_to_lines(m_pad[a0:a1, b0:b1])
+        # Correlating gives sum_u DT_M(u + (h, w) - s) at index (hi - s); the flip maps it to s - lo.
+        reverse = _correlate(dm_pad, u, h - hi_r, w - hi_c, n_r, n_c)[::-1, ::-1]
     else:
         reverse = np.zeros_like(forward)
     approx = (forward + reverse) / (m.sum() + u.sum())
-    picks: list[tuple[int, int]] = []
-    for flat in np.argsort(approx, axis=None):
-        i, j = np.unravel_index(flat, approx.shape)
-        if all(max(abs(i - a), abs(j - b)) >= radius for a, b in picks):
-            picks.append((int(i), int(j)))
-        if len(picks) == top:
-            break
+    picks = [(i + lo_r + h, j + lo_c + w) for i, j in _lowest(approx, radius, top)]
     mr, mc = np.nonzero(m)
     ur, uc = np.nonzero(u)
     out = []

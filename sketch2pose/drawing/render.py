@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from sketch2pose.cad.parts import Part
+from sketch2pose.cad.parts import EdgeSet, Part
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.errors import RenderError
 
@@ -97,6 +97,25 @@ class _Segments:
     dphase: np.ndarray  # (E,) dash phase gained over the segment [px]
 
 
+def silhouettes(edges: EdgeSet, R_world_part: np.ndarray, view_dir: np.ndarray) -> np.ndarray:
+    """(S, 2) vertex ids of the silhouette edges at rotation R_world_part: the smooth edges whose
+    two faces look opposite ways along view_dir (world)."""
+    s = edges.silhouette_normals @ (R_world_part.T @ np.asarray(view_dir, float))
+    return edges.silhouette_candidates[s[:, 0] * s[:, 1] < 0]
+
+
+def visible_samples(points: np.ndarray, depth: np.ndarray, tolerance: float) -> np.ndarray:
+    """Which projected samples (N, 3: col, row, depth) are visible in a depth render (H, W; -inf on
+    paper): inside the image and not behind the farthest surface of their 3x3 neighbourhood by more
+    than `tolerance` [units] (the plain value would mark grazing outlines and creases hidden)."""
+    h, w = depth.shape
+    col, row = points[:, 0], points[:, 1]
+    inside = (col >= 0) & (col < w) & (row >= 0) & (row < h)
+    ci, ri = np.clip(col.astype(np.int64), 0, w - 1), np.clip(row.astype(np.int64), 0, h - 1)
+    far = cv2.erode(np.where(np.isfinite(depth), depth, -1e30).astype(np.float32), np.ones((3, 3), np.uint8))
+    return inside & (points[:, 2] >= far[ri, ci] - tolerance)
+
+
 def _part_segments(part: Part, T: np.ndarray, camera_project, view_dir: np.ndarray) -> _Segments:
     """The drawable segments of one part at pose T, in image coordinates."""
     e = part.edges
@@ -109,9 +128,7 @@ def _part_segments(part: Part, T: np.ndarray, camera_project, view_dir: np.ndarr
     starts = np.flatnonzero(e.feature_chain_start)
     chain = np.cumsum(e.feature_chain_start) - 1
     phase_f = cum - cum[starts][chain] if len(starts) else cum
-    # Silhouettes: smooth edges whose two faces look opposite ways along view_dir.
-    s = e.silhouette_normals @ (R.T @ view_dir)
-    sil = e.silhouette_candidates[s[:, 0] * s[:, 1] < 0]
+    sil = silhouettes(e, R, view_dir)
     sa, sb = P[sil[:, 0]], P[sil[:, 1]]
     d = sb[:, :2] - sa[:, :2]
     Ls = np.hypot(*d.T)
@@ -245,11 +262,7 @@ class LineRenderer:
         pts = a[seg_id] + t[:, None] * (b[seg_id] - a[seg_id])
         col, row = pts[:, 0], pts[:, 1]
         inside = (col >= 0) & (col < w) & (row >= 0) & (row < h)
-        ci, ri = np.clip(col.astype(np.int64), 0, w - 1), np.clip(row.astype(np.int64), 0, h - 1)
-        # The farthest surface of the 3x3 neighbourhood (paper counts as infinitely far).
-        far = cv2.erode(np.where(np.isfinite(depth), depth, -1e30).astype(np.float32), np.ones((3, 3), np.uint8))
-        tol = style.depth_tolerance_px * cam.units_per_px
-        vis = inside & (pts[:, 2] >= far[ri, ci] - tol)
+        vis = visible_samples(pts, depth, style.depth_tolerance_px * cam.units_per_px)
         visible = stamp((h, w), col[vis], row[vis], style.visible_width_px)
         if draw_hidden:
             phase = phase0[seg_id] + t * dphase[seg_id]

@@ -27,11 +27,14 @@ class Sketch:
         lines: (H, W) bool, True on (canonical-width) line pixels.
         centre_lines: (H, W) bool, the one-pixel skeleton.
         source: where it came from (None for arrays).
+        raw: (H, W) bool, the line pixels as read (specks dropped, before redrawing): where the
+            lines really run, to sub-pixel precision (None when resampled).
     """
 
     lines: np.ndarray
     centre_lines: np.ndarray
     source: str | None = None
+    raw: np.ndarray | None = None
 
     @property
     def image(self) -> np.ndarray:
@@ -218,7 +221,7 @@ def load_sketch(
         raise SketchError(f"{label} holds only isolated dots (noise); expected a line drawing")
     width = width_px or LineStyle.for_image(h).visible_width_px
     lines, centre = canonical_lines(dark, width)
-    return Sketch(lines, centre, None if isinstance(source, np.ndarray) else str(source))
+    return Sketch(lines, centre, None if isinstance(source, np.ndarray) else str(source), dark)
 
 
 def split_dashed(centre_lines: np.ndarray, max_dash_px: float | None = None) -> tuple[np.ndarray, np.ndarray]:

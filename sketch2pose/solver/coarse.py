@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sketch2pose.drawing.distance import chamfer_distance, moved_part_distance, shifted_moved_distance
+from sketch2pose.drawing.distance import chamfer_distance, shifted_moved_distance
 from sketch2pose.drawing.resample import pixel_to_plane
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
@@ -30,23 +30,25 @@ def coarse_starts(
 ) -> list[tuple[float, np.ndarray]]:
     """The n best of the quarter-turn orientations (`coarse_orientations`), each at its best place in the drawing
     plane: drawn alone once at the unexplained lines' centroid, its lines are slid over the
-    sketch (`shifted_moved_distance`, every pixel shift at once) and drawn again, with the parts
-    placed, where they fit best. The centroid alone misplaces a part whose lines are mostly
-    hidden in or coincide with the placed parts' (a shaft in its bore: only its ends are left)."""
+    sketch (`shifted_moved_distance`, every pixel shift at once, the placed parts' lines counted
+    as explaining the sketch's) and it is scored where they fit best: one drawing per orientation.
+    The centroid alone misplaces a part whose lines are mostly hidden in or coincide with the
+    placed parts' (a shaft in its bore: only its ends are left)."""
     rows, cols = np.nonzero(scorer.residual if scorer.residual.any() else scorer.sketch)
     c_plane = pixel_to_plane(cam, np.array([cols.mean()]), np.array([rows.mean()]))[0]
     v = np.asarray(cam.view_dir)
     c = c_plane + v * (v @ (c_depth - c_plane))
     right, up = np.asarray(cam.screen_right, float), np.asarray(cam.screen_up, float)
+    diagonal = float(np.hypot(*scorer.sketch.shape))
     scored = []
     for R in coarse_orientations(R_frames or [np.eye(3)]):
         T = pose_about_centre(part.centre, R, c)
         alone = scorer.draw_alone(T)
-        if alone.any():
-            _, (dr, dc) = shifted_moved_distance(scorer.sketch_dt, scorer.residual, alone, scorer.placed_dt, top=3)[0]
-            T = shifted(T, cam.units_per_px * (dc * right - dr * up))
-        lines, moved = scorer.canonical(scorer.draw(T))
-        scored.append((moved_part_distance(scorer.sketch_dt, scorer.residual, lines, moved), T, moved))
+        if not alone.any():
+            scored.append((diagonal, T, alone))
+            continue
+        d, (dr, dc) = shifted_moved_distance(scorer.sketch_dt, scorer.residual, alone, scorer.placed_dt, top=3)[0]
+        scored.append((d, shifted(T, cam.units_per_px * (dc * right - dr * up)), shift_mask(alone, dr, dc)))
     scored.sort(key=lambda x: x[0])
     # Distinct starts only: orientations a symmetry makes look alike draw the same lines.
     kept: list = []
@@ -56,3 +58,14 @@ def coarse_starts(
         if len(kept) == n:
             break
     return [(d, T) for d, T, _ in kept]
+
+
+def shift_mask(mask: np.ndarray, rows: int, cols: int) -> np.ndarray:
+    """The mask moved by (rows, cols) pixels; what leaves the image is dropped."""
+    h, w = mask.shape
+    out = np.zeros_like(mask)
+    r0, r1 = max(0, rows), min(h, h + rows)
+    c0, c1 = max(0, cols), min(w, w + cols)
+    if r1 > r0 and c1 > c0:
+        out[r0:r1, c0:c1] = mask[r0 - rows : r1 - rows, c0 - cols : c1 - cols]
+    return out

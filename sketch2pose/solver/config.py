@@ -7,12 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
-from sketch2pose.agents.models import DEFAULT_MODEL
+from sketch2pose.agents.shipped import DEFAULT_MODEL
 from sketch2pose.errors import Sketch2PoseError, choices_message
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import pose_to_dict
 
 METHODS = ("agent+refine", "agent", "refine")
+REFINERS = ("edges", "nelder-mead")
 
 
 @dataclass(frozen=True)
@@ -28,8 +29,13 @@ class SolverConfig:
         agent_lookahead: candidates per agent step (`sketch2pose.agents.lookahead`: the policy's mean
             action and samples of its Gaussian, each drawn in the agent's view box, the closest
             to the sketch taken); 1: the policy alone.
-        refine_renders: most drawings of the main Nelder-Mead run; the short polish of each
-            candidate gets a quarter, the polish at the settled depth and each seat alternative half.
+        refiner: "edges" (default: Levenberg-Marquardt edge tracking, `sketch2pose.solver.edge_tracking`)
+            or "nelder-mead" (the optimiser on the drawing distance; the solver before v0.4).
+        track_renders: most depth renders of the main edge-tracking run; the short polish of
+            each candidate gets a quarter, the polish at the settled depth and each seat
+            alternative half (at least 2 each).
+        refine_renders: the same budgets in drawings for "nelder-mead".
+        finish_renders: drawings of the last polish of each step with "edges" (`refine.finish`; 0: none).
         polish: how many of the candidates (agent results and starts, best drawn first) get the
             short polish; the rest stay alternatives for the seat rule.
         depth_samples: surface samples per part for the contact rule.
@@ -45,7 +51,10 @@ class SolverConfig:
     starts: int = 3
     agent_steps: int = 30
     agent_lookahead: int = 1
+    refiner: str = "edges"
+    track_renders: int = 12
     refine_renders: int = 120
+    finish_renders: int = 30
     polish: int = 3
     depth_samples: int = 800
     clearance_px: float = 2.0
@@ -56,6 +65,10 @@ class SolverConfig:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise Sketch2PoseError(choices_message("method", self.method, METHODS))
+        if self.refiner not in REFINERS:
+            raise Sketch2PoseError(choices_message("refiner", self.refiner, REFINERS))
+        if self.track_renders < 2:
+            raise Sketch2PoseError(f"SolverConfig.track_renders must be >= 2, got {self.track_renders}")
         if self.agent_lookahead < 1:
             raise Sketch2PoseError(
                 f"SolverConfig.agent_lookahead must be >= 1 (1 = the policy alone), got {self.agent_lookahead}"

@@ -144,7 +144,7 @@ def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list,
         if len(tried) > 5:  # the render budget: five alternatives polished at most
             break
         tried.append(T[:3, :3])
-        d, T = refine(scorer, T, part, cam, cfg.refine_renders // 2)
+        d, T = refine(scorer, T, part, cam, cfg, 0.5)
         if d > d_best + cfg.seat_margin_px:
             log.info("seat alternative: polished to %.3f px, beyond the margin", d)
             continue

@@ -1,4 +1,5 @@
-"""Refinement: Nelder-Mead on the full-size drawing distance (depth is not seen there)."""
+"""Refinement of a pose in the drawing plane: edge tracking (default) or Nelder-Mead on the drawing
+distance. Depth is not seen there; it stays."""
 
 from __future__ import annotations
 
@@ -8,14 +9,45 @@ from scipy.spatial.transform import Rotation
 
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import pose_about_centre
+from sketch2pose.solver.config import SolverConfig
+from sketch2pose.solver.edge_tracking import track_edges
 from sketch2pose.solver.scoring import Scorer
 
 
-def refine(scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, renders: int) -> tuple[float, np.ndarray]:
+def refine(
+    scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, cfg: SolverConfig, share: float = 1.0
+) -> tuple[float, np.ndarray]:
+    """(drawing distance [px], pose) after refining T0 with `cfg.refiner`, given `share` of its
+    budget (cfg.track_renders drawings for "edges", cfg.refine_renders for "nelder-mead")."""
+    if cfg.refiner == "edges":
+        res = track_edges(scorer, T0, part, cam, iterations=max(2, round(cfg.track_renders * share)))
+        return res.distance, res.T
+    return nelder_mead(scorer, T0, part, cam, max(4, round(cfg.refine_renders * share)))
+
+
+def finish(scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, cfg: SolverConfig) -> tuple[float, np.ndarray]:
+    """The last polish of a step's pose: `cfg.finish_renders` drawings of Nelder-Mead on the drawing
+    distance from a simplex half a pixel and half a degree wide (nothing when 0 or with the
+    "nelder-mead" refiner, whose own runs end the same way).
+
+    Why, after edge tracking: a binary sketch puts each line on whole pixels, up to half a pixel
+    off where it really runs, the same way along a straight line; the drawing distance compares
+    like with like (our drawing rasterised as the sketch was) and so recovers the last tenth of a
+    pixel and degree that the sub-pixel edge model cannot see through the rasterisation."""
+    if cfg.refiner != "edges" or cfg.finish_renders == 0:
+        return scorer(T0), T0
+    return nelder_mead(scorer, T0, part, cam, cfg.finish_renders, (0.5 * cam.units_per_px, np.radians(0.5)))
+
+
+def nelder_mead(
+    scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, renders: int, step: tuple[float, float] | None = None
+) -> tuple[float, np.ndarray]:
     """Nelder-Mead over (right, up) translation [units] and the rotation vector [rad] in camera
-    axes, applied about the part centre; depth stays."""
+    axes, applied about the part centre, on the full-size drawing distance; at most `renders`
+    drawings. The first simplex steps `step` = (translation [units], rotation [rad]) from T0
+    (default 5 % of the part size and 5 deg)."""
     axes = np.stack([cam.screen_right, cam.screen_up, cam.view_dir]).astype(float)
-    s_t, s_r = 0.05 * part.size, np.radians(5.0)
+    s_t, s_r = step if step is not None else (0.05 * part.size, np.radians(5.0))
     c0 = T0[:3, :3] @ part.centre + T0[:3, 3]
 
     def pose(x: np.ndarray) -> np.ndarray:

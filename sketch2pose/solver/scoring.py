@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from skimage.morphology import skeletonize
 
+from sketch2pose.drawing.centres import centre_lines
 from sketch2pose.drawing.distance import distance_to_lines, moved_part_distance
 from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
@@ -12,12 +13,22 @@ from sketch2pose.drawing.sketch import canonical_lines, despeckle, split_dashed
 
 
 class Scorer:
-    """Full-size drawings of the step's parts and their distance to the step's sketch."""
+    """Full-size drawings of the step's parts and their distance to the step's sketch.
 
-    def __init__(self, scene: Scene, placed: list[str], moved: str, sketch_lines: np.ndarray) -> None:
+    `Scorer.observer`, when set (a benchmark's accuracy-against-drawings curves), is called as
+    observer(scorer, distance, T) after every distance computed, in the order the solver asks.
+    """
+
+    observer = None
+
+    def __init__(
+        self, scene: Scene, placed: list[str], moved: str, sketch_lines: np.ndarray, raw_lines: np.ndarray | None = None
+    ) -> None:
         self.scene, self.moved = scene, moved
         self.renderer = LineRenderer(scene)
         self.renders = 0
+        self.agent_drawings = 0  # the agent's own drawings for this step (its environment's), for the record
+        self.on_score = Scorer.observer
         names = [*placed, moved]
         scene.set_visible(placed)
         width = LineStyle.for_image(sketch_lines.shape[0]).visible_width_px
@@ -33,8 +44,14 @@ class Scorer:
         self.residual = sketch_lines & (placed_dt > 1.5 * width)
         self.sketch_dt = distance_to_lines(sketch_lines)
         self.index = [p.name for p in scene.parts].index(moved)
-        self.solid, self.dashed = split_dashed(skeletonize(sketch_lines))
+        centre = skeletonize(sketch_lines)
+        self.solid, self.dashed = split_dashed(centre)
         self.dt_solid, self.dt_dashed = distance_to_lines(self.solid), distance_to_lines(self.dashed)
+        # Where the sketch's lines run to a fraction of a pixel, for edge tracking (the lines as
+        # read when given: the canonical redrawing moves them by up to a pixel).
+        self.centres = centre_lines(centre, centre if raw_lines is None else raw_lines, width)
+        r, c = self.centres.pixels.T
+        self.unexplained = self.centres.subset(placed_dt[r, c] > 1.5 * width)
 
     def draw(self, T: np.ndarray):
         self.renders += 1
@@ -54,12 +71,15 @@ class Scorer:
         moved = canonical_lines(d.lines & (d.owners == self.index), self.width)[0] & lines
         return lines, moved
 
-    def score(self, d) -> float:
-        """`moved_part_distance` of a drawing to the sketch [px]."""
-        return moved_part_distance(self.sketch_dt, self.residual, *self.canonical(d))
+    def score(self, d, T: np.ndarray | None = None) -> float:
+        """`moved_part_distance` of a drawing (made at T) to the sketch [px]."""
+        distance = moved_part_distance(self.sketch_dt, self.residual, *self.canonical(d))
+        if self.on_score is not None and T is not None:
+            self.on_score(self, distance, T)
+        return distance
 
     def __call__(self, T: np.ndarray) -> float:
-        return self.score(self.draw(T))
+        return self.score(self.draw(T), T)
 
     def line_type_mismatch(self, T: np.ndarray) -> float:
         """Disagreement of line types between the drawing at T and the sketch, both split into

@@ -35,11 +35,10 @@ from sketch2pose.envs.tasks import Task
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.poses import shifted
 from sketch2pose.problem import Problem
-from sketch2pose.solver.agent_runner import AgentRunner
 from sketch2pose.solver.coarse import coarse_starts
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
 from sketch2pose.solver.depth import CLEAN_SEAT, mirror_twins, prefer_seated, settle_depth
-from sketch2pose.solver.refine import refine
+from sketch2pose.solver.refine import finish, refine
 from sketch2pose.solver.scoring import Scorer
 
 __all__ = ["DEFAULT_MODEL", "METHODS", "SolveResult", "SolverConfig", "StepResult", "solve", "write_result"]
@@ -68,7 +67,12 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     if problem.camera_unknown:
         problem = fit_problem_camera(problem, result.notes)
     result.camera = problem.camera
-    agent = AgentRunner(cfg.model, cfg.agent_lookahead, cfg.seed) if cfg.method != "refine" else None
+    agent = None
+    if cfg.method != "refine":
+        # Imported here: the agent needs torch and SB3 (seconds to import), the optimiser does not.
+        from sketch2pose.solver.agent_runner import AgentRunner
+
+        agent = AgentRunner(cfg.model, cfg.agent_lookahead, cfg.seed)
     scene = Scene(list(problem.parts), problem.camera, problem.units)
     try:
         for k, step in enumerate(tqdm(problem.steps, desc="solve", disable=not progress)):
@@ -92,15 +96,13 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     return result
 
 
-def solve_step(
-    problem: Problem, k: int, poses: dict, scene: Scene, agent: AgentRunner | None, cfg: SolverConfig, sr: StepResult
-) -> None:
+def solve_step(problem: Problem, k: int, poses: dict, scene: Scene, agent, cfg: SolverConfig, sr: StepResult) -> None:
     step = problem.steps[k]
     part = problem.part(step.adds)
     placed = [n for n in poses if n != step.adds]
     sketch = problem.load_sketch(k)
     scene.set_poses({n: poses[n] for n in placed})
-    scorer = Scorer(scene, placed, step.adds, sketch.lines)
+    scorer = Scorer(scene, placed, step.adds, sketch.lines, sketch.raw)
     cam = problem.camera
     placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
     c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
@@ -108,7 +110,7 @@ def solve_step(
     starts = coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames)
     task_placed = tuple(problem.part(n) for n in placed)
     candidates = []
-    for _, T in starts:
+    for d_start, T in starts:
         if agent is not None:
             task = Task(f"solve/{k}", task_placed, {n: poses[n] for n in placed}, part, T, problem.units)
             T_agent, n = agent.run(task, sketch.centre_lines, cam, T, cfg.agent_steps)
@@ -117,22 +119,23 @@ def solve_step(
             c_start, c_agent = T[:3, :3] @ part.centre + T[:3, 3], T_agent[:3, :3] @ part.centre + T_agent[:3, 3]
             T_agent = shifted(T_agent, ((c_start - c_agent) @ v) * v)
             sr.agent_steps += n
+            scorer.agent_drawings += n * cfg.agent_lookahead  # one 64 px drawing per candidate per step
             candidates.append((scorer(T_agent), T_agent))
             if cfg.method == "agent":
                 continue
         # With refinement the start itself stays a candidate too: the drawing distance, not the
-        # agent, has the last word.
-        candidates.append((scorer(T), T))
+        # agent, has the last word (drawn in full where it competes with the agent's poses).
+        candidates.append((scorer(T) if agent is not None else d_start, T))
     if cfg.method != "agent":
         # A short polish of the best few first: a start that is wrong end to end (a symmetric
         # silhouette) only shows once the in-plane fit is close.
         candidates.sort(key=lambda x: x[0])
-        head = [refine(scorer, T, part, cam, cfg.refine_renders // 4) for _, T in candidates[: cfg.polish]]
+        head = [refine(scorer, T, part, cam, cfg, 0.25) for _, T in candidates[: cfg.polish]]
         candidates = head + candidates[cfg.polish :]
     candidates.sort(key=lambda x: x[0])
     d_best, T = candidates[0]
     if cfg.method != "agent":
-        d_best, T = refine(scorer, T, part, cam, cfg.refine_renders)
+        d_best, T = refine(scorer, T, part, cam, cfg)
     placed_parts = [(problem.part(n), poses[n]) for n in placed]
     T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg)
     if cfg.method != "agent" and placed and not rule.startswith(CLEAN_SEAT):
@@ -141,8 +144,11 @@ def solve_step(
     if cfg.method != "agent" and placed:
         # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
         # at the settled depth and settle again from there.
-        _, T = refine(scorer, T, part, cam, cfg.refine_renders // 2)
+        _, T = refine(scorer, T, part, cam, cfg, 0.5)
+        _, T = finish(scorer, T, part, cam, cfg)
         T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg)
+    elif cfg.method != "agent":
+        _, T = finish(scorer, T, part, cam, cfg)
     twins = mirror_twins(T, part, np.asarray(cam.view_dir)) if placed else []
     if twins:
         # A mirror twin draws the same wireframe; its hidden lines (at its own settled depth) decide.
