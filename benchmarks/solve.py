@@ -5,6 +5,9 @@ multi-part assemblies, by method (the agent alone, agent + refinement, refinemen
                                [--refiner edges|nelder-mead] [--turn DEG] [--baseline REV]
                                [--out results/solve.json]
 
+The group "heavy" (--assemblies ... heavy) is plate_peg with the peg tessellated into at least
+300k triangles (the same shape, as a vendor's fine mesh).
+
 --turn DEG turns each bundled assembly as a whole by a seeded random rotation of DEG about a
 random axis through its centre before its manual is drawn: the parts then sit at orientations
 the 24 axis-aligned coarse starts do not contain (the bundled manuals' parts all do).
@@ -40,7 +43,9 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 import numpy as np
 from tqdm import tqdm
 
+from sketch2pose.cad.designs import fine_peg
 from sketch2pose.cad.library import list_assemblies, load_assembly, turned
+from sketch2pose.cad.shapes import to_trimesh
 from sketch2pose.drawing.manual import write_manual
 from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
@@ -51,11 +56,33 @@ ROOT = Path(__file__).resolve().parents[1]
 FREECAD = ROOT / "tests" / "data" / "freecad_sample" / "problems"
 
 
+HEAVY_TRIANGLES = 300_000
+
+
+def heavy_assembly(tmp: Path):
+    """plate_peg with the peg tessellated in so many steps about its axis that its mesh has at
+    least HEAVY_TRIANGLES triangles: the same part as a vendor's fine mesh would give it."""
+    a = load_assembly("plate_peg")
+    peg = a.parts[-1]
+    per_step = len(to_trimesh(fine_peg(64)).faces) / 64
+    mesh = to_trimesh(fine_peg(int(np.ceil(HEAVY_TRIANGLES / per_step))))
+    mesh.apply_translation(peg.mesh.bounds.mean(0) - mesh.bounds.mean(0))  # the bundled file's frame
+    path = tmp / "heavy_parts" / "peg_heavy.stl"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    mesh.export(path)
+    parts = (*a.parts[:-1], replace(peg, mesh=mesh, source=path))
+    return replace(a, name="plate_peg_heavy", parts=parts)
+
+
 def problems(splits: list[str], tmp: Path, turn: float = 0.0) -> list[tuple[str, Path, Path]]:
     out = []
     if FREECAD.is_dir() and turn == 0:
         out += [(f"freecad/{p.stem}", p, p.with_suffix(".truth.json")) for p in sorted(FREECAD.glob("goal_??.json"))]
     for split in splits:
+        if split == "heavy":
+            paths = write_manual(turned(heavy_assembly(tmp), turn, seed=0), tmp / "plate_peg_heavy")
+            out.append(("heavy/plate_peg_heavy", paths["problem"], paths["truth"]))
+            continue
         for i, name in enumerate(list_assemblies(split)):
             paths = write_manual(turned(load_assembly(name), turn, seed=i), tmp / name)
             out.append((f"{split}/{name}", paths["problem"], paths["truth"]))
@@ -120,8 +147,11 @@ def run_method(method: str, todo: list, args) -> list[dict]:
                 row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)
                 row["adds_ok_002"] = bool(e.adds < 0.02 * e.diameter)
 
-                def error(T, part=part, true=truth[s.part]):
-                    return pose_errors(T, true, part.mesh.vertices, symmetry=part.symmetry)
+                # Every 15-point curve needs errors at 15 poses: a few thousand vertices do.
+                points = part.mesh.vertices[:: max(1, len(part.mesh.vertices) // 5000)]
+
+                def error(T, points=points, part=part, true=truth[s.part]):
+                    return pose_errors(T, true, points, symmetry=part.symmetry)
 
                 row["curve"] = trace.curve(k, error)
             rows.append(row)

@@ -14,6 +14,7 @@ import numpy as np
 from manifold3d import Manifold
 
 from sketch2pose.cad.shapes import (
+    SEGMENTS,
     box,
     chamfered_box,
     cylinder,
@@ -61,7 +62,7 @@ def _nfold(n: int, axis=(0, 0, 1), origin=(0, 0, 0)) -> dict:
 
 
 # -- parts used in several designs ------------------------------------------------------------
-def _peg(z0: float, length: float, r: float, head_r: float, head_h: float) -> Manifold:
+def _peg(z0: float, length: float, r: float, head_r: float, head_h: float, segments: int = SEGMENTS) -> Manifold:
     return revolve(
         [
             (0, z0),
@@ -72,8 +73,15 @@ def _peg(z0: float, length: float, r: float, head_r: float, head_h: float) -> Ma
             (head_r, z0 + length + head_h - 1),
             (head_r - 1, z0 + length + head_h),
             (0, z0 + length + head_h),
-        ]
+        ],
+        segments=segments,
     )
+
+
+def fine_peg(segments: int) -> Manifold:
+    """plate_peg's peg tessellated in `segments` steps about its axis (about 16 triangles per
+    step): the same part as a vendor's fine mesh would give it (benchmarks/solve.py's heavy part)."""
+    return _peg(-6.0, 16.0, 5.8, 9.0, 4.0, segments)
 
 
 def _housing(y_len: float = 30.0, bore: float = 20.0, centre_z: float = 26.0, z0: float = 0.0) -> Manifold:
@@ -101,7 +109,7 @@ def _leg(length: float = 50.0, r: float = 6.0, tenon_r: float = 4.8, tenon_h: fl
 # -- the designs --------------------------------------------------------------------------------
 def plate_peg() -> AssemblyDesign:
     plate = difference(chamfered_box((60, 40, 10), 1.0, (0, 0, 5)), cylinder(6.0, 12, (0, 0, -1)))
-    peg = _peg(-6.0, 16.0, 5.8, 9.0, 4.0)
+    peg = fine_peg(SEGMENTS)
     return AssemblyDesign(
         "plate_peg",
         "seen",

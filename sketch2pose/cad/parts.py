@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import warnings
+import weakref
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from sketch2pose.cad.decimate import decimate
 from sketch2pose.errors import MeshError, UnitsError, choices_message
 from sketch2pose.geometry.symmetry import Symmetry
 
@@ -47,7 +49,8 @@ class EdgeSet:
     """The drawable edges of a mesh, in the part frame.
 
     Attributes:
-        vertices: (V, 3) vertex positions [part units].
+        vertices: (V, 3) positions of the vertices the edges use [part units] (not the mesh's
+            numbering: only the vertices of drawable edges are kept).
         feature: (F, 2) vertex ids of feature and boundary edges, chained: consecutive rows of a
             chain share a vertex (row i's end is row i+1's start).
         feature_chain_start: (F,) True where a new chain starts.
@@ -147,11 +150,17 @@ def extract_edges(mesh: trimesh.Trimesh, feature_angle_deg: float = 30.0) -> Edg
     # tessellations (a million-triangle sphere) still bend by a few hundredths of a degree.
     smooth = (~is_feature) & (angles > 1e-3) & ~folded
     normals = mesh.face_normals[mesh.face_adjacency[smooth]]
+    silhouette = adj_edges[smooth].astype(np.int64)
+    # Only the vertices of drawable edges are kept (renumbered): a drawing projects every vertex
+    # of the set, and most of a fine mesh's vertices lie inside flat or smooth patches.
+    used = np.unique(np.concatenate([feature.ravel(), silhouette.ravel()]))
+    renumber = np.zeros(len(mesh.vertices), np.int64)
+    renumber[used] = np.arange(len(used))
     return EdgeSet(
-        vertices=np.asarray(mesh.vertices, float),
-        feature=feature,
+        vertices=np.asarray(mesh.vertices, float)[used],
+        feature=renumber[feature],
         feature_chain_start=chain_start,
-        silhouette_candidates=adj_edges[smooth].astype(np.int64),
+        silhouette_candidates=renumber[silhouette],
         silhouette_normals=np.asarray(normals, float),
     )
 
@@ -208,14 +217,19 @@ class Part:
         return Part(self.name, mesh, units, sym, self.source, self.feature_angle_deg)
 
     def physics_mesh(self, max_faces: int = 20000) -> trimesh.Trimesh:
-        """A decimated copy for physics and collision queries (drawing uses the real mesh)."""
+        """A decimated copy (at most `max_faces` triangles, `sketch2pose.cad.decimate`) for physics,
+        collision queries and depth buffers; the lines are drawn from the real mesh. Made once per
+        mesh and size."""
         if len(self.mesh.faces) <= max_faces:
             return self.mesh
-        import fast_simplification
+        made = _DECIMATED.setdefault(self.mesh, {})
+        if max_faces not in made:
+            made[max_faces] = decimate(self.mesh, max_faces)
+        return made[max_faces]
 
-        ratio = 1.0 - max_faces / len(self.mesh.faces)
-        v, f = fast_simplification.simplify(np.asarray(self.mesh.vertices, np.float32), np.asarray(self.mesh.faces), ratio)
-        return trimesh.Trimesh(v, f, process=True)
+
+# Decimated copies per mesh object (weak keys: they go with the mesh).
+_DECIMATED: weakref.WeakKeyDictionary[trimesh.Trimesh, dict[int, trimesh.Trimesh]] = weakref.WeakKeyDictionary()
 
 
 def _read_mesh(path: Path) -> trimesh.Trimesh:

@@ -56,9 +56,11 @@ def cylinder(
     return _orient(solid, axis).translate(list(map(float, base)))
 
 
-def revolve(profile: Sequence[tuple[float, float]], base: Sequence[float] = (0, 0, 0), axis: str = "z") -> Manifold:
-    """Revolve a closed (radius, height) profile about +axis through `base`."""
-    solid = CrossSection([list(map(list, profile))]).revolve(SEGMENTS)
+def revolve(
+    profile: Sequence[tuple[float, float]], base: Sequence[float] = (0, 0, 0), axis: str = "z", segments: int = SEGMENTS
+) -> Manifold:
+    """Revolve a closed (radius, height) profile about +axis through `base`, in `segments` steps."""
+    solid = CrossSection([list(map(list, profile))]).revolve(int(segments))
     return _orient(solid, axis).translate(list(map(float, base)))
 
 

@@ -71,6 +71,9 @@ def _quat_wxyz(R: np.ndarray) -> np.ndarray:
     return Rotation.from_matrix(R).as_quat(scalar_first=True)
 
 
+RENDER_MAX_FACES = 50_000  # triangles of a part's depth-buffer mesh (software GL renders ~7 M/s here)
+
+
 def build_spec(parts: Sequence[Part], camera: CameraSpec, scale: float) -> mujoco.MjSpec:
     """The MjSpec: one mocap body per part holding its drawing mesh, plus the named camera."""
     spec = mujoco.MjSpec()
@@ -84,8 +87,11 @@ def build_spec(parts: Sequence[Part], camera: CameraSpec, scale: float) -> mujoc
     spec.stat.extent = 1.0
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     for i, part in enumerate(parts):
-        v = np.asarray(part.mesh.vertices, float) * scale
-        spec.add_mesh(name=f"mesh{i}", uservert=v.ravel().tolist(), userface=np.asarray(part.mesh.faces).ravel().tolist())
+        # The surfaces only decide which line samples are hidden (within a pixel's tolerance), so a
+        # vendor mesh is rendered decimated: its lines still come from the full mesh.
+        mesh = part.physics_mesh(RENDER_MAX_FACES)
+        v = np.asarray(mesh.vertices, float) * scale
+        spec.add_mesh(name=f"mesh{i}", uservert=v.ravel().tolist(), userface=np.asarray(mesh.faces).ravel().tolist())
         body = spec.worldbody.add_body(name=f"part{i}", mocap=True, mass=1.0, inertia=[1.0, 1.0, 1.0])
         body.add_geom(
             name=f"geom{i}",
@@ -287,8 +293,9 @@ class Scene:
         return lut[seg]
 
     def world_vertices(self, name: str) -> np.ndarray:
-        """The part's mesh vertices in the world as MuJoCo places them [scene units] (a check of
-        the frame bookkeeping: equals T_world_part @ p_file up to float32 rounding)."""
+        """The vertices of the part's mesh as MuJoCo holds it (the part's own; its decimated copy
+        over RENDER_MAX_FACES triangles), in the world as MuJoCo places them [scene units] (a check
+        of the frame bookkeeping: equals T_world_part @ p_file up to float32 rounding)."""
         i = self._id(name)
         mujoco.mj_kinematics(self.model, self.data)
         g = self.model.geom(f"geom{i}").id

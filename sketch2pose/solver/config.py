@@ -30,7 +30,7 @@ class SolverConfig:
             action and samples of its Gaussian, each drawn in the agent's view box, the closest
             to the sketch taken); 1: the policy alone.
         refiner: "edges" (default: Levenberg-Marquardt edge tracking, `sketch2pose.solver.edge_tracking`)
-            or "nelder-mead" (the optimiser on the drawing distance; the solver before v0.4).
+            or "nelder-mead" (the optimiser on the drawing distance; the refiner of 0.1.0).
         track_renders: most depth renders of the main edge-tracking run; the short polish of
             each candidate gets a quarter, the polish at the settled depth and each seat
             alternative half (at least 2 each).

@@ -57,15 +57,18 @@ class TrackResult:
 
 
 def _segment_samples(vertices: np.ndarray, ids: np.ndarray, spacing: float) -> np.ndarray:
-    """Points along the segments (vertex ids (E, 2)) every `spacing` [units] or closer, ends included."""
+    """Points every `spacing` [units] of arc length along the segments (vertex ids (E, 2)) laid end
+    to end: the density does not grow with the tessellation (a rim in 25 000 tiny segments gets
+    the samples of its length, not two per segment)."""
     if len(ids) == 0:
         return np.zeros((0, 3))
     a, b = vertices[ids[:, 0]], vertices[ids[:, 1]]
-    n = np.ceil(np.linalg.norm(b - a, axis=1) / spacing).astype(np.int64) + 1
-    seg = np.repeat(np.arange(len(n)), n)
-    first = np.cumsum(n) - n
-    t = (np.arange(len(seg)) - first[seg]) / np.maximum(n[seg] - 1, 1)
-    return a[seg] + t[:, None] * (b[seg] - a[seg])
+    length = np.linalg.norm(b - a, axis=1)
+    ends = np.cumsum(length)
+    s = np.arange(0.5 * spacing, ends[-1], spacing)
+    seg = np.minimum(np.searchsorted(ends, s, side="right"), len(ids) - 1)
+    t = (s - (ends[seg] - length[seg])) / np.maximum(length[seg], 1e-300)
+    return a[seg] + np.clip(t, 0.0, 1.0)[:, None] * (b[seg] - a[seg])
 
 
 class _FeatureSamples:
