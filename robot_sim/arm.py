@@ -310,6 +310,8 @@ class Cell:
         if n == 0:
             return []
         g = self.data.contact.geom[:n]
+        if not self.is_arm_geom.take(g).any():  # the common case (parts on the table), checked every step
+            return []
         arm = self.is_arm_geom[g]
         keep = arm[:, 0] ^ arm[:, 1]
         if held is not None:

@@ -47,7 +47,8 @@ from robot_sim.planner import (
     plan_trajectory,
 )
 from robot_sim.reports import Contact, ExecutionReport, PartReport
-from robot_sim.runner import Runner, Video, pose_error
+from robot_sim.runner import Runner, pose_error
+from robot_sim.video import Video
 from sketch2pose.cad.parts import Part
 from sketch2pose.geometry.poses import as_pose
 

@@ -2,46 +2,15 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 from robot_sim.arm import Cell
-from robot_sim.errors import RobotError
 from robot_sim.planner import Trajectory
 from robot_sim.reports import Contact
-
-
-class Video:
-    """Frames of one camera into an MP4 (H.264 through imageio-ffmpeg)."""
-
-    def __init__(self, model: mujoco.MjModel, path: Path, size: tuple[int, int], fps: int, camera: str) -> None:
-        import imageio.v2 as imageio
-
-        if camera not in [model.camera(i).name for i in range(model.ncam)]:
-            raise RobotError(f"scene has no camera {camera!r}; cameras: {[model.camera(i).name for i in range(model.ncam)]}")
-        w, h = size
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        model.vis.quality.shadowsize = 0  # shadow maps are ~30x slower on OSMesa
-        self.renderer = mujoco.Renderer(model, height=h, width=w)
-        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        self.camera = camera
-        self.writer = imageio.get_writer(str(self.path), fps=fps, codec="libx264", quality=7, macro_block_size=8)
-        self.frames = 0
-
-    def frame(self, data: mujoco.MjData) -> None:
-        self.renderer.update_scene(data, camera=self.camera)
-        self.writer.append_data(self.renderer.render())
-        self.frames += 1
-
-    def close(self) -> None:
-        self.writer.close()
-        self.renderer.close()
+from robot_sim.video import Video
 
 
 class Runner:

@@ -173,7 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("problem", help="PROBLEM.json (format: docs/problem_format.md)")
     so.add_argument("--out", required=True, help="RESULT.json (overlays are written beside it)")
     so.add_argument("--truth", help="TRUTH.json: also print the errors against these poses")
-    so.add_argument("--method", default="agent+refine", help="agent+refine (default), agent, or refine (no agent)")
+    so.add_argument("--method", default="refine", help="refine (default: no agent), agent+refine, or agent")
+    so.add_argument("--refiner", default="edges", help="edges (default: edge tracking) or nelder-mead")
     so.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
     so.add_argument("--seed", type=bounded(0, 2**32 - 1), default=0)
     so.add_argument("--lookahead", type=bounded(1, 256), default=1, help="candidates per agent step (1: the policy alone)")
@@ -209,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("assembly", nargs="?", default="table", help="a bundled assembly (default: table)")
     de.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     de.add_argument("--no-video", action="store_true", help="skip the arm and its video")
-    de.add_argument("--method", default="agent+refine", help="agent+refine (default), agent, or refine")
+    de.add_argument("--method", default="refine", help="refine (default: no agent), agent+refine, or agent")
     de.add_argument("--force", action="store_true", help=FORCE_HELP)
     de.set_defaults(func=cmd_demo)
     return ap
@@ -267,7 +268,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     # after reading meshes), then against every file the problem reads.
     Outputs("solve", [args.problem, args.truth, args.model], force=args.force).claim(Path(args.out))
     problem = load_problem(args.problem)
-    kw = {"method": args.method, "seed": args.seed, "agent_lookahead": args.lookahead}
+    kw = {"method": args.method, "refiner": args.refiner, "seed": args.seed, "agent_lookahead": args.lookahead}
     if args.model:
         kw["model"] = Path(args.model)
     config = SolverConfig(**kw)

@@ -22,7 +22,7 @@ from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.solver.solve import SolverConfig, solve, write_result
 
 
-def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool = True, method: str = "agent+refine") -> dict:
+def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool = True, method: str = "refine") -> dict:
     out = Path(out)
     t0 = time.perf_counter()
     asm = load_assembly(assembly)

@@ -21,8 +21,9 @@ class SolverConfig:
     """Settings of the solver.
 
     Attributes:
-        method: "agent+refine" (default), "agent" (no refinement) or "refine" (the training-free
-            baseline: the optimiser alone from the coarse multi-start).
+        method: "refine" (default: edge tracking from the coarse multi-start, no agent),
+            "agent+refine" (the thesis's agent first, then the refinement) or "agent" (no refinement).
+            The agent adds drawings and no accuracy the refinement lacks (docs/solver.md).
         model: the agent's model.zip.
         starts: coarse starts handed to the agent / optimiser.
         agent_steps: most agent steps per start.
@@ -46,7 +47,7 @@ class SolverConfig:
         seed: seed of the sampling.
     """
 
-    method: str = "agent+refine"
+    method: str = "refine"
     model: Path = DEFAULT_MODEL
     starts: int = 3
     agent_steps: int = 30

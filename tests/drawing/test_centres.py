@@ -14,7 +14,7 @@ def _line(angle_deg: float, offset: float, width: int, size: int = 96):
 
 
 def _normal_errors(angle_deg, offset, width):
-    lines, p, d = _line(angle_deg, offset, width)
+    lines, _, d = _line(angle_deg, offset, width)
     _, skeleton = canonical_lines(lines, width)
     c = centre_lines(skeleton, lines, width)
     n_true = np.array([-d[1], d[0]])

@@ -32,7 +32,7 @@ def test_freecad_problems_with_the_shipped_agent():
     ok = 0
     for path in _freecad_problems():
         problem = load_problem(path)
-        result = solve(problem, SolverConfig(), progress=False)
+        result = solve(problem, SolverConfig(method="agent+refine"), progress=False)
         (step,) = result.steps
         assert step.status == "ok" and step.agent_steps > 0 and step.renders > 0
         ok += _adds_ok(problem, step.part, result.poses[step.part], load_poses(path.with_suffix(".truth.json")))
