@@ -200,24 +200,33 @@ def curves(rows: list[dict], methods: list[str], groups: list[str]) -> dict:
 
 
 def plot_curves(curve: dict, path: Path) -> None:
+    """Median rotation error and drawing distance against drawings: colour by method, line style
+    by problem group."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    colours = {"refine": "tab:blue", "agent+refine": "tab:orange", "agent": "tab:green"}
+    styles = ["-", "--", ":", "-.", (0, (5, 1, 1, 1))]
+    groups = sorted({k.split(" | ")[1] for k in curve})
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for key, c in curve.items():
+        method, group = key.split(" | ")
         for ax, metric in zip(axes, ("rotation_deg", "distance_px")):
-            ax.plot(CURVE_DRAWINGS, c[metric], marker="o", ms=3, label=key)
+            ax.plot(CURVE_DRAWINGS, c[metric], color=colours.get(method, "grey"), ls=styles[groups.index(group) % 5],
+                    marker="o", ms=2.5, label=key)  # fmt: skip
     axes[0].set_ylabel("median rotation error of the best-drawn pose [deg]")
+    axes[0].set_ylim(0, 3)
+    axes[0].axhline(1.0, color="grey", lw=0.8)
     axes[1].set_ylabel("median drawing distance [px]")
+    axes[1].set_yscale("log")
     for ax in axes:
         ax.set_xlabel("drawings made (solver + agent)")
         ax.set_xscale("log")
-        ax.set_yscale("log")
+        ax.set_xticks([10, 20, 50, 100, 200, 500], labels=["10", "20", "50", "100", "200", "500"])
         ax.grid(True, which="both", alpha=0.3)
-    axes[0].axhline(1.0, color="grey", lw=0.8)
-    axes[1].legend(fontsize=7)
+    axes[1].legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

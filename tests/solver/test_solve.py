@@ -98,7 +98,11 @@ def test_bad_solver_settings_are_explained():
         SolverConfig(agent_lookahead=0)
     path = _freecad_problems()[0]
     with pytest.raises(Sketch2PoseError, match="agent model not found"):
-        solve(load_problem(path), SolverConfig(model=DEFAULT_MODEL.parent / "nope.zip"), progress=False)
+        solve(load_problem(path), SolverConfig(method="agent+refine", model=DEFAULT_MODEL.parent / "nope.zip"), progress=False)
+    with pytest.raises(Sketch2PoseError, match="valid choices: 'edges', 'nelder-mead'"):
+        SolverConfig(refiner="gauss")
+    with pytest.raises(Sketch2PoseError, match="track_renders must be >= 2"):
+        SolverConfig(track_renders=1)
 
 
 def test_resampled_sketch_lands_where_the_renderer_draws(tmp_path):
