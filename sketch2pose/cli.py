@@ -271,7 +271,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     kw = {"method": args.method, "refiner": args.refiner, "seed": args.seed, "agent_lookahead": args.lookahead}
     if args.model:
         if args.method == "refine":
-            raise Sketch2PoseError(f"--model {args.model} names an agent, but --method refine uses none; add --method agent+refine")
+            raise Sketch2PoseError(
+                f"--model {args.model} names an agent, but --method refine uses none; add --method agent+refine"
+            )
         kw["model"] = Path(args.model)
     config = SolverConfig(**kw)
     truth = load_poses(args.truth) if args.truth else None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -116,10 +117,11 @@ def find_symmetry(mesh, tolerance: float = 0.002, samples: int = 800) -> Symmetr
     centre, size = np.asarray(mesh.centroid, float), float(np.linalg.norm(hi - lo))
     pts = np.asarray(mesh.sample(samples, seed=0))
 
+    nearest = SurfaceDistance(mesh)
+
     def maps(axis: np.ndarray, angle: float) -> bool:
         R = Rotation.from_rotvec(axis * angle).as_matrix()
-        _, d, _ = mesh.nearest.on_surface((pts - centre) @ R.T + centre)
-        return bool(d.mean() < tolerance * size and np.percentile(d, 99) < 3 * tolerance * size)
+        return nearest.maps((pts - centre) @ R.T + centre, tolerance * size, 3 * tolerance * size)
 
     best: Symmetry = Symmetry()
     for axis in np.eye(3)[::-1]:  # z first: CAD parts are mostly modelled upright
@@ -131,6 +133,119 @@ def find_symmetry(mesh, tolerance: float = 0.002, samples: int = 800) -> Symmetr
                 best = Symmetry("nfold", tuple(axis), origin, n)
                 break
     return best
+
+
+class SurfaceDistance:
+    """Distances from points to a mesh's surface, exact (what trimesh's `nearest.on_surface`
+    gives) where bounds do not already decide what is asked of them.
+
+    Each triangle is covered by balls (centre c, radius r <= size / resolution; see `_cover`).
+    For a point q with its nearest ball centre c0, the distance d to the surface is at least
+    |q - c0| - (the largest r) and at most u, the exact distance to c0's triangle; the nearest
+    point of the surface lies in a ball with |q - c| - r <= d <= u, so those balls' triangles (a
+    k-d tree ball query) hold the nearest one, and the exact point-triangle distance over them is
+    d. Trimesh instead tests every triangle whose box meets the cube out to the nearest vertex:
+    on a CAD mesh's long thin triangles, most of them."""
+
+    def __init__(self, mesh, resolution: float = 40.0) -> None:
+        from scipy.spatial import cKDTree
+
+        self.triangles = np.asarray(mesh.triangles, dtype=float)
+        scale = float(np.ptp(np.asarray(mesh.bounds, float), axis=0).max()) if len(self.triangles) else 1.0
+        self.centres, self.radius, self.parent = _cover(self.triangles, scale / resolution)
+        self.radius = self.radius * (1 + 1e-9) + 1e-12 * scale
+        self.r_max = float(self.radius.max(initial=0.0))
+        self.tree = cKDTree(self.centres, balanced_tree=False)  # built in half the time, queried as fast
+        self.pad = 1e-12 * scale
+
+    def _lower(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """lo <= d from the nearest ball centres, and those balls."""
+        dc, ball = self.tree.query(q)
+        return np.maximum(dc * (1 - 1e-9) - self.r_max - self.pad, 0.0), ball
+
+    def _upper(self, q: np.ndarray, ball: np.ndarray) -> np.ndarray:
+        """u >= d: the exact distance to each ball's triangle (rounded up)."""
+        from trimesh.triangles import closest_point
+
+        return np.linalg.norm(q - closest_point(self.triangles[self.parent[ball]], q), axis=1) * (1 + 1e-9) + self.pad
+
+    def maps(self, points: np.ndarray, mean_below: float, percentile_below: float, percentile: float = 99.0) -> bool:
+        """Whether the distances d of the points to the surface have mean(d) < mean_below and
+        percentile(d) < percentile_below: decided by the bounds where they tell (the mean and
+        percentile of lo <= d, then of u >= d), else by the exact distances."""
+        q = np.asarray(points, dtype=float).reshape(-1, 3)
+        lo, ball = self._lower(q)
+        if lo.mean() >= mean_below or np.percentile(lo, percentile) >= percentile_below:
+            return False
+        u = self._upper(q, ball)
+        if u.mean() < mean_below and np.percentile(u, percentile) < percentile_below:
+            return True
+        d = self(q)
+        return bool(d.mean() < mean_below and np.percentile(d, percentile) < percentile_below)
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """(N,) exact distances from points (N, 3) to the surface [mesh units]."""
+        from trimesh.triangles import closest_point
+
+        q = np.asarray(points, dtype=float).reshape(-1, 3)
+        if len(q) == 0 or len(self.triangles) == 0:
+            return np.full(len(q), np.inf)
+        u = self._upper(q, self._lower(q)[1])
+        balls = self.tree.query_ball_point(q, u + self.r_max)
+        counts = np.fromiter(map(len, balls), np.int64, len(q))
+        pi = np.repeat(np.arange(len(q)), counts)
+        ball = np.fromiter(itertools.chain.from_iterable(balls), np.int64, int(counts.sum()))
+        ok = np.linalg.norm(q[pi] - self.centres[ball], axis=1) - self.radius[ball] <= u[pi]
+        pair = np.unique(pi[ok] * len(self.triangles) + self.parent[ball[ok]])  # sorted by point
+        pi, ti = np.divmod(pair, len(self.triangles))
+        close = closest_point(self.triangles[ti], q[pi])
+        d2 = np.einsum("ij,ij->i", q[pi] - close, q[pi] - close)
+        return np.sqrt(np.minimum.reduceat(d2, np.searchsorted(pi, np.arange(len(q)))))
+
+
+def _cover(triangles: np.ndarray, h: float, budget: int = 2_000_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Balls (centres (K, 3), radii (K,), triangle of each (K,)) that cover every triangle, radii
+    at most h (raised where more than `budget` balls would be needed).
+
+    A triangle no longer than h takes one ball about its centroid. A longer one is cut at the foot
+    of its altitude onto its longest edge into two right triangles; a right triangle R + a U + b V
+    (a, b >= 0, a + b <= 1; U, V its legs) is covered by the cells [i, i + 1] / n1 x [j, j + 1] / n2
+    of (a, b) whose lower corner lies in it (a point's cell has its lower corner no farther along
+    U and V), each by the ball about its centre through its corners. n1 and n2 follow each leg's
+    length, so a long thin triangle takes about length / h balls, not (length / h)^2."""
+    edges = np.linalg.norm(triangles[:, [1, 2, 0]] - triangles, axis=2)  # edge k runs from vertex k to k + 1
+    small = edges.max(axis=1, initial=0.0) <= h
+    c = triangles[small].mean(axis=1)
+    out = [(c, np.linalg.norm(triangles[small] - c[:, None], axis=2).max(axis=1, initial=0.0), np.flatnonzero(small))]
+    big = np.flatnonzero(~small)
+    k = edges[big].argmax(axis=1)
+    t = np.take_along_axis(triangles[big], ((k[:, None] + np.arange(3)) % 3)[:, :, None], axis=1)  # longest edge 0-1
+    A, B, C = t[:, 0], t[:, 1], t[:, 2]
+    AB = B - A
+    L2 = np.einsum("ij,ij->i", AB, AB)
+    s = np.clip(np.einsum("ij,ij->i", C - A, AB) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    R = A + s[:, None] * AB  # the foot: within AB, whose angles at A and B are below 90 deg
+    R2 = np.concatenate([R, R])
+    U, V = np.concatenate([A, B]) - R2, np.concatenate([C, C]) - R2
+    parent = np.concatenate([big, big])
+    lu, lv = np.linalg.norm(U, axis=1), np.linalg.norm(V, axis=1)
+    while True:
+        n1 = np.maximum(np.ceil(lu / (np.sqrt(2) * h)), 1).astype(np.int64)
+        n2 = np.maximum(np.ceil(lv / (np.sqrt(2) * h)), 1).astype(np.int64)
+        if int((n1 * n2).sum()) <= max(budget - len(c), 2 * len(n1)):  # one ball per right triangle at the least
+            break
+        h *= 1.5
+    cells = n1 * n2
+    tri = np.repeat(np.arange(len(n1)), cells)
+    idx = np.arange(int(cells.sum())) - np.repeat(np.cumsum(cells) - cells, cells)
+    i, j = idx // n2[tri], idx % n2[tri]
+    inside = i * n2[tri] + j * n1[tri] <= cells[tri]  # i / n1 + j / n2 <= 1
+    tri, i, j = tri[inside], i[inside], j[inside]
+    du, dv = U / n1[:, None], V / n2[:, None]
+    centres = R2[tri] + (i + 0.5)[:, None] * du[tri] + (j + 0.5)[:, None] * dv[tri]
+    half_diag = np.maximum(np.linalg.norm(du + dv, axis=1), np.linalg.norm(du - dv, axis=1)) / 2
+    out.append((centres, half_diag[tri], parent[tri]))
+    return tuple(np.concatenate(x) for x in zip(*out))
 
 
 def nearest_equivalent_pose(T_world_part: np.ndarray, symmetry: Symmetry, R_ref: np.ndarray | None = None) -> np.ndarray:

@@ -77,24 +77,41 @@ def _samples(mesh: trimesh.Trimesh, n: int, seed: int, inset: float) -> np.ndarr
     return p - inset * normals
 
 
+MAX_CROSSINGS = 10_000  # per ray, far beyond any real part: Embree's loop only runs as long as rays still hit
+
+
 def _inside_intervals(
     origins: np.ndarray, direction: np.ndarray, mesh: trimesh.Trimesh, reach: float
 ) -> list[tuple[float, float]]:
-    """Parameter intervals s in [0, 2 reach] along origin + s direction that lie inside `mesh`."""
+    """Parameter intervals s in [0, 2 reach] along origin + s direction that lie inside `mesh`,
+    ray by ray and along each ray in order.
+
+    Every crossing of each ray with the surface (`mesh.ray`: Embree through embreex, else
+    trimesh's numpy ray-triangle test; either way the hit points are put on the hit triangle's
+    plane in float64). A ray through an edge hits two faces at the same s: hits are rounded to
+    1e-9 and counted once. Inside = between the hits 2k and 2k + 1 of a ray."""
     dirs = np.tile(direction, (len(origins), 1))
-    locs, ray_idx, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
+    # Embree finds the crossings one after another, up to max_hits (trimesh's default caps it, at
+    # 100 in trimesh 5); the numpy fallback finds them all at once and ignores it.
+    _, ray_idx, locs = mesh.ray.intersects_id(origins, dirs, multiple_hits=True, max_hits=MAX_CROSSINGS, return_locations=True)
     if len(locs) == 0:
         return []
-    s = np.einsum("ij,j->i", locs - origins[ray_idx], direction)
+    s = np.round(np.einsum("ij,j->i", locs - origins[ray_idx], direction), 9)
     order = np.lexsort((s, ray_idx))
     s, ray_idx = s[order], ray_idx[order]
-    out = []
-    for r in np.unique(ray_idx):
-        hits = np.unique(np.round(s[ray_idx == r], 9))  # a ray through an edge hits two faces
-        for a, b in zip(hits[0::2], hits[1::2]):
-            if b > a + 1e-9:
-                out.append((float(a), float(b)))
-    return out
+    new = np.ones(len(s), bool)
+    new[1:] = (s[1:] != s[:-1]) | (ray_idx[1:] != ray_idx[:-1])
+    s, ray_idx = s[new], ray_idx[new]
+    first = np.ones(len(s), bool)
+    first[1:] = ray_idx[1:] != ray_idx[:-1]
+    starts = np.flatnonzero(first)
+    rank = np.arange(len(s)) - np.repeat(starts, np.diff(np.append(starts, len(s))))
+    a = np.flatnonzero(rank % 2 == 0)
+    a = a[a + 1 < len(s)]
+    a = a[ray_idx[a + 1] == ray_idx[a]]  # the entry has an exit on its ray
+    lo, hi = s[a], s[a + 1]
+    keep = hi > lo + 1e-9
+    return list(zip(lo[keep].tolist(), hi[keep].tolist()))
 
 
 def _union(intervals: list[tuple[float, float]], lo: float, hi: float, tol: float) -> list[tuple[float, float]]:
@@ -168,13 +185,25 @@ def depth_candidates(
 
 
 def _profile(intervals: list[tuple[float, float]], reach: float, step: float) -> tuple[np.ndarray, np.ndarray]:
-    """S(t) on a grid of `step`: each inside interval (a, b) adds its tent min(t - a, b - t)."""
+    """S(t) on a grid of `step`: each inside interval (a, b) adds its tent min(t - a, b - t).
+
+    The tents are added interval after interval (np.add.at keeps that order), in chunks of
+    grid points, so S is the same to the bit as adding them one by one."""
     t = np.arange(-reach, reach + step / 2, step)
     S = np.zeros(len(t))
-    for a, b in intervals:
-        i, j = np.searchsorted(t, [a, b])
-        if j > i:
-            S[i:j] += np.minimum(t[i:j] - a, b - t[i:j])
+    if not intervals:
+        return t, S
+    ab = np.asarray(intervals, float).reshape(-1, 2)
+    i, j = np.searchsorted(t, ab[:, 0]), np.searchsorted(t, ab[:, 1])
+    n = np.maximum(j - i, 0)
+    ends = np.cumsum(n)
+    lo = 0
+    while lo < len(ab):  # about 2**22 grid points at a time
+        hi = max(int(np.searchsorted(ends, ends[lo] - n[lo] + (1 << 22), side="right")), lo + 1)
+        k = np.repeat(np.arange(lo, hi), n[lo:hi])
+        g = np.arange(len(k)) - np.repeat(ends[lo:hi] - n[lo:hi] - (ends[lo] - n[lo]), n[lo:hi]) + i[k]
+        np.add.at(S, g, np.minimum(t[g] - ab[k, 0], ab[k, 1] - t[g]))
+        lo = hi
     return t, S
 
 

@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
+from sketch2pose.geometry.symmetry import SurfaceDistance
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats
 from sketch2pose.solver.refine import refine
@@ -27,12 +28,12 @@ def mirror_symmetries(part, tolerance: float = 0.005) -> list[np.ndarray]:
         mesh = part.physics_mesh(5000)
         pts = np.asarray(mesh.sample(1000, seed=0))
         c = part.centre
+        nearest = SurfaceDistance(mesh)
         found = []
         for k in range(3):
             S = np.eye(3)
             S[k, k] = -1.0
-            _, d, _ = mesh.nearest.on_surface((pts - c) @ S + c)
-            if np.percentile(d, 99) < 4 * tolerance * part.size and d.mean() < tolerance * part.size:
+            if nearest.maps((pts - c) @ S + c, tolerance * part.size, 4 * tolerance * part.size):
                 found.append(S)
         _MIRRORS[key] = found
     return _MIRRORS[key]

@@ -80,3 +80,27 @@ def test_nearest_equivalent_pose_undoes_a_turn_about_the_symmetry_axis():
     T4[:3, :3] = Rotation.from_euler("z", 100, degrees=True).as_matrix()
     got = Rotation.from_matrix(nearest_equivalent_pose(T4, sym4)[:3, :3]).as_euler("xyz", degrees=True)[2]
     assert abs(got - 10.0) < 1e-6
+
+
+def test_surface_distance_is_exact():
+    """SurfaceDistance (k-d tree candidates) equals the distance to the nearest of all triangles,
+    on a mesh with long thin triangles (a cylinder's sides) as well as small ones (a sphere), and
+    its bounds-first decisions are those of the exact distances."""
+    import trimesh
+
+    from sketch2pose.geometry.symmetry import SurfaceDistance
+
+    mesh = trimesh.util.concatenate(
+        [trimesh.creation.cylinder(radius=2.0, height=30.0, sections=80), trimesh.creation.icosphere(2, radius=3.0)]
+    )
+    mesh.apply_translation([0.0, 0.0, 20.0])
+    rng = np.random.default_rng(0)
+    near = mesh.sample(200, seed=1) + rng.normal(scale=0.3, size=(200, 3))  # the symmetry tests' case
+    far = mesh.bounds[0] - 10.0 + rng.random((100, 3)) * (mesh.extents + 20.0)
+    groups = [near, near[:, [1, 0, 2]] + [0.0, 0.0, 1.0], far]
+    _, want, _ = trimesh.proximity.closest_point_naive(mesh, np.concatenate(groups))
+    sd = SurfaceDistance(mesh)
+    np.testing.assert_allclose(sd(np.concatenate(groups)), want, rtol=1e-12, atol=1e-12)
+    for pts, d in zip(groups, np.split(want, np.cumsum([len(g) for g in groups])[:-1])):
+        for mean_below, p99_below in ((0.1, 0.3), (0.3, 0.9), (1.0, 3.0), (10.0, 30.0)):
+            assert sd.maps(pts, mean_below, p99_below) == bool(d.mean() < mean_below and np.percentile(d, 99) < p99_below)

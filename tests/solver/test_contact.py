@@ -61,3 +61,49 @@ def test_resting_on_a_face_is_a_contact_not_a_seat():
     c = depth_candidates(peg, T, [(plate, asm.assembled[plate.name])], down, reach=2 * peg.size, samples=400)
     assert len(c.contacts) >= 1  # it lands on the plate ...
     assert seats(c, 0.05 * peg.size) == []  # ... but nothing holds it there
+
+
+def _brute_force_intervals(origins: np.ndarray, v: np.ndarray, triangles: np.ndarray) -> list[tuple[float, float]]:
+    """Every ray against every triangle in float64 (Moller-Trumbore), crossings paired in order."""
+    e1, e2 = triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]
+    p = np.cross(v, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    out = []
+    for o in origins:
+        s = o - triangles[:, 0]
+        u = np.einsum("ij,ij->i", s, p) / det
+        q = np.cross(s, e1)
+        w = q @ v / det
+        t = np.einsum("ij,ij->i", e2, q) / det
+        hit = (u >= 0) & (w >= 0) & (u + w <= 1) & (t > 0)
+        hits = np.unique(np.round(t[hit], 9))
+        out += [(float(a), float(b)) for a, b in zip(hits[0::2], hits[1::2]) if b > a + 1e-9]
+    return out
+
+
+def test_ray_crossings_match_a_float64_brute_force():
+    """The fast ray path (Embree through embreex, float32 traversal) finds every crossing along
+    each ray, and the inside intervals agree with all rays against all triangles in float64."""
+    import trimesh
+
+    from sketch2pose.solver.contact import _inside_intervals
+
+    # A ring (2 or 4 crossings along a ray), far off the origin, and a sphere.
+    ring = trimesh.creation.annulus(r_min=3.0, r_max=5.0, height=2.0, sections=24)
+    ring.apply_translation([100.0, -40.0, 7.0])
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=4.0)
+    rng = np.random.default_rng(1)
+    v = np.array([0.8, -0.5, 0.2])
+    v /= np.linalg.norm(v)
+    for mesh in (ring, sphere):
+        assert type(mesh.ray).__module__ == "trimesh.ray.ray_pyembree"  # embreex is a dependency
+        reach = mesh.scale
+        p = mesh.bounds[0] + rng.random((400, 3)) * (mesh.bounds[1] - mesh.bounds[0])
+        got = _inside_intervals(p - reach * v, v, mesh, reach)
+        want = _brute_force_intervals(p - reach * v, v, np.asarray(mesh.triangles, float))
+        assert len(got) == len(want) > 100
+        np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=0, atol=1e-9 * mesh.scale)
+        # trimesh's numpy ray-triangle test (its fallback without embreex) agrees as well.
+        fallback = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        fallback.ray = trimesh.ray.ray_triangle.RayMeshIntersector(fallback)
+        np.testing.assert_allclose(np.asarray(_inside_intervals(p - reach * v, v, fallback, reach)), np.asarray(want), atol=1e-9)
