@@ -246,7 +246,10 @@ def print_summary(summary: dict, title: str) -> None:
 def run_baseline(rev: str, args, tmp: Path) -> dict:
     """This benchmark at git revision `rev`, in a worktree, in a subprocess; its JSON."""
     tree, out = tmp / "baseline", tmp / "baseline.json"
-    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), rev], check=True, capture_output=True)
+    made = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), rev], capture_output=True, text=True)
+    if made.returncode != 0:
+        why = made.stderr.strip()
+        raise SystemExit(f"--baseline {rev}: git cannot check it out ({why}); expected a commit of this repository")
     try:
         old_args = ["--methods", *args.methods, "--assemblies", *args.assemblies, "--turn", str(args.turn), "--out", str(out)]
         old_args += ["--lookahead", str(args.lookahead)]

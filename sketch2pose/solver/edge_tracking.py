@@ -8,12 +8,14 @@ The pose moves by x = (t_r, t_u, phi_r, phi_u, phi_v): a translation in the draw
 and a rotation about the part centre c_p by omega = (phi / rho) in camera axes [rad]
 (rho = the part's radius [px], so that every parameter moves the drawing by about a pixel),
     X' = exp([omega]_x) (X - c_p) + c_p + s (t_r right + t_u up).
-Two residual terms, pooled like the solver's drawing distance (`moved_part_distance`):
-  forward: r_i = D(col_i, row_i), D the distance transform of the sketch's centre lines, sampled
-      bilinearly; its Jacobian is grad D . d(col, row)/dx, analytic from the projection;
-      samples the depth render marks hidden count half;
-  reverse: for each sketch centre pixel u that no placed part explains, r_u = |u - p(u)|, p(u) the
-      nearest projected sample (a k-d tree); its Jacobian is -(u - p)/|u - p| . dp/dx.
+Two residual terms, pooled like the solver's drawing distance (`moved_part_distance`), both
+against the sketch's sub-pixel line centres q with normals n (`sketch2pose.drawing.centres`):
+  forward: each projected sample p against its nearest centre q (a k-d tree): r = n . (p - q)
+      within NEAR_PX of the line (sliding along it costs nothing), else |p - q|; samples the
+      drawing marks hidden count half;
+  reverse: each sketch centre that no placed part explains against its nearest projected sample,
+      by the same rule.
+The Jacobians are n . dp/dx (or the unit vector's), analytic from the projection.
 Each residual is weighted by Huber's rule (delta = 1 px): a line the sketch lacks, or one of a
 part not yet placed, pulls with a constant force instead of a quadratic one. Visibility comes from
 one drawing per round of steps (its depth); trial steps reuse it. The same drawing gives the
@@ -22,6 +24,7 @@ solver's drawing distance, and a round that makes it worse is undone.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,20 +74,17 @@ def _segment_samples(vertices: np.ndarray, ids: np.ndarray, spacing: float) -> n
     return a[seg] + np.clip(t, 0.0, 1.0)[:, None] * (b[seg] - a[seg])
 
 
-class _FeatureSamples:
-    """Feature-edge samples per part and spacing: they do not depend on the pose."""
-
-    def __init__(self) -> None:
-        self._cache: dict[tuple[int, float], np.ndarray] = {}
-
-    def __call__(self, part, spacing: float) -> np.ndarray:
-        key = (id(part), round(spacing, 12))
-        if key not in self._cache:
-            self._cache[key] = _segment_samples(part.edges.vertices, part.edges.feature, spacing)
-        return self._cache[key]
+def _feature_samples(part, spacing: float) -> np.ndarray:
+    """Feature-edge samples of a part (they do not depend on the pose), made once per part and
+    spacing; weak keys: they go with the part."""
+    made = _FEATURES.setdefault(part, {})
+    key = round(spacing, 12)
+    if key not in made:
+        made[key] = _segment_samples(part.edges.vertices, part.edges.feature, spacing)
+    return made[key]
 
 
-_FEATURES = _FeatureSamples()
+_FEATURES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _point_to_line(P, lines, tree, dP, sample_side: bool, dist=None):
@@ -98,10 +98,9 @@ def _point_to_line(P, lines, tree, dP, sample_side: bool, dist=None):
     if sample_side:
         dist, k = tree.query(P)
         q, n = lines.points[k], lines.normals[k]
-        e = P - q
     else:
         q, n = lines.points, lines.normals
-        e = P - q
+    e = P - q
     near = dist <= NEAR_PX
     unit = e / np.maximum(dist, 1e-9)[:, None]
     direction = np.where(near[:, None], n, unit)
@@ -138,7 +137,8 @@ class EdgeTracker:
     def samples(self, T: np.ndarray) -> np.ndarray:
         """Edge samples of the part at T, in the part frame (N, 3) [units]."""
         sil = silhouettes(self.part.edges, T[:3, :3], self.cam.view_dir)
-        return np.concatenate([_FEATURES(self.part, self.spacing), _segment_samples(self.part.edges.vertices, sil, self.spacing)])
+        silhouette = _segment_samples(self.part.edges.vertices, sil, self.spacing)
+        return np.concatenate([_feature_samples(self.part, self.spacing), silhouette])
 
     def moved(self, T: np.ndarray, x: np.ndarray) -> np.ndarray:
         """T moved by the parameters x (module docstring)."""
