@@ -158,6 +158,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-hidden", action="store_true", help="leave hidden lines out")
     r.add_argument("--force", action="store_true", help=FORCE_HELP)
     r.set_defaults(func=cmd_render)
+    im = sub.add_parser("import", help="make an assembly file (parts, poses) from a STEP assembly export")
+    im.add_argument("step", help="ASSEMBLY.step: every solid becomes a part, at the placement the file gives it")
+    im.add_argument("--out", required=True, help="the assembly file to write (assembly.yaml), beside the STEP file or anywhere")
+    im.add_argument("--units", default="mm", help="units of the assembly's poses and parts: mm or m (default mm)")
+    im.add_argument("--tolerance", type=float, help="tessellation tolerance [units] (default 0.1 %% of each edge)")
+    im.add_argument("--force", action="store_true", help=FORCE_HELP)
+    im.set_defaults(func=cmd_import)
     ls = sub.add_parser("list", help="list the bundled assemblies")
     ls.set_defaults(func=cmd_list)
     t = sub.add_parser("train", help="train an agent from a YAML config (a name in sketch2pose/training/configs/ or a path)")
@@ -342,6 +349,20 @@ def cmd_train(args: argparse.Namespace) -> int:
     print(f"model: {model}")
     if args.ship:
         print(f"shipped to {ship(model.parent, args.ship, force=args.force)}")
+    return 0
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    from sketch2pose.cad.library import load_assembly_file, write_assembly_from_cad
+    from sketch2pose.outputs import Outputs
+
+    outputs = Outputs("import", [args.step], force=args.force)
+    out = write_assembly_from_cad(args.step, outputs.claim(Path(args.out)), args.units, args.tolerance)
+    outputs.record()
+    assembly = load_assembly_file(out)  # the file reads back as an assembly
+    for p in assembly.parts:
+        print(f"{p.name}: {len(p.mesh.faces)} triangles, {p.size:.4g} {assembly.units} across")
+    print(f"wrote {out} ({len(assembly.parts)} parts); draw its manual: sketch2pose render {out} --out DIR")
     return 0
 
 

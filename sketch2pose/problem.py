@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from sketch2pose import schema
-from sketch2pose.cad.parts import Part, check_units, load_part
+from sketch2pose.cad.parts import Part, cad_options, check_units, load_part
+from sketch2pose.drawing.page import check_dpi, load_page_sketch
 from sketch2pose.drawing.sketch import Sketch, load_sketch
-from sketch2pose.errors import CameraError, ProblemError, Sketch2PoseError
+from sketch2pose.errors import CameraError, PageError, ProblemError, Sketch2PoseError
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import as_pose
 from sketch2pose.geometry.symmetry import Symmetry, detect_symmetry
@@ -20,10 +21,28 @@ REQUIRED = ("units", "camera", "parts", "steps")
 
 @dataclass(frozen=True)
 class Step:
-    """One manual step: the sketch showing every part so far plus the one it adds."""
+    """One manual step: the sketch showing every part so far plus the one it adds.
+
+    Attributes:
+        sketch: the drawing's file (an image, an SVG, or a PDF / TIFF of pages).
+        adds: the part it adds.
+        page: 1-based page of a PDF or TIFF (None: the first).
+        crop: (x0, y0, x1, y1) [px of the page as read] the drawing lies in (None: the whole
+            file, or the one drawing found on the page when the camera names no image_size).
+        dpi: resolution a PDF page or an SVG's physical units are rendered at [px per inch].
+    """
 
     sketch: Path
     adds: str
+    page: int | None = None
+    crop: tuple[int, int, int, int] | None = None
+    dpi: float | None = None
+
+    @property
+    def on_page(self) -> bool:
+        """Whether the drawing is read as a page (page, crop or dpi given, or a PDF / TIFF)."""
+        paged = self.sketch.suffix.lower() in (".pdf", ".tif", ".tiff")
+        return paged or self.page is not None or self.crop is not None or self.dpi is not None
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,8 +56,9 @@ class Problem:
         parts: every part, in file order.
         known: name -> T_world_part of the parts already placed.
         steps: steps in assembly order.
-        camera_unknown: camera keys the file left out ("units_per_px", "center_world"): the
-            solver fits them from the drawing of the placed parts.
+        camera_unknown: camera keys the file left out ("units_per_px", "center_world",
+            "image_size"): each step's camera is then fitted from the drawing of the parts
+            placed before it, at the size of the step's sketch (`step_camera`).
     """
 
     path: Path
@@ -53,11 +73,28 @@ class Problem:
         return next(p for p in self.parts if p.name == name)
 
     def load_sketch(self, k: int) -> Sketch:
-        return load_sketch(self.steps[k].sketch, self.camera)
+        """Step k's sketch: the file at the camera's image_size, or, when the camera names none
+        or the step is a page, its crop or the one drawing found on the page (working size)."""
+        step = self.steps[k]
+        sized = "image_size" not in self.camera_unknown
+        if sized and not step.on_page:
+            return load_sketch(step.sketch, self.camera)
+        return load_page_sketch(step.sketch, step.page, step.crop, step.dpi, self.camera.image_size if sized else None)
+
+    def step_camera(self, sketch: Sketch) -> CameraSpec:
+        """The camera of a step's sketch as far as the file gives it: its image_size (from the
+        sketch when the file names none) and, given units_per_px of the page's pixels, that
+        scale at the sketch's working size; the keys in `camera_unknown` are to be fitted."""
+        if "image_size" not in self.camera_unknown:
+            return self.camera
+        return replace(self.camera, image_size=sketch.size, units_per_px=self.camera.units_per_px / sketch.scale)
 
 
 OPTIONAL = ("base_sketch", "name", "description")
-PART_KEYS, STEP_KEYS = ("name", "mesh", "pose", "symmetry"), ("sketch", "adds")
+PART_KEYS, STEP_KEYS = ("name", "mesh", "pose", "symmetry", "solid", "tolerance"), ("sketch", "adds")
+STEP_OPTIONAL = ("page", "crop", "dpi")
+# Camera keys a file may leave out: fitted per step (image_size: each step's sketch's own).
+FITTED_KEYS = ("units_per_px", "center_world", "image_size")
 MAX_PARTS = 1000  # an assembly manual of more parts is split into sub-assemblies
 # A part drawn more than this many image sizes across, or under MIN_PART_PX, means units_per_px
 # is not in the problem's units (and would ask the renderer for that many line samples).
@@ -86,10 +123,11 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
     data = schema.mapping(_read(path), str(path), ProblemError, required=REQUIRED, optional=OPTIONAL)
     units = check_units(data["units"])
     cam_spec = data["camera"]
-    unscaled = tuple(k for k in ("units_per_px", "center_world") if isinstance(cam_spec, dict) and k not in cam_spec)
+    unscaled = tuple(k for k in FITTED_KEYS if isinstance(cam_spec, dict) and k not in cam_spec)
     if unscaled:
-        # Fitted at solve time from the drawing of the placed parts (sketch2pose.drawing.camera_fit).
-        cam_spec = {"units_per_px": 1.0, "center_world": [0.0, 0.0, 0.0], **cam_spec}
+        # Fitted at solve time from the drawing of the placed parts (sketch2pose.drawing.camera_fit);
+        # image_size comes from each step's sketch. Placeholders until then.
+        cam_spec = {"units_per_px": 1.0, "center_world": [0.0, 0.0, 0.0], "image_size": [224, 224], **cam_spec}
     try:
         camera = CameraSpec.from_dict(cam_spec)
     except CameraError as exc:
@@ -106,7 +144,7 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
             raise ProblemError(f"part name '{name}' appears twice in {path}")
         mesh = schema.relative_file(spec["mesh"], f"{where}.mesh", ProblemError, path.parent)
         try:
-            part = load_part(mesh, units, name, Symmetry.from_dict(spec.get("symmetry")))
+            part = load_part(mesh, units, name, Symmetry.from_dict(spec.get("symmetry")), **cad_options(spec, where, units))
             if "symmetry" not in spec:
                 # Not declared: found from the mesh (declare "none" to switch this off).
                 part = replace(part, symmetry=detect_symmetry(part.mesh))
@@ -115,14 +153,14 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
         parts.append(part)
         if spec.get("pose") is not None:
             known[name] = as_pose(spec["pose"], f"pose of part '{name}' in {path}")
-    if "units_per_px" not in unscaled:
+    if not set(unscaled) & {"units_per_px", "image_size"}:
         _check_scale(camera, parts, units, path)
     names = [p.name for p in parts]
     steps_spec = schema.sequence(data["steps"], f"{path}: steps", ProblemError, what="steps {sketch, adds}", max_len=MAX_PARTS)
     steps: list[Step] = []
     for k, st in enumerate(steps_spec):
         where = f"{path}: steps[{k}]"
-        st = schema.mapping(st, where, ProblemError, required=STEP_KEYS)
+        st = schema.mapping(st, where, ProblemError, required=STEP_KEYS, optional=STEP_OPTIONAL)
         adds = st["adds"]
         if not isinstance(adds, str) or adds not in names:
             raise ProblemError(f"{where} adds part {adds!r}, which is not listed in 'parts' ({', '.join(names)})"[:300])
@@ -132,9 +170,21 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
         if earlier is not None:
             raise ProblemError(f"{where} adds part '{adds}', which step {earlier} already adds; each part is added once")
         sketch = schema.relative_file(st["sketch"], f"{where}.sketch", ProblemError, path.parent)
+        page = None if st.get("page") is None else schema.integer(st["page"], f"{where}.page", PageError, lo=1, hi=10**5)
+        crop = st.get("crop")
+        if crop is not None and not (isinstance(crop, list) and len(crop) == 4):
+            raise PageError(f"{where}.crop must be 4 integers [x0, y0, x1, y1] in px of the page, got {crop!r}"[:300])
+        dpi = check_dpi(st["dpi"], f"{where}.dpi") if st.get("dpi") is not None else None
+        steps.append(Step(sketch, adds, page, None if crop is None else tuple(crop), dpi))
         if check_sketches:
-            load_sketch(sketch, camera)  # existence, readability and size, with the sketch module's errors
-        steps.append(Step(sketch, adds))
+            # Existence, readability, size, page and crop, with the sketch modules' errors.
+            so_far = Problem(path, units, camera, (), {}, tuple(steps), unscaled)
+            try:
+                drawn = so_far.load_sketch(k)
+            except PageError as exc:
+                raise PageError(f"{where}: {exc}") from None
+            if "image_size" in unscaled and "units_per_px" not in unscaled:
+                _check_scale(so_far.step_camera(drawn), parts, units, path)
     if not known:
         raise ProblemError(f"no part of {path} has a pose: the base part must be placed (give it a 'pose')")
     return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled)

@@ -10,7 +10,7 @@ import numpy as np
 import yaml
 
 from sketch2pose import schema
-from sketch2pose.cad.parts import Part, check_units, load_part
+from sketch2pose.cad.parts import Part, cad_options, check_units, load_part
 from sketch2pose.errors import ProblemError, choices_message
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import as_pose
@@ -73,7 +73,7 @@ class Assembly:
 
 
 ASSEMBLY_KEYS = ("units", "parts", "name", "split", "description", "generator")
-ASSEMBLY_PART_KEYS = ("name", "mesh", "pose", "symmetry")
+ASSEMBLY_PART_KEYS = ("name", "mesh", "pose", "symmetry", "solid", "tolerance")
 
 
 def load_assembly_file(path: str | Path) -> Assembly:
@@ -96,7 +96,7 @@ def load_assembly_file(path: str | Path) -> Assembly:
         if name in assembled:
             raise ProblemError(f"part name '{name}' appears twice in {path}")
         mesh = schema.relative_file(spec["mesh"], f"{where}.mesh", ProblemError, path.parent)
-        part = load_part(mesh, units, name, Symmetry.from_dict(spec.get("symmetry")))
+        part = load_part(mesh, units, name, Symmetry.from_dict(spec.get("symmetry")), **cad_options(spec, where, units))
         parts.append(part)
         pose = spec.get("pose")
         assembled[name] = np.eye(4) if pose is None else as_pose(pose, f"pose of part '{name}' in {path}")
@@ -148,3 +148,45 @@ def turned(assembly: Assembly, deg: float, seed: int) -> Assembly:
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, c - R @ c
     return replace(assembly, assembled={n: T @ P for n, P in T_parts.items()})
+
+
+def assembly_from_cad(path: str | Path, units: str, tolerance: float | None = None, name: str | None = None) -> dict:
+    """The assembly-file mapping (`load_assembly_file`'s format) of a STEP assembly export: one
+    part per solid, each in its own frame, `mesh` the STEP file and `solid` its name there,
+    `pose` where the file places it; parts in file order (the first is the base). Paths are
+    relative to the STEP file's folder: write the mapping beside it, or rewrite `mesh`."""
+    from sketch2pose.cad.parts import cad_parts
+
+    path = Path(path)
+    found = cad_parts(path, units, tolerance)
+    parts = []
+    for part, T in found:
+        spec: dict = {"name": part.name, "mesh": path.name, "solid": part.name}
+        if tolerance is not None:
+            spec["tolerance"] = float(tolerance)
+        # The file stores placements in single precision: round off its last digits' noise.
+        spec["pose"] = [[round(float(x), 8 if j < 3 else 6) + 0.0 for j, x in enumerate(row)] for row in T]
+        parts.append(spec)
+    return {
+        "name": name or path.stem,
+        "split": "multi" if len(parts) > 1 else "seen",
+        "description": f"imported from {path.name} ({len(parts)} solids)",
+        "units": units,
+        "generator": f"sketch2pose import {path.name}",
+        "parts": parts,
+    }
+
+
+def write_assembly_from_cad(step: str | Path, out: str | Path, units: str, tolerance: float | None = None) -> Path:
+    """Write `assembly_from_cad(step)` as the YAML assembly file `out` (the STEP file named
+    relative to it); returns `out`."""
+    import os
+
+    step, out = Path(step), Path(out)
+    data = assembly_from_cad(step, units, tolerance)
+    rel = os.path.relpath(step.resolve(), out.resolve().parent)
+    for spec in data["parts"]:
+        spec["mesh"] = rel
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
+    return out

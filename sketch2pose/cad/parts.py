@@ -5,21 +5,25 @@ from __future__ import annotations
 import logging
 import warnings
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from sketch2pose import schema
 from sketch2pose.cad.decimate import decimate
-from sketch2pose.errors import MeshError, UnitsError, choices_message
+from sketch2pose.cad.edges import EdgeSet, brep_edges, extract_edges
+from sketch2pose.cad.step import CAD_FORMATS, CadSolid, read_cad
+from sketch2pose.errors import MeshError, ProblemError, UnitsError, choices_message
 from sketch2pose.geometry.symmetry import Symmetry
 
 log = logging.getLogger(__name__)
 
 UNITS_TO_METRES = {"mm": 1e-3, "m": 1.0}
 MESH_FORMATS = (".stl", ".obj", ".ply")
+PART_FORMATS = MESH_FORMATS + CAD_FORMATS  # meshes, and CAD solids drawn by their exact edges
 # A vendor mesh of a small part has a few hundred thousand triangles; beyond these limits the
 # edge extraction and drawing would take minutes and GBs (decimate such a mesh first).
 MAX_TRIANGLES = 5_000_000
@@ -44,127 +48,6 @@ def unit_scale(from_units: str, to_units: str) -> float:
     return UNITS_TO_METRES[check_units(from_units)] / UNITS_TO_METRES[check_units(to_units)]
 
 
-@dataclass(frozen=True)
-class EdgeSet:
-    """The drawable edges of a mesh, in the part frame.
-
-    Attributes:
-        vertices: (V, 3) positions of the vertices the edges use [part units] (not the mesh's
-            numbering: only the vertices of drawable edges are kept).
-        feature: (F, 2) vertex ids of feature and boundary edges, chained: consecutive rows of a
-            chain share a vertex (row i's end is row i+1's start).
-        feature_chain_start: (F,) True where a new chain starts.
-        silhouette_candidates: (S, 2) vertex ids of smooth (non-feature, non-flat) edges.
-        silhouette_normals: (S, 2, 3) unit normals of the two faces beside each candidate.
-    """
-
-    vertices: np.ndarray
-    feature: np.ndarray
-    feature_chain_start: np.ndarray
-    silhouette_candidates: np.ndarray
-    silhouette_normals: np.ndarray
-
-
-def _chain_edges(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Order and orient undirected edges into chains; returns (edges (E,2), chain_start (E,))."""
-    if len(edges) == 0:
-        return edges.reshape(0, 2), np.zeros(0, bool)
-    adjacency: dict[int, list[int]] = {}
-    for i, (a, b) in enumerate(edges):
-        adjacency.setdefault(int(a), []).append(i)
-        adjacency.setdefault(int(b), []).append(i)
-    used = np.zeros(len(edges), bool)
-    out: list[tuple[int, int]] = []
-    start: list[bool] = []
-    # Open chains start at ends or junctions (degree != 2); what is left are closed loops.
-    seeds = [v for v, es in adjacency.items() if len(es) != 2] + list(adjacency)
-    for seed in seeds:
-        for first in adjacency[seed]:
-            if used[first]:
-                continue
-            v, e, new = seed, first, True
-            while e is not None and not used[e]:
-                used[e] = True
-                a, b = (int(x) for x in edges[e])
-                nxt_v = b if a == v else a
-                out.append((v, nxt_v))
-                start.append(new)
-                new = False
-                v = nxt_v
-                nbrs = adjacency[v]
-                e = next((x for x in nbrs if not used[x]), None) if len(nbrs) == 2 else None
-    return np.asarray(out, dtype=np.int64), np.asarray(start, bool)
-
-
-def _open_edges_to_draw(mesh: trimesh.Trimesh, feature_angle_deg: float) -> np.ndarray:
-    """Open (one-face) edges worth drawing.
-
-    Exported meshes often have T-junctions: an edge of one triangle meets two shorter edges of
-    its neighbours, so all three look open although the surface is closed there. Such an edge is
-    covered by collinear open edges; it is drawn only when the faces meeting along it form a
-    crease. Truly open boundaries are always drawn.
-    """
-    groups = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
-    if len(groups) == 0:
-        return np.zeros((0, 2), np.int64)
-    edges = mesh.edges_sorted[groups]
-    normals = mesh.face_normals[mesh.edges_face[groups]]
-    v = np.asarray(mesh.vertices, float)
-    a, b = v[edges[:, 0]], v[edges[:, 1]]
-    d = b - a
-    length = np.linalg.norm(d, axis=1)
-    u = d / np.maximum(length, 1e-300)[:, None]
-    tol = 1e-6 * float(np.linalg.norm(mesh.extents))
-    keep = np.ones(len(edges), bool)
-    cos_crease = np.cos(np.radians(feature_angle_deg))
-    for start in range(0, len(edges), 512):
-        i = np.arange(start, min(start + 512, len(edges)))
-        # Distance of the other edges' endpoints from edge i's line, and their extent along it.
-        ra, rb = a[None] - a[i, None], b[None] - a[i, None]
-        ta, tb = (ra * u[i, None]).sum(-1), (rb * u[i, None]).sum(-1)
-        off_a = np.linalg.norm(ra - ta[..., None] * u[i, None], axis=-1)
-        off_b = np.linalg.norm(rb - tb[..., None] * u[i, None], axis=-1)
-        lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
-        overlap = np.minimum(hi, length[i, None]) - np.maximum(lo, 0.0)
-        partner = (off_a < tol) & (off_b < tol) & (overlap > tol)
-        partner[np.arange(len(i)), i] = False
-        covered = np.where(partner, overlap, 0.0).sum(1) >= length[i] - 10 * tol
-        flat = np.where(partner, normals[i] @ normals.T >= cos_crease, True).all(1)
-        keep[i[covered & flat]] = False
-    return edges[keep]
-
-
-def extract_edges(mesh: trimesh.Trimesh, feature_angle_deg: float = 30.0) -> EdgeSet:
-    """Feature edges (dihedral angle above the threshold, plus open boundaries) and the smooth
-    edges that may become silhouettes. Edges between coplanar triangles are never drawn."""
-    angles = np.degrees(mesh.face_adjacency_angles)
-    adj_edges = mesh.face_adjacency_edges
-    # A 180 deg "crease" is two coplanar faces folded onto each other (a degenerate sliver or
-    # doubled face in an exported mesh), never a visible edge of a solid.
-    folded = angles > 179.0
-    is_feature = (angles > feature_angle_deg) & ~folded
-    boundary = _open_edges_to_draw(mesh, feature_angle_deg)
-    feature = np.concatenate([adj_edges[is_feature], boundary.reshape(-1, 2)]).astype(np.int64)
-    feature, chain_start = _chain_edges(feature)
-    # Coplanar triangles (subdivided flat faces) never make a silhouette; the finest real curved
-    # tessellations (a million-triangle sphere) still bend by a few hundredths of a degree.
-    smooth = (~is_feature) & (angles > 1e-3) & ~folded
-    normals = mesh.face_normals[mesh.face_adjacency[smooth]]
-    silhouette = adj_edges[smooth].astype(np.int64)
-    # Only the vertices of drawable edges are kept (renumbered): a drawing projects every vertex
-    # of the set, and most of a fine mesh's vertices lie inside flat or smooth patches.
-    used = np.unique(np.concatenate([feature.ravel(), silhouette.ravel()]))
-    renumber = np.zeros(len(mesh.vertices), np.int64)
-    renumber[used] = np.arange(len(used))
-    return EdgeSet(
-        vertices=np.asarray(mesh.vertices, float)[used],
-        feature=renumber[feature],
-        feature_chain_start=chain_start,
-        silhouette_candidates=renumber[silhouette],
-        silhouette_normals=np.asarray(normals, float),
-    )
-
-
 @dataclass(frozen=True, eq=False)
 class Part:
     """A rigid part. Its frame is the mesh file's own frame: poses map file coordinates to world.
@@ -175,7 +58,9 @@ class Part:
         units: "mm" or "m".
         symmetry: the declared rotational symmetry.
         source: the file it came from (None for meshes made in code).
-        feature_angle_deg: dihedral angle above which an edge is drawn [deg].
+        feature_angle_deg: dihedral angle above which an edge of a mesh is drawn [deg].
+        cad_edges: a CAD solid's drawable edges (its BREP's sharp face boundaries); None for a
+            mesh, whose edges come from the dihedral angle test.
     """
 
     name: str
@@ -184,9 +69,12 @@ class Part:
     symmetry: Symmetry = field(default_factory=Symmetry)
     source: Path | None = None
     feature_angle_deg: float = 30.0
+    cad_edges: EdgeSet | None = None
 
     @cached_property
     def edges(self) -> EdgeSet:
+        if self.cad_edges is not None:
+            return self.cad_edges
         return extract_edges(self.mesh, self.feature_angle_deg)
 
     @property
@@ -214,7 +102,10 @@ class Part:
         sym = self.symmetry
         if sym.kind != "none":
             sym = Symmetry(sym.kind, sym.axis, tuple(np.asarray(sym.origin) * s), sym.n)
-        return Part(self.name, mesh, units, sym, self.source, self.feature_angle_deg)
+        edges = self.cad_edges
+        if edges is not None:
+            edges = replace(edges, vertices=edges.vertices * s)
+        return Part(self.name, mesh, units, sym, self.source, self.feature_angle_deg, edges)
 
     def physics_mesh(self, max_faces: int = 20000) -> trimesh.Trimesh:
         """A decimated copy (at most `max_faces` triangles, `sketch2pose.cad.decimate`) for physics,
@@ -234,9 +125,9 @@ _DECIMATED: weakref.WeakKeyDictionary[trimesh.Trimesh, dict[int, trimesh.Trimesh
 
 def _read_mesh(path: Path) -> trimesh.Trimesh:
     if not path.is_file():
-        raise MeshError(f"mesh file not found: {path}; expected an existing {'/'.join(MESH_FORMATS)} file")
+        raise MeshError(f"mesh file not found: {path}; expected an existing {'/'.join(PART_FORMATS)} file")
     if path.suffix.lower() not in MESH_FORMATS:
-        raise MeshError(choices_message("mesh format", path.suffix, MESH_FORMATS) + f" (file {path})")
+        raise MeshError(choices_message("part file format", path.suffix, PART_FORMATS) + f" (file {path})")
     size = path.stat().st_size
     if size == 0:
         raise MeshError(f"mesh file {path} is empty (0 bytes); expected triangles")
@@ -309,17 +200,72 @@ def load_part(
     name: str | None = None,
     symmetry: Symmetry | None = None,
     feature_angle_deg: float = 30.0,
+    solid: str | None = None,
+    tolerance: float | None = None,
 ) -> Part:
-    """Load an STL, OBJ or PLY mesh as a Part in the file's own frame.
+    """Load a part in the file's own frame: an STL, OBJ or PLY mesh, or a solid of a STEP
+    file (drawn by its exact edges; see `cad_parts`).
 
     Args:
-        path: the mesh file.
-        units: the unit of the file's coordinates, "mm" or "m".
-        name: the part name (default: the file stem).
+        path: the mesh or CAD file.
+        units: the unit of the part's coordinates, "mm" or "m" (a mesh's file coordinates are in
+            it; a CAD file declares its own unit and is converted).
+        name: the part name (default: the file stem, or the solid's name).
         symmetry: the declared symmetry (default none).
-        feature_angle_deg: dihedral angle above which an edge is drawn [deg].
+        feature_angle_deg: dihedral angle above which an edge of a mesh is drawn [deg].
+        solid: for a CAD file of several solids, the one to load (its name in the file).
+        tolerance: a CAD file's tessellation tolerance [units] (None: 0.1 % of each edge).
     """
     check_units(units)
     path = Path(path)
+    if path.suffix.lower() in CAD_FORMATS:
+        cad = _read_cad_cached(path, units, tolerance)
+        found = cad.solid(solid)
+        return cad_part(found, units, name or found.name, symmetry, path)
+    if solid is not None:
+        raise MeshError(f"part file {path} is a mesh, which holds one body: 'solid' is for STEP files")
     mesh = _read_mesh(path)
     return make_part(name or path.stem, mesh, units, symmetry, path, feature_angle_deg)
+
+
+def cad_options(spec: dict, where: str, units: str) -> dict:
+    """The CAD keys of a part entry (`solid`: which solid of the file; `tolerance` [units]),
+    validated, as keyword arguments of `load_part`."""
+    out: dict = {}
+    if spec.get("solid") is not None:
+        out["solid"] = schema.string(spec["solid"], f"{where}.solid", ProblemError, max_len=500)
+    if spec.get("tolerance") is not None:
+        # Finer than a micrometre (millions of triangles) or coarser than 0.1 m, it is a mistake.
+        um = 1e-6 / UNITS_TO_METRES[units]
+        out["tolerance"] = schema.number(spec["tolerance"], f"{where}.tolerance [{units}]", ProblemError, lo=um, hi=1e5 * um)
+    return out
+
+
+def cad_part(solid: CadSolid, units: str, name: str, symmetry: Symmetry | None = None, source: Path | None = None) -> Part:
+    """A CAD solid as a Part in the solid's own frame, drawn by its BREP edges."""
+    mesh = trimesh.Trimesh(solid.vertices, solid.faces, process=False)
+    edges = brep_edges(mesh, solid.face_ids, solid.normals)
+    return replace(make_part(name, mesh, units, symmetry, source), cad_edges=edges)
+
+
+def cad_parts(path: str | Path, units: str, tolerance: float | None = None) -> list[tuple[Part, np.ndarray]]:
+    """Every solid of a STEP file (an assembly export) as (Part, T_file_part [units]): the
+    parts in their own frames and where the file places them."""
+    path = Path(path)
+    if path.suffix.lower() not in CAD_FORMATS:
+        raise MeshError(choices_message("CAD file format", path.suffix, CAD_FORMATS) + f" (file {path})")
+    cad = _read_cad_cached(path, check_units(units), tolerance)
+    return [(cad_part(s, units, s.name, None, path), s.T_file_solid) for s in cad.solids]
+
+
+def _read_cad_cached(path: Path, units: str, tolerance: float | None):
+    stat = path.stat() if path.is_file() else None
+    key = (str(path.resolve()), stat and (stat.st_mtime_ns, stat.st_size), units, tolerance)
+    if key not in _CAD_FILES:
+        if len(_CAD_FILES) >= 8:  # an assembly's parts share one file; keep a few files read
+            _CAD_FILES.pop(next(iter(_CAD_FILES)))
+        _CAD_FILES[key] = read_cad(path, 1.0 / UNITS_TO_METRES[units], tolerance)
+    return _CAD_FILES[key]
+
+
+_CAD_FILES: dict[tuple, object] = {}

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from sketch2pose.cad.parts import EdgeSet, Part
+from sketch2pose.cad.edges import EdgeSet
+from sketch2pose.cad.parts import Part
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.errors import RenderError
 

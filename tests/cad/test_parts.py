@@ -46,8 +46,11 @@ def test_bad_meshes(tmp_path):
     with pytest.raises(MeshError):
         load_part(tmp_path / "junk.stl", "mm")
     (tmp_path / "x.step").write_text("ISO-10303-21;")
-    with pytest.raises(MeshError, match="valid choices"):
+    with pytest.raises(MeshError, match="holds no solid"):
         load_part(tmp_path / "x.step", "mm")
+    (tmp_path / "x.3mf").write_text("3MF")
+    with pytest.raises(MeshError, match="valid choices"):
+        load_part(tmp_path / "x.3mf", "mm")
     flat = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], [[0, 1, 2], [1, 3, 2]])
     with pytest.raises(MeshError, match="zero volume"):
         make_part("flat", flat, "mm")

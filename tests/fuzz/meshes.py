@@ -168,7 +168,7 @@ def mesh_files(draw: st.DrawFn) -> MeshFile:
     if variant == "dir":
         return ("the mesh path is a folder", ".stl", ("dir",), True)
     if variant == "step":
-        return ("a STEP file", ".step", ("copy", f"{SAMPLE}/parts/peg.step"), True)
+        return ("notes named .step (not STEP)", ".step", ("bytes", b"my notes on the peg\n"), True)
     return ("a binary STL named .obj", ".obj", ("copy", f"{SAMPLE}/parts/peg.stl"), True)
 
 

@@ -161,7 +161,7 @@ def _part_edits() -> list[Edit]:
             set_edit(*p, "mesh", value=""),
             set_edit(*p, "mesh", value="../parts"),
             set_edit(*p, "mesh", value="../parts/nonexistent.stl"),
-            set_edit(*p, "mesh", value="../parts/peg.step"),
+            set_edit(*p, "mesh", value="../parts/peg.step", expect=None),  # a valid part, maybe the wrong one
             set_edit(*p, "mesh", value="../problems/p.json"),
             set_edit(*p, "mesh", value="/dev/null"),
             set_edit(*p, "mesh", value="../parts/peg.stl\x00.stl"),
