@@ -17,10 +17,10 @@ import sys
 from pathlib import Path
 
 sys.path.append("/usr/lib/freecad/lib")
-import FreeCAD  # noqa: E402
-import Import  # noqa: E402
-import Mesh  # noqa: E402
-import Part  # noqa: E402
+import FreeCAD
+import Import
+import Mesh
+import Part
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "tests" / "data" / "freecad_sample"
