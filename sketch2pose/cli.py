@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sketch2pose.errors import Sketch2PoseError
+from sketch2pose.solve_cli import cmd_solve, problem_inputs
 
 if TYPE_CHECKING:
     import numpy as np
@@ -49,11 +50,6 @@ def _overlay_with(path: str, drawing_lines: np.ndarray, out: Path, name: str) ->
     target = out / name
     _write_rgb(target, overlay(other.lines, drawing_lines))
     return target
-
-
-def problem_inputs(problem) -> list[Path]:
-    """Every file a problem reads: the problem file, its meshes and its sketches."""
-    return [problem.path, *(p.source for p in problem.parts if p.source is not None), *(s.sketch for s in problem.steps)]
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -177,9 +173,13 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--force", action="store_true", help="start the run folder over (its checkpoints and model are deleted)")
     t.set_defaults(func=cmd_train)
     so = sub.add_parser("solve", help="find the pose of every part a problem's steps add (Algorithm 1)")
-    so.add_argument("problem", help="PROBLEM.json (format: docs/problem_format.md)")
-    so.add_argument("--out", required=True, help="RESULT.json (overlays are written beside it)")
-    so.add_argument("--truth", help="TRUTH.json: also print the errors against these poses")
+    so.add_argument("problem", help="PROBLEM.json (format: docs/problem_format.md), or a folder or glob of them")
+    so.add_argument("--out", required=True, help="RESULT.json (overlays beside it); for a folder or glob, a folder")
+    so.add_argument(
+        "--truth", help="TRUTH.json: also print the errors against these poses (a folder: NAME.truth.json beside each)"
+    )
+    so.add_argument("--workers", type=bounded(1, 4096), default=1, help="problems solved at once on Ray (a folder or glob)")
+    so.add_argument("--address", help="an existing Ray cluster (HOST:6379 or auto) to solve a folder on")
     so.add_argument("--method", default="refine", help="refine (default: no agent), agent+refine, or agent")
     so.add_argument("--refiner", default="edges", help="edges (default: edge tracking) or nelder-mead")
     so.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
@@ -262,73 +262,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     outputs.record()
     print(f"wrote {Path(args.out) / 'evaluation.json'} and {Path(args.out) / 'evaluation.md'}")
     return 0
-
-
-def cmd_solve(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from sketch2pose.outputs import Outputs
-    from sketch2pose.problem import load_poses, load_problem
-    from sketch2pose.solver.solve import SolverConfig, solve, write_result
-
-    # The output is checked against the files named on the command line first (a second, not
-    # after reading meshes), then against every file the problem reads.
-    Outputs("solve", [args.problem, args.truth, args.model], force=args.force).claim(Path(args.out))
-    problem = load_problem(args.problem)
-    kw = {"method": args.method, "refiner": args.refiner, "seed": args.seed, "agent_lookahead": args.lookahead}
-    if args.model:
-        if args.method == "refine":
-            raise Sketch2PoseError(
-                f"--model {args.model} names an agent, but --method refine uses none; add --method agent+refine"
-            )
-        kw["model"] = Path(args.model)
-    config = SolverConfig(**kw)
-    truth = load_poses(args.truth) if args.truth else None
-    outputs = Outputs("solve", [*problem_inputs(problem), args.truth, args.model], force=args.force)
-    out = outputs.claim(Path(args.out))
-    for k in range(len(problem.steps)):
-        outputs.claim(out.parent / f"{out.stem}_overlay_step_{k:02d}.png")
-    result = solve(problem, config)
-    write_result(result, problem, out)
-    outputs.record()
-    for s in result.steps:
-        print(
-            f"step {s.index} {s.part}: {s.status} agent steps {s.agent_steps}, renders {s.renders}, "
-            f"distance {s.distance_px:.3f} px, {s.seconds:.1f} s, depth: {s.depth_rule}" + (f" ({s.error})" if s.error else "")
-        )
-    for note in result.notes:
-        print(f"note: {note}")
-    if args.truth:
-        from dataclasses import replace
-
-        print_errors(replace(problem, camera=result.camera or problem.camera), result.poses, truth)
-    print(f"wrote {out}")
-    return 0 if all(s.status == "ok" for s in result.steps) and len(result.steps) == len(problem.steps) else 1
-
-
-def print_errors(problem, found: dict, truth: dict) -> list[dict]:
-    import numpy as np
-
-    from sketch2pose.geometry.poses import pose_errors
-
-    cam = problem.camera
-    rows = []
-    for name, T in found.items():
-        if name not in truth:
-            continue
-        part = problem.part(name)
-        e = pose_errors(
-            T, truth[name], part.mesh.vertices, symmetry=part.symmetry, view_dir=np.asarray(cam.view_dir),
-            screen_right=np.asarray(cam.screen_right), screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
-        )  # fmt: skip
-        row = {"part": name, **e.as_dict(), "adds_ok": e.adds < 0.1 * e.diameter}
-        rows.append(row)
-        print(
-            f"{name}: rotation {e.rotation_deg:.2f} deg, plane {e.translation_in_plane:.2f}, along view_dir "
-            f"{e.translation_along_view:.2f} {problem.units}, MSPD {e.mspd_px:.2f} px, MSSD {e.mssd:.2f}, "
-            f"ADD-S {e.adds:.2f} ({'<' if row['adds_ok'] else '>='} 0.1 d = {0.1 * e.diameter:.2f})"
-        )
-    return rows
 
 
 def cmd_train(args: argparse.Namespace) -> int:
