@@ -212,6 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument(
         "--fine-lookahead", type=bounded(1, 256), default=1, help="the fine stage's candidates per step (1: its policy alone)"
     )
+    ev.add_argument("--workers", type=bounded(1, 4096), default=1, help="episodes run at once on Ray (same tables)")
+    ev.add_argument("--address", help="an existing Ray cluster (HOST:6379 or auto) to run the episodes on")
     ev.set_defaults(func=cmd_evaluate)
     de = sub.add_parser("demo", help="draw a bundled assembly's manual, solve it, and have the arm assemble it")
     de.add_argument("assembly", nargs="?", default="table", help="a bundled assembly (default: table)")
@@ -258,7 +260,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     outputs = Outputs("evaluate", [model, fine, freecad], force=args.force)
     outputs.folder(Path(args.out), empty_or_ours=True)
-    evaluate(model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead, fine, args.fine_lookahead)
+    from sketch2pose.distributed import Pool
+
+    pool = Pool(args.workers, args.address)
+    evaluate(
+        model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead, fine, args.fine_lookahead, pool
+    )
     outputs.record()
     print(f"wrote {Path(args.out) / 'evaluation.json'} and {Path(args.out) / 'evaluation.md'}")
     return 0

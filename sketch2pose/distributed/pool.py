@@ -94,6 +94,11 @@ class Pool:
             self._ray.shutdown()
             self._ray = None
 
+    def share(self, obj: object) -> object:
+        """`obj` stored once in the cluster for many tasks (a model); pass the result as a task's
+        argument. Without Ray, `obj` itself."""
+        return obj if self._ray is None else self._ray.put(obj)
+
     def run(self, fn: Callable, args: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
         """Call `fn(*args[i])` for every i; yield (i, result) as each completes (a TaskFailure for
         a task that raised or that Ray gave up on). `fn` must be a module-level function (it is

@@ -35,6 +35,7 @@ from sketch2pose.agents.lookahead import Lookahead
 from sketch2pose.agents.models import load_model, read_config, sha256
 from sketch2pose.agents.rollout import summarise
 from sketch2pose.cad.partgen import DEFAULT_MATES
+from sketch2pose.distributed import Pool
 from sketch2pose.drawing.perturb import PERTURBATIONS
 from sketch2pose.errors import Sketch2PoseError, choices_message
 from sketch2pose.experiments.protocol import (
@@ -69,6 +70,7 @@ class Run:
         n: episodes per setting.
         out: the folder plots are written to.
         freecad_dir: the FreeCAD-drawn problems, or None.
+        pool: where the episodes run (`sketch2pose.distributed.Pool`; None: this process).
     """
 
     model: object
@@ -77,6 +79,7 @@ class Run:
     n: int
     out: Path
     freecad_dir: Path | None
+    pool: Pool | None = None
 
 
 def training_budget(model_path: Path) -> dict:
@@ -107,7 +110,7 @@ def table1(run: Run) -> dict:
             continue
         model = load_model(path)
         cfg = env_config(path, sources=("seen",), **BENCH_START, **NEW_GOALS)
-        rows[name] = summarise(episodes(model, cfg, n))
+        rows[name] = summarise(episodes(model, cfg, n, pool=run.pool))
         rows[name].update(training_budget(path))
     return rows
 
@@ -131,7 +134,7 @@ def ablation(run: Run) -> dict:
         model = load_model(path)
         for split, extra in (("seen, new goals", NEW_GOALS), ("unseen", {})):
             cfg = env_config(path, sources=(split.split(",")[0],), **BENCH_START, **extra)
-            rows[f"{name}; {split}"] = summarise(episodes(model, cfg, n))
+            rows[f"{name}; {split}"] = summarise(episodes(model, cfg, n, pool=run.pool))
     return rows
 
 
@@ -186,7 +189,7 @@ def fig8(run: Run) -> dict:
         "new positions and orientations": NEW_GOALS,
     }
     res = {
-        k: summarise(episodes(model, env_config(run.model_path, sources=("seen",), **BENCH_START, **v), n))
+        k: summarise(episodes(model, env_config(run.model_path, sources=("seen",), **BENCH_START, **v), n, pool=run.pool))
         for k, v in settings.items()
     }
     bar_plot(res, "Fig. 8: new goal configurations (seen assemblies)", out / "fig8_goals.png")
@@ -209,7 +212,7 @@ def fig8_sweep(run: Run) -> dict:
         label = sweep_label(pool)
         for setting, extra in (("training goals", own), ("new goals", {**NEW_GOALS, "goal_pool": None})):
             rows[f"{label}; {setting}"] = summarise(
-                episodes(model, env_config(path, sources=("seen",), **BENCH_START, **extra), n)
+                episodes(model, env_config(path, sources=("seen",), **BENCH_START, **extra), n, pool=run.pool)
             )
     done = [k for k in rows if "success_rate" in rows[k]]
     if done:
@@ -237,7 +240,10 @@ def fig9(run: Run) -> dict:
         "unseen assemblies (both parts new)": {"sources": ("unseen",)},
         "table and gearbox steps": {"sources": ("multi",)},
     }
-    res = {k: summarise(episodes(model, env_config(run.model_path, **BENCH_START, **v), n)) for k, v in settings.items()}
+    res = {
+        k: summarise(episodes(model, env_config(run.model_path, **BENCH_START, **v), n, pool=run.pool))
+        for k, v in settings.items()
+    }
     bar_plot(res, "Fig. 9: work pieces", out / "fig9_workpieces.png")
     return res
 
@@ -246,10 +252,10 @@ def sec45(run: Run) -> dict:
     """The seen assemblies with new goals and the unseen ones; the unseen row also split by step
     task ("unseen: knob_stud/stud"), as two pairs behind one rate hide which of them fails."""
     model, n = run.model, run.n
-    unseen = episodes(model, env_config(run.model_path, sources=("unseen",), **BENCH_START), n)
+    unseen = episodes(model, env_config(run.model_path, sources=("unseen",), **BENCH_START), n, pool=run.pool)
     rows = {
         "seen, new goals": summarise(
-            episodes(model, env_config(run.model_path, sources=("seen",), **BENCH_START, **NEW_GOALS), n)
+            episodes(model, env_config(run.model_path, sources=("seen",), **BENCH_START, **NEW_GOALS), n, pool=run.pool)
         ),
         "unseen, assembled goals": summarise(unseen),
     }
@@ -274,7 +280,7 @@ def robustness(run: Run) -> dict:
     """Nuances of the reference drawing (`sketch2pose.drawing.perturb.PERTURBATIONS`), seen assemblies."""
     model, n, out = run.model, run.n, run.out
     cfg = env_config(run.model_path, sources=("seen",), **BENCH_START)
-    res = {k: summarise(episodes(model, cfg, n, goal_transform=f)) for k, f in PERTURBATIONS.items()}
+    res = {k: summarise(episodes(model, cfg, n, goal_transform=f, pool=run.pool)) for k, f in PERTURBATIONS.items()}
     bar_plot(res, "Robustness to the reference drawing (seen assemblies)", out / "robustness.png")
     return res
 
@@ -339,12 +345,14 @@ def evaluate(
     lookahead: int = 1,
     fine_model: Path | None = None,
     fine_lookahead: int = 1,
+    pool: Pool | None = None,
 ) -> dict:
     """Run `experiments` with `n` episodes per setting into `out`. With lookahead k > 1 the
     model's experiments (fig8, fig9, sec45, robustness) run its policy under a `Lookahead` of k
     candidates per step, and with `fine_model` its fine stage (`sketch2pose.agents.fine_stage`, with
     `fine_lookahead` candidates per step) takes over where the stop test fires; table1 and
-    ablation compare the trained policies as they are."""
+    ablation compare the trained policies as they are. With a `pool` on Ray the episodes of each
+    setting are spread over its workers; the tables are those of one process (seeds per episode)."""
     experiments = tuple(EXPERIMENTS) if experiments is None else experiments
     out.mkdir(parents=True, exist_ok=True)
     model = load_model(model_path)
@@ -371,14 +379,17 @@ def evaluate(
                 results = {**old, **results}
             else:  # the fine-tunes of Fig. 8's sweep are their own models: another --model keeps them
                 results.update({k: old[k] for k in MODEL_FREE if k in old})
-    run = Run(model, Path(model_path), Path(runs_dir), n, out, freecad_dir)
-    for exp in tqdm(experiments, desc="evaluate"):
-        if exp not in EXPERIMENTS:
-            raise Sketch2PoseError(choices_message("experiment", exp, tuple(EXPERIMENTS)))
-        rows = EXPERIMENTS[exp](run)
-        if rows is not None:
-            results[exp] = rows
-        path.write_text(json.dumps(results, indent=1, default=float))  # keep what is done
+    bad = [e for e in experiments if e not in EXPERIMENTS]
+    if bad:
+        raise Sketch2PoseError(choices_message("experiment", bad[0], tuple(EXPERIMENTS)))
+    pool = pool or Pool()
+    run = Run(model, Path(model_path), Path(runs_dir), n, out, freecad_dir, pool)
+    with pool:
+        for exp in tqdm(experiments, desc="evaluate"):
+            rows = EXPERIMENTS[exp](run)
+            if rows is not None:
+                results[exp] = rows
+            path.write_text(json.dumps(results, indent=1, default=float))  # keep what is done
     path.write_text(json.dumps(results, indent=1, default=float))  # also with no experiment run: as the markdown
     (out / "evaluation.md").write_text(markdown(results))
     return results

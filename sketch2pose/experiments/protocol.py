@@ -17,6 +17,7 @@ from sketch2pose.agents.lookahead import Lookahead, actor_for
 from sketch2pose.agents.models import read_config
 from sketch2pose.agents.rollout import EpisodeResult, model_actor, run_episode
 from sketch2pose.cad.library import ASSETS_DIR
+from sketch2pose.distributed import DistributedError, Pool, TaskFailure
 from sketch2pose.drawing.perturb import redraw, reference_sketch
 from sketch2pose.envs.config import EnvConfig
 from sketch2pose.envs.match_sketch import MatchSketchEnv
@@ -57,17 +58,36 @@ def episodes(
     n: int,
     seed: int = 50_000,
     goal_transform: Callable | None = None,
+    pool: Pool | None = None,
 ) -> list[EpisodeResult]:
     """n episodes, reproducible under `seed`, of a model's deterministic policy or of a
     `Lookahead` over it; goal_transform(lines, rng) -> lines perturbs the reference drawing (see
     `reference_goal`); with a `TwoStage` model the episodes whose stop test fired go on with its
-    fine stage (`sketch2pose.agents.fine_stage`), its goal read from the same reference drawing."""
+    fine stage (`sketch2pose.agents.fine_stage`), its goal read from the same reference drawing.
+
+    With a `pool` on Ray the episodes run as tasks of consecutive episodes each: episode i is
+    seeded by `seed + i` wherever it runs, so the list is the one a single process gives."""
+    if pool is None or not pool.uses_ray:
+        return run_episodes(model, cfg, list(range(n)), seed, goal_transform)
+    chunks = np.array_split(np.arange(n), min(n, 4 * max(pool.workers, 2))) if n else []
+    shared = pool.share(model)
+    args = [(shared, cfg, [int(i) for i in c], seed, goal_transform) for c in chunks if len(c)]
+    done: dict[int, list[EpisodeResult]] = {}
+    for j, res in pool.run(run_episodes, args):
+        if isinstance(res, TaskFailure):
+            raise DistributedError(f"episodes {args[j][2][0]}-{args[j][2][-1]} failed on the cluster: {res.reason}")
+        done[j] = res
+    return [r for j in range(len(args)) for r in done[j]]
+
+
+def run_episodes(model, cfg: EnvConfig, indices: list[int], seed: int, goal_transform: Callable | None) -> list[EpisodeResult]:
+    """Episodes `seed + i` for i in `indices`, in one environment (see `episodes`)."""
     model, fine = split_agent(model)
     env = MatchSketchEnv(cfg)
     fine_env = MatchSketchEnv(fine.config(cfg)) if fine is not None else None
     out = []
     try:
-        for i in range(n):
+        for i in indices:
             act = actor_for(model, env, seed + i)
             options, sketch = None, None
             if goal_transform is not None:

@@ -121,3 +121,16 @@ def test_the_shipped_agents_budget_counts_both_stages():
     # stage 1: 2 rounds of 50k states and 10k PPO steps; stage 2: 6 DAgger rounds of 20k, no PPO
     assert b["train_timesteps"] == 10_000 and b["train_expert_states"] == 220_000
     assert len(b["train_stages"]) == 2 and b["train_wall_seconds"] > 3600
+
+
+def test_episodes_on_ray_are_those_of_one_process(tmp_path):
+    """The tables of `evaluate --workers 2` are bit-identical to one process's (seeds per episode)."""
+    import json
+
+    from sketch2pose.cli import main
+
+    args = ["evaluate", "--only", "fig8", "--episodes", "2", "--freecad", str(tmp_path / "none")]
+    assert main([*args, "--out", str(tmp_path / "one")]) == 0
+    assert main([*args, "--out", str(tmp_path / "ray"), "--workers", "2"]) == 0
+    one, ray = (json.loads((tmp_path / d / "evaluation.json").read_text())["fig8"] for d in ("one", "ray"))
+    assert one == ray and len(one) == 4
