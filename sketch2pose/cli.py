@@ -171,6 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--device", choices=("auto", "cpu", "cuda"), help="where the network trains (overrides the config)")
     t.add_argument("--ship", help="copy the finished model, config and logs into this folder (e.g. assets/models/ppo_lstm)")
     t.add_argument("--force", action="store_true", help="start the run folder over (its checkpoints and model are deleted)")
+    t.add_argument("--address", help="an existing Ray cluster (HOST:6379 or auto) for the warm start's expert data")
     t.set_defaults(func=cmd_train)
     so = sub.add_parser("solve", help="find the pose of every part a problem's steps add (Algorithm 1)")
     so.add_argument("problem", help="PROBLEM.json (format: docs/problem_format.md), or a folder or glob of them")
@@ -285,7 +286,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         from dataclasses import replace
 
         cfg = replace(cfg, device=args.device)
-    model = train(cfg, run=args.run, resume=args.resume, timesteps=args.timesteps)
+    model = train(cfg, run=args.run, resume=args.resume, timesteps=args.timesteps, address=args.address)
     print(f"model: {model}")
     if args.ship:
         print(f"shipped to {ship(model.parent, args.ship, force=args.force)}")

@@ -37,7 +37,8 @@ def save_atomic(model, path: Path) -> None:
 def trim_log(log_file: Path, warm_done: bool, resumed_at: int | None) -> None:
     """Before a resume: drop the evaluations of the steps to be redone from log.jsonl (those of the
     warm start unless it is done, those of the reinforcement learning after the checkpoint at
-    `resumed_at` steps, all of them without one) and any line cut short by a kill."""
+    `resumed_at` steps, all of them without one, the final evaluation, which a session killed after
+    it redoes) and any line cut short by a kill."""
     text = log_file.read_text()
     lines, kept = text.splitlines(), []
     for line in lines:
@@ -50,6 +51,8 @@ def trim_log(log_file: Path, warm_done: bool, resumed_at: int | None) -> None:
         if rec.get("phase") == "warm_start":
             if warm_done:
                 kept.append(line)
+        elif rec.get("phase") == "final":
+            continue  # every session that reaches the end evaluates the final model again
         elif resumed_at is not None and isinstance(rec.get("timesteps"), int) and rec["timesteps"] <= resumed_at:
             kept.append(line)
     if len(kept) < len(lines) or not text.endswith("\n"):

@@ -62,12 +62,19 @@ def init_weights(model, init_from: str) -> None:
     print(f"network initialised from {p}")
 
 
-def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False, timesteps: int | None = None) -> Path:
+def train(
+    cfg: TrainConfig,
+    run: str | Path | None = None,
+    resume: bool = False,
+    timesteps: int | None = None,
+    address: str | None = None,
+) -> Path:
     """Train (or resume) a run; returns the path of the final model.
 
     Every file a resume reads is written whole or not at all (to a hidden temporary name in the
     same folder, then renamed), so a run killed at any moment continues with `resume`
-    (docs/training.md, "Stopping and resuming")."""
+    (docs/training.md, "Stopping and resuming"). `address`: an existing Ray cluster for the warm
+    start's expert data (default: a local one when the config's `warm_start.workers` > 1)."""
     import torch
     from stable_baselines3.common.utils import set_random_seed
 
@@ -115,7 +122,7 @@ def train(cfg: TrainConfig, run: str | Path | None = None, resume: bool = False,
                 if not resume and rounds.exists():
                     shutil.rmtree(rounds)
                 bc_env = MatchSketchEnv(cfg.env_config)
-                history = warm_start(model, bc_env, BCConfig.from_dict(cfg.warm_start), cfg.seed, folder=rounds)
+                history = warm_start(model, bc_env, BCConfig.from_dict(cfg.warm_start), cfg.seed, folder=rounds, address=address)
                 bc_env.close()
                 stats = evaluate_model(model, cfg.eval_config, cfg.eval_episodes, seed=10_000)
                 write_atomic(

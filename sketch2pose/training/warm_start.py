@@ -27,8 +27,10 @@ import torch
 from tqdm import tqdm
 
 from sketch2pose import schema
+from sketch2pose.distributed import Pool
 from sketch2pose.envs.match_sketch import MatchSketchEnv
 from sketch2pose.errors import Sketch2PoseError, choices_message
+from sketch2pose.training.expert_data import ExpertData, collect_independent, concat, rollouts, sharded
 
 log = logging.getLogger(__name__)
 LOSSES = ("mse", "relative")
@@ -67,8 +69,13 @@ class BCConfig:
         relative_eps: floor of the relative loss's denominator [action units; 0.1 = 1.5 deg].
         independent_rounds: the first this many rounds collect independent states (see the
             module docstring) instead of rollouts.
-        workers: processes collecting independent states (one environment each, seeded
-            seed + worker); 1 collects in this process.
+        shards: a round's independent states come in this many pieces, each from its own
+            environment seeded round seed + shard (`sketch2pose.training.expert_data`): part of
+            the recipe, as it fixes the data. Absent from a config: `workers` (as before 0.2).
+        rollout_shards: the same for rollout rounds (1: one stream of this process's
+            environment, its action noise from the warm start's generator).
+        workers: shards collected at once: 1 in this process, more as Ray tasks
+            (`sketch2pose.distributed.Pool`; the data do not depend on it).
         expert_first: round 0, when it is not an independent round, follows the expert; False:
             it follows the policy (DAgger from the first round, for a network that already
             acts, e.g. one started from `init_from`).
@@ -87,6 +94,8 @@ class BCConfig:
     loss: str = "mse"
     relative_eps: float = 0.1
     independent_rounds: int = 0
+    shards: int = 1
+    rollout_shards: int = 1
     workers: int = 1
     expert_first: bool = True
 
@@ -95,8 +104,9 @@ class BCConfig:
             raise Sketch2PoseError(
                 f"warm_start.independent_rounds must lie in [0, rounds={self.rounds}], got {self.independent_rounds}"
             )
-        if self.workers < 1:
-            raise Sketch2PoseError(f"warm_start.workers must be at least 1, got {self.workers}")
+        for name in ("workers", "shards", "rollout_shards"):
+            if getattr(self, name) < 1:
+                raise Sketch2PoseError(f"warm_start.{name} must be at least 1, got {getattr(self, name)}")
         if self.loss not in LOSSES:
             raise Sketch2PoseError(choices_message("warm_start.loss", self.loss, LOSSES))
         if self.relative_eps <= 0:
@@ -128,112 +138,11 @@ class BCConfig:
         for key in ("steps_per_round", "epochs", "batch_size", "chunk", "max_episode_steps"):
             if checked.get(key, 1) < 1:
                 raise Sketch2PoseError(f"warm_start.{key} must be at least 1, got {checked[key]}")
+        if "shards" not in checked and "workers" in checked:
+            checked["shards"] = checked["workers"]  # a config from before shards: its data as then
         if checked.get("lr", 1.0) <= 0:
             raise Sketch2PoseError(f"warm_start.lr must be positive, got {checked['lr']}")
         return cls(**checked)
-
-
-@dataclass
-class _Data:
-    obs: dict[str, np.ndarray]
-    actions: np.ndarray
-    starts: np.ndarray
-    returns: np.ndarray  # NaN where the sample has no return (independent states)
-
-
-def _policy_actor(model):
-    from sketch2pose.agents.rollout import model_actor
-
-    return model_actor(model, deterministic=True)
-
-
-def collect(env: MatchSketchEnv, model, n_steps: int, cfg: BCConfig, gamma: float, rng: np.random.Generator, seed: int) -> _Data:
-    """Roll out (the expert when model is None, else the model) with noise; label with the expert."""
-    act = None if model is None else _policy_actor(model)
-    keys = list(env.observation_space.spaces)
-    obs_buf = {k: [] for k in keys}
-    acts, starts, rewards, ends = [], [], [], []
-    obs, _ = env.reset(seed=seed)
-    state, start, t = None, True, 0
-    for _ in tqdm(range(n_steps), desc="collect", leave=False, mininterval=2.0):
-        expert = np.asarray(env.expert_action(), np.float32)
-        for k in keys:
-            obs_buf[k].append(obs[k])
-        acts.append(expert)
-        starts.append(start)
-        if act is None:
-            a = expert
-        else:
-            a, state = act(obs, state, np.array([start]))
-        a = np.clip(np.asarray(a, np.float32) + rng.normal(0.0, cfg.noise, 6).astype(np.float32), -1.0, 1.0)
-        obs, r, term, trunc, _ = env.step(a)
-        rewards.append(r)
-        t += 1
-        start = False
-        done = term or trunc or t >= cfg.max_episode_steps
-        ends.append(done)
-        if done:
-            obs, _ = env.reset()
-            state, start, t = None, True, 0
-    rewards_a, ends_a = np.asarray(rewards, np.float32), np.asarray(ends, bool)
-    returns = np.zeros_like(rewards_a)
-    g = 0.0
-    for i in range(len(rewards_a) - 1, -1, -1):
-        g = rewards_a[i] + (0.0 if ends_a[i] else gamma * g)
-        returns[i] = g
-    return _Data({k: np.stack(v) for k, v in obs_buf.items()}, np.stack(acts), np.asarray(starts, bool), returns)
-
-
-def _independent(env: MatchSketchEnv, n: int, seed: int, bar: bool = True) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """n fresh resets and the expert's action in each (the first seeded, the rest following)."""
-    keys = list(env.observation_space.spaces)
-    obs_buf: dict[str, list] = {k: [] for k in keys}
-    acts = []
-    for i in tqdm(range(n), desc="collect independent", leave=False, mininterval=2.0, disable=not bar):
-        obs, _ = env.reset(seed=seed if i == 0 else None)
-        for k in keys:
-            obs_buf[k].append(obs[k])
-        acts.append(np.asarray(env.expert_action(), np.float32))
-    return {k: np.stack(v) for k, v in obs_buf.items()}, np.stack(acts)
-
-
-def _independent_worker(args: tuple) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    env_config, n, seed, bar = args
-    env = MatchSketchEnv(env_config)
-    try:
-        return _independent(env, n, seed, bar)
-    finally:
-        env.close()
-
-
-def collect_independent(env: MatchSketchEnv, n_steps: int, workers: int, seed: int) -> _Data:
-    """Independent states (see the module docstring), in `workers` processes: worker w collects
-    its share with its own environment seeded seed + w, so the data depend only on the seed."""
-    if workers == 1:
-        obs, acts = _independent(env, n_steps, seed)
-    else:
-        import multiprocessing as mp
-
-        shares = [n_steps // workers + (1 if w < n_steps % workers else 0) for w in range(workers)]
-        jobs = [(env.config, k, seed + w, w == 0) for w, k in enumerate(shares)]
-        # forkserver: the workers must not inherit this process's GL contexts
-        with mp.get_context("forkserver").Pool(workers) as pool:
-            parts = pool.map(_independent_worker, jobs)
-        obs = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
-        acts = np.concatenate([p[1] for p in parts])
-    n = len(acts)
-    return _Data(obs, acts, np.ones(n, bool), np.full(n, np.nan, np.float32))
-
-
-def _concat(a: _Data | None, b: _Data) -> _Data:
-    if a is None:
-        return b
-    return _Data(
-        {k: np.concatenate([a.obs[k], b.obs[k]]) for k in a.obs},
-        np.concatenate([a.actions, b.actions]),
-        np.concatenate([a.starts, b.starts]),
-        np.concatenate([a.returns, b.returns]),
-    )
 
 
 def batch_obs(obs: dict[str, np.ndarray], idx: np.ndarray, device: torch.device | str = "cpu") -> dict[str, torch.Tensor]:
@@ -270,7 +179,7 @@ def _mean_and_value(policy, obs: dict[str, torch.Tensor], starts: torch.Tensor, 
     return dist.distribution.mean, policy.predict_values(obs).flatten()
 
 
-def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str, float]:
+def fit(model, data: ExpertData, cfg: BCConfig, rng: np.random.Generator) -> dict[str, float]:
     """Gradient steps of behaviour cloning on all data; returns the last epoch's mean losses."""
     policy = model.policy
     policy.set_training_mode(True)
@@ -318,7 +227,7 @@ def fit(model, data: _Data, cfg: BCConfig, rng: np.random.Generator) -> dict[str
     return stats
 
 
-def _save_round(folder: Path, k: int, new: _Data, model, history: list, rng: np.random.Generator, spec: dict) -> None:
+def _save_round(folder: Path, k: int, new: ExpertData, model, history: list, rng: np.random.Generator, spec: dict) -> None:
     """Round k's data and model, then `rounds.json` (written last: it marks the round done). Each
     file goes to a temporary name first, then is renamed: a kill leaves whole files only."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -336,7 +245,7 @@ def _save_round(folder: Path, k: int, new: _Data, model, history: list, rng: np.
     tmp.replace(folder / "rounds.json")
 
 
-def _load_rounds(folder: Path, model, rng: np.random.Generator, spec: dict) -> tuple[_Data | None, list]:
+def _load_rounds(folder: Path, model, rng: np.random.Generator, spec: dict) -> tuple[ExpertData | None, list]:
     """The rounds a stopped warm start finished: their data, the model after the last, the rng."""
     state_file = folder / "rounds.json"
     if not state_file.is_file():
@@ -352,7 +261,7 @@ def _load_rounds(folder: Path, model, rng: np.random.Generator, spec: dict) -> t
         for k in range(len(state["history"])):
             with np.load(folder / f"round_{k}_data.npz") as z:
                 obs = {key[4:]: z[key] for key in z.files if key.startswith("obs_")}
-                data = _concat(data, _Data(obs, z["actions"], z["starts"], z["returns"]))
+                data = concat(data, ExpertData(obs, z["actions"], z["starts"], z["returns"]))
         model.set_parameters(str(folder / f"round_{len(state['history']) - 1}_model.zip"), device=model.device)
     except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
         raise Sketch2PoseError(
@@ -364,35 +273,56 @@ def _load_rounds(folder: Path, model, rng: np.random.Generator, spec: dict) -> t
     return data, state["history"]
 
 
+def resume_spec(cfg: BCConfig, seed: int) -> dict:
+    """The settings a stopped warm start must share with its resume: all but `workers`, which do
+    not change the data."""
+    return {k: v for k, v in {**asdict(cfg), "seed": seed}.items() if k != "workers"}
+
+
 def warm_start(
-    model, env: MatchSketchEnv, cfg: BCConfig, seed: int, logger=None, folder: Path | None = None
+    model, env: MatchSketchEnv, cfg: BCConfig, seed: int, logger=None, folder: Path | None = None, address: str | None = None
 ) -> list[dict[str, float]]:
     """Behaviour cloning, then DAgger rounds; sets the policy's log std afterwards (continuous).
 
     With `folder`, each finished round's data and model are saved there, and a warm start stopped
-    midway resumes after its last finished round (the same result as an uninterrupted run).
+    midway resumes after its last finished round (the same result as an uninterrupted run). The
+    shards of a round are collected by `cfg.workers` Ray tasks at once (on the cluster at
+    `address`, if given); the learner stays in this process.
     """
     rng = np.random.default_rng(seed)
-    spec = {**asdict(cfg), "seed": seed}
+    spec = resume_spec(cfg, seed)
     data, history = (None, []) if folder is None else _load_rounds(folder, model, rng, spec)
-    for k in range(len(history), cfg.rounds):
-        if k < cfg.independent_rounds:
-            new = collect_independent(env, cfg.steps_per_round, cfg.workers, seed + 1000 * k)
-        else:
-            expert_only = k == 0 and cfg.expert_first
-            new = collect(env, None if expert_only else model, cfg.steps_per_round, cfg, model.gamma, rng, seed + 1000 * k)
-        data = _concat(data, new)
-        stats = fit(model, data, cfg, rng)
-        stats["bc/samples"] = float(len(data.actions))
-        history.append(stats)
-        if folder is not None:
-            _save_round(folder, k, new, model, history, rng, spec)
-        if logger is not None:
-            for key, v in stats.items():
-                logger.record(key, v)
-            logger.dump(k)
-        print(f"warm start round {k + 1}/{cfg.rounds}: {len(data.actions)} samples, action mse {stats['bc/action_mse']:.4f}")
+    sharded_rounds = (cfg.independent_rounds > 0 and cfg.shards > 1) or (
+        cfg.rounds > cfg.independent_rounds and cfg.rollout_shards > 1
+    )
+    with Pool(cfg.workers if sharded_rounds else 1, address if sharded_rounds else None) as pool:
+        for k in range(len(history), cfg.rounds):
+            new = _collect_round(model, env, cfg, k, seed + 1000 * k, rng, pool)
+            data = concat(data, new)
+            stats = fit(model, data, cfg, rng)
+            stats["bc/samples"] = float(len(data.actions))
+            history.append(stats)
+            if folder is not None:
+                _save_round(folder, k, new, model, history, rng, spec)
+            if logger is not None:
+                for key, v in stats.items():
+                    logger.record(key, v)
+                logger.dump(k)
+            print(f"warm start round {k + 1}/{cfg.rounds}: {len(data.actions)} samples, action mse {stats['bc/action_mse']:.4f}")
     if hasattr(model.policy, "log_std"):
         with torch.no_grad():
             model.policy.log_std.fill_(cfg.log_std)
     return history
+
+
+def _collect_round(
+    model, env: MatchSketchEnv, cfg: BCConfig, k: int, seed: int, rng: np.random.Generator, pool: Pool
+) -> ExpertData:
+    """Round k's states: independent resets, or rollouts of the expert (round 0) or the policy."""
+    if k < cfg.independent_rounds:
+        return collect_independent(env, cfg.steps_per_round, cfg.shards, seed, pool)
+    policy = None if k == 0 and cfg.expert_first else model
+    if cfg.rollout_shards == 1:
+        return rollouts(env, policy, cfg.steps_per_round, cfg.noise, cfg.max_episode_steps, model.gamma, rng, seed)
+    kw = {"noise": cfg.noise, "max_episode_steps": cfg.max_episode_steps, "gamma": model.gamma}
+    return sharded(env, "rollouts", cfg.steps_per_round, cfg.rollout_shards, seed, pool, policy, **kw)

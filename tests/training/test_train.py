@@ -1,5 +1,5 @@
 import json
-from dataclasses import asdict, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -75,7 +75,7 @@ def test_a_warm_start_stopped_midway_resumes_after_its_last_round(tmp_path, monk
     cfg = replace(_smoke("agent_stage1"), warm_start=spec)
     train(cfg, run=tmp_path / "whole", timesteps=0)
 
-    calls, collect = [], bc.collect
+    calls, collect = [], bc.rollouts
 
     def stop_in_round_two(*args, **kwargs):
         calls.append(1)
@@ -83,21 +83,21 @@ def test_a_warm_start_stopped_midway_resumes_after_its_last_round(tmp_path, monk
             raise KeyboardInterrupt  # the run is stopped during round 2's collection
         return collect(*args, **kwargs)
 
-    monkeypatch.setattr(bc, "collect", stop_in_round_two)
+    monkeypatch.setattr(bc, "rollouts", stop_in_round_two)
     with pytest.raises(KeyboardInterrupt):
         train(cfg, run=tmp_path / "stopped", timesteps=0)
     rounds = tmp_path / "stopped" / "warm_start_rounds"
     assert (rounds / "rounds.json").is_file()
     with pytest.raises(Sketch2PoseError, match="other settings"):
         bc._load_rounds(rounds, load_model(tmp_path / "whole" / "warm_start.zip"), np.random.default_rng(0), {"rounds": 3})
-    done = {**asdict(BCConfig.from_dict(spec)), "seed": cfg.seed}  # the stopped run's settings
+    done = bc.resume_spec(BCConfig.from_dict(spec), cfg.seed)  # the stopped run's settings
     data_file = rounds / "round_0_data.npz"
     good = data_file.read_bytes()
     data_file.write_bytes(b"not an npz")
     with pytest.raises(Sketch2PoseError, match="unreadable round"):
         bc._load_rounds(rounds, load_model(tmp_path / "whole" / "warm_start.zip"), np.random.default_rng(0), done)
     data_file.write_bytes(good)
-    monkeypatch.setattr(bc, "collect", collect)
+    monkeypatch.setattr(bc, "rollouts", collect)
     train(cfg, run=tmp_path / "stopped", resume=True, timesteps=0)
     assert not (tmp_path / "stopped" / "warm_start_rounds").exists()
     whole, resumed = (json.loads((tmp_path / r / "warm_start.json").read_text())["history"] for r in ("whole", "stopped"))

@@ -35,12 +35,12 @@ def test_bad_warm_start_settings_are_explained():
 
 def test_independent_states_are_fresh_resets_labelled_by_the_expert_and_seeded():
     from sketch2pose.envs.match_sketch import MatchSketchEnv
-    from sketch2pose.training.warm_start import collect_independent
+    from sketch2pose.training.expert_data import collect_independent
 
     cfg = {"sources": ["plate_peg", "hinge"], "goal_mode": "sampled"}
     env = MatchSketchEnv(cfg)
-    data = collect_independent(env, 6, workers=1, seed=3)
-    again = collect_independent(env, 6, workers=1, seed=3)
+    data = collect_independent(env, 6, shards=1, seed=3)
+    again = collect_independent(env, 6, shards=1, seed=3)
     assert np.array_equal(data.obs["current"], again.obs["current"]) and np.array_equal(data.actions, again.actions)
     assert data.starts.all() and np.isnan(data.returns).all()  # no trajectory, no return
     # each state is a new reset: its expert action is the one the environment gives at that reset
@@ -50,22 +50,15 @@ def test_independent_states_are_fresh_resets_labelled_by_the_expert_and_seeded()
     env.close()
 
 
-def test_two_workers_collect_the_same_data_every_run():
-    from sketch2pose.envs.match_sketch import MatchSketchEnv
-    from sketch2pose.training.warm_start import collect_independent
-
-    env = MatchSketchEnv({"sources": ["plate_peg"]})
-    a, b = (collect_independent(env, 5, workers=2, seed=1) for _ in range(2))
-    env.close()
-    assert len(a.actions) == 5 and np.array_equal(a.actions, b.actions)
-    assert np.array_equal(a.obs["goal"], b.obs["goal"])
-
-
 def test_independent_rounds_must_fit_the_rounds():
     with pytest.raises(Sketch2PoseError, match="independent_rounds"):
         BCConfig(rounds=2, independent_rounds=3)
     with pytest.raises(Sketch2PoseError, match="workers"):
         BCConfig(workers=0)
+    with pytest.raises(Sketch2PoseError, match="rollout_shards"):
+        BCConfig(rollout_shards=0)
+    # A config from before `shards` keeps its data: its workers were its shards.
+    assert BCConfig.from_dict({"workers": 2}).shards == 2 and BCConfig.from_dict({"workers": 2, "shards": 4}).shards == 4
 
 
 def test_cloning_sees_the_observations_as_the_acting_policy_does():
@@ -74,7 +67,8 @@ def test_cloning_sees_the_observations_as_the_acting_policy_does():
 
     from sketch2pose.agents.policies import SiameseCnn
     from sketch2pose.envs.match_sketch import MatchSketchEnv
-    from sketch2pose.training.warm_start import _mean_and_value, batch_obs, collect_independent
+    from sketch2pose.training.expert_data import collect_independent
+    from sketch2pose.training.warm_start import _mean_and_value, batch_obs
 
     env = MatchSketchEnv({"sources": ["plate_peg"]})
     kwargs = {
@@ -83,7 +77,7 @@ def test_cloning_sees_the_observations_as_the_acting_policy_does():
         "lstm_hidden_size": 16,
     }
     model = RecurrentPPO("MultiInputLstmPolicy", env, policy_kwargs=kwargs, n_steps=16, batch_size=16, seed=0, device="cpu")
-    data = collect_independent(env, 4, workers=1, seed=0)
+    data = collect_independent(env, 4, shards=1, seed=0)
     idx = np.arange(4)
     with torch.no_grad():
         mean, _ = _mean_and_value(model.policy, batch_obs(data.obs, idx), torch.ones(4), 4)

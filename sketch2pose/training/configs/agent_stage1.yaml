@@ -44,6 +44,7 @@ warm_start:
   steps_per_round: 50000
   rounds: 2
   independent_rounds: 1
+  shards: 2  # fixes the data (each shard seeded apart); workers only say how many run at once
   workers: 2
   epochs: 8
   batch_size: 128

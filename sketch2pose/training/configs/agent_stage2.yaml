@@ -49,6 +49,7 @@ warm_start:
   steps_per_round: 20000
   rounds: 6
   independent_rounds: 0
+  shards: 2  # fixes the data (each shard seeded apart); workers only say how many run at once
   workers: 2
   epochs: 3
   batch_size: 128
