@@ -263,7 +263,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     outputs.folder(Path(args.out), empty_or_ours=True)
     from sketch2pose.distributed import Pool
 
-    pool = Pool(args.workers, args.address)
+    pool = Pool(args.workers, args.address, warm=("sketch2pose.experiments.protocol",))
     evaluate(
         model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead, fine, args.fine_lookahead, pool
     )

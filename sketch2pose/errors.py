@@ -25,6 +25,10 @@ class SketchError(Sketch2PoseError):
     """A sketch image is missing, not an image, blank, or of the wrong size."""
 
 
+class PageError(SketchError):
+    """A manual page cannot be read (page number, crop, dpi, PDF) or its drawing not found on it."""
+
+
 class ModelError(Sketch2PoseError):
     """A saved agent (model zip and its config.yaml) is missing, damaged or does not fit its config."""
 

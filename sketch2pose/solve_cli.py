@@ -57,12 +57,14 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 def cmd_solve_many(args: argparse.Namespace, config) -> int:
     from sketch2pose.distributed import Pool
-    from sketch2pose.solver.batch import solve_many, summary_markdown
+    from sketch2pose.solver.batch import WARM_MODULES, solve_many, summary_markdown
 
     if args.truth or args.model:
         raise Sketch2PoseError("a folder or glob of problems takes no --truth or --model: NAME.truth.json beside each is used")
     cfg = config(method=args.method, refiner=args.refiner, seed=args.seed, agent_lookahead=args.lookahead)
-    rows, info = solve_many(args.problem, Path(args.out), cfg, Pool(args.workers, args.address), force=args.force)
+    rows, info = solve_many(
+        args.problem, Path(args.out), cfg, Pool(args.workers, args.address, warm=WARM_MODULES), force=args.force
+    )
     print(summary_markdown(rows, info), end="")
     print(f"wrote {Path(args.out) / 'summary.md'} and a folder per problem under {args.out}")
     return 0 if all(r["status"] == "ok" for r in rows) else 1

@@ -112,3 +112,69 @@ def test_wrong_size_sketch_is_reported(problem_dir):
     cv2.imwrite(str(problem_dir / "sketches" / "goal_00.png"), np.full((100, 100), 0, np.uint8))
     with pytest.raises(SketchError):
         load_problem(problem_dir / "problems" / "goal_00.json")
+
+
+def _page_problem(problem_dir, step: dict, camera_keys=("units_per_px", "center_world", "image_size")):
+    """goal_00 without the camera keys named, its one step as given (paths in sketches/)."""
+
+    def change(d):
+        for key in camera_keys:
+            d["camera"].pop(key)
+        d["steps"][0] = {"adds": "peg", **step}
+
+    return _write(problem_dir, change)
+
+
+def _two_drawings(problem_dir):
+    """A PDF of 2 pages (each two drawings side by side at 150 dpi) and the first as a PNG."""
+    from PIL import Image
+
+    a = cv2.imread(str(problem_dir / "sketches" / "goal_00.png"), cv2.IMREAD_GRAYSCALE)
+    page = np.full((400, 800), 240, np.uint8)
+    page[80:304, 40:264] = np.minimum(page[80:304, 40:264], a)
+    page[80:304, 500:724] = np.minimum(page[80:304, 500:724], a)
+    cv2.imwrite(str(problem_dir / "sketches" / "two.png"), page)
+    im = Image.fromarray(page)
+    im.save(problem_dir / "sketches" / "two.pdf", "PDF", resolution=150, save_all=True, append_images=[im])
+
+
+def test_steps_on_pages_with_crops(problem_dir):
+    """page, crop and dpi keys; the camera gives only the view: each sketch at its own size."""
+    _two_drawings(problem_dir)
+    step = {"sketch": "../sketches/two.pdf", "page": 2, "crop": [20, 60, 300, 330], "dpi": 150}
+    p = load_problem(_page_problem(problem_dir, step))
+    step = p.steps[0]
+    assert (step.page, step.crop, step.dpi) == (2, (20, 60, 300, 330), 150.0)
+    assert set(p.camera_unknown) == {"units_per_px", "center_world", "image_size"}
+    sk = p.load_sketch(0)
+    assert sk.size == (280, 270) and sk.box == (20, 60, 300, 330) and sk.scale == 1.0
+    assert p.step_camera(sk).image_size == (280, 270)
+    # a given image_size: the crop must be that size, read as it is
+    sized = {"sketch": "../sketches/two.png", "crop": [0, 0, 224, 224]}
+    path = _page_problem(problem_dir, sized, ("units_per_px", "center_world"))
+    assert load_problem(path).load_sketch(0).size == (224, 224)
+    with pytest.raises(SketchError, match="crop .* is 200x224 px but the camera spec says image_size"):
+        load_problem(_page_problem(problem_dir, {"sketch": "../sketches/two.png", "crop": [0, 0, 200, 224]}, ()))
+
+
+@pytest.mark.parametrize(
+    ("step", "message"),
+    [
+        ({"sketch": "../sketches/two.pdf", "page": 3}, r"steps\[0\]: .*has 2 page\(s\); page 3 is out of range"),
+        ({"sketch": "../sketches/two.pdf", "page": 0}, r"steps\[0\].page must be an integer from 1"),
+        ({"sketch": "../sketches/two.png", "crop": [0, 0, 900, 100]}, "lies outside the page"),
+        ({"sketch": "../sketches/two.png", "crop": [0, 0, 10, 100]}, "at least 16 px a side"),
+        ({"sketch": "../sketches/two.png", "crop": "0 0 10 10"}, "must be 4 integers"),
+        ({"sketch": "../sketches/two.png", "crop": [0, 0, 10.5, 100]}, "must be 4 integers"),
+        ({"sketch": "../sketches/two.png", "crop": [100, 0, 10, 100]}, "x0 < x1 and y0 < y1"),
+        ({"sketch": "../sketches/two.png", "dpi": 20}, r"steps\[0\].dpi must be a number from 50 to 1200"),
+        ({"sketch": "../sketches/two.pdf", "dpi": 1e5}, "from 50 to 1200"),
+        ({"sketch": "../sketches/two.png"}, r"holds 2 drawings \(boxes .*\]\); give the step a 'crop'"),
+        ({"sketch": "../sketches/two.png", "frame": 1}, r"unknown keys \['frame'\]"),
+    ],
+)
+def test_bad_page_steps(problem_dir, step, message):
+    _two_drawings(problem_dir)
+    with pytest.raises((ProblemError, SketchError), match=message) as info:
+        load_problem(_page_problem(problem_dir, step))
+    assert "\n" not in str(info.value)

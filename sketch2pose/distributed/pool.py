@@ -47,12 +47,16 @@ class Pool:
         workers: tasks at once in an embedded local cluster (its CPUs); ignored with `address`.
         address: an existing Ray cluster ("HOST:PORT" or "auto"); None: local.
         retries: times Ray reruns a task whose worker or node died.
-        startup_s: seconds Ray took to start or connect (0 when nothing was started) [s].
+        warm: modules every worker imports before the first task (sketch2pose's solver pulls in
+            MuJoCo, SciPy, OpenCV: seconds per process), counted in the start-up.
+        startup_s: seconds Ray took to start or connect, and the workers to import `warm`
+            (0 when nothing was started) [s].
     """
 
     workers: int = 1
     address: str | None = None
     retries: int = 3
+    warm: tuple[str, ...] = ()
     startup_s: float = field(default=0.0, init=False)
     _ray: Any = field(default=None, init=False, repr=False)
 
@@ -79,13 +83,17 @@ class Pool:
         kw: dict = {"runtime_env": {"env_vars": env}, "log_to_driver": False, "configure_logging": False}
         try:
             if self.address is None:
-                ray.init(num_cpus=self.workers, include_dashboard=False, **kw)
+                # "local": a new embedded cluster, never one a `ray start` on this machine left behind
+                ray.init(address="local", num_cpus=self.workers, include_dashboard=False, **kw)
             else:
                 ray.init(address=self.address, **kw)
         except Exception as exc:  # Ray raises ConnectionError, RuntimeError, ValueError... on a bad address
             where = f"the Ray cluster at {self.address}" if self.address else "a local Ray cluster"
             raise DistributedError(f"could not start or reach {where}: {' '.join(str(exc).split())[:200]}") from None
         self._ray = ray
+        if self.warm:
+            n = self.workers if self.address is None else max(1, int(ray.cluster_resources().get("CPU", 1)))
+            ray.get([ray.remote(num_cpus=1)(import_modules).remote(self.warm) for _ in range(n)])
         self.startup_s = time.perf_counter() - t0
         return self
 
@@ -124,3 +132,14 @@ class Pool:
                 except Exception as exc:  # RayTaskError (the task raised), WorkerCrashedError, NodeDiedError...
                     cause = getattr(exc, "cause", None) or exc
                     yield i, TaskFailure(f"{type(cause).__name__}: {' '.join(str(cause).split())[:300]}")
+
+
+def import_modules(names: tuple[str, ...]) -> int:
+    """Import `names` (a worker's warm-up); returns the process id."""
+    import importlib
+
+    for name in names:
+        importlib.import_module(name)
+    # Long enough that each worker takes one of the warm-up tasks, not one worker all of them.
+    time.sleep(0.5)
+    return os.getpid()

@@ -143,6 +143,7 @@ class Scene:
             which = f"part '{named[0]}'" if named else "a part"
             raise MeshError(f"MuJoCo cannot compile {which}: {detail[:200]}; expected a closed solid of plausible size") from None
         self.data = mujoco.MjData(self.model)
+        self.model_axes = camera.axes  # the camera frame the model holds (rows: right, up, view_dir)
         self._poses = {p.name: np.eye(4) for p in parts}
         self._visible = np.ones(len(parts), bool)
         self._gl = None
@@ -233,12 +234,17 @@ class Scene:
         self.model.cam_pos[cam] = c * self.scale + self.camera.axes[2] * _CAMERA_DISTANCE
 
     def set_camera(self, camera: CameraSpec) -> None:
-        """Use another view box of the same directions and image size (scale and centre change)."""
-        same = np.allclose(camera.axes, self.camera.axes) and tuple(camera.image_size) == tuple(self.camera.image_size)
+        """Use another view box of the same view direction and image size (scale, centre and
+        the screen axes' roll about view_dir change)."""
+        same = np.allclose(camera.view_dir, self.camera.view_dir) and tuple(camera.image_size) == tuple(self.camera.image_size)
         if not same:
-            raise CameraError("set_camera keeps the view directions and image size; build a new Scene for others")
+            raise CameraError("set_camera keeps the view direction and image size; build a new Scene for others")
         self.camera = camera
         cam = self.model.camera("iso").id
+        if not np.allclose(camera.axes, self.model_axes):
+            # A rolled camera (a scanned page turned a little): the camera frame turns about view_dir.
+            self.model.cam_quat[cam] = _quat_wxyz(camera.axes.T)
+            self.model_axes = camera.axes
         self.model.cam_fovy[cam] = camera.image_size[1] * camera.units_per_px * self.scale
         self.set_camera_center(camera.center_world)
 

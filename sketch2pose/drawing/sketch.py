@@ -29,12 +29,17 @@ class Sketch:
         source: where it came from (None for arrays).
         raw: (H, W) bool, the line pixels as read (specks dropped, before redrawing): where the
             lines really run, to sub-pixel precision (None when resampled).
+        box: (x0, y0, x1, y1) [px of the page as read] the drawing was cut from (None: the whole
+            file is the drawing).
+        scale: px of `lines` per px of the page as read (< 1 when a large crop was read down).
     """
 
     lines: np.ndarray
     centre_lines: np.ndarray
     source: str | None = None
     raw: np.ndarray | None = None
+    box: tuple[int, int, int, int] | None = None
+    scale: float = 1.0
 
     @property
     def image(self) -> np.ndarray:

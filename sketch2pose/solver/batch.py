@@ -1,7 +1,8 @@
 """Solving many problems: one task per problem on a `sketch2pose.distributed.Pool`.
 
 Each problem's outputs go to OUT/<its path below the common folder, without suffix>/:
-result.json and its overlays, then row.json, written last and atomically: a problem whose
+attempts.log (a line per start of its task), result.json and its overlays, then row.json,
+written last and atomically: a problem whose
 row.json exists is done, and a rerun skips it (a run killed at any moment loses at most the
 problems in flight). A problem that fails (bad input, a failed step, a crash) gets a row with
 its reason; the others go on; a rerun tries bad input and crashes again (the input may have
@@ -24,7 +25,8 @@ from sketch2pose.errors import ProblemError, Sketch2PoseError
 from sketch2pose.solver.config import SolverConfig
 
 PROBLEM_SUFFIXES = (".json", ".yaml", ".yml")
-ROW, RESULT = "row.json", "result.json"
+ROW, RESULT, ATTEMPTS = "row.json", "result.json", "attempts.log"
+WARM_MODULES = ("sketch2pose.solver.solve", "sketch2pose.solver.batch")  # what a worker imports to solve
 
 
 @dataclass(frozen=True)
@@ -106,6 +108,9 @@ def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig) -> 
 
     t0 = time.perf_counter()
     out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with (out_dir / ATTEMPTS).open("a") as f:  # one line per start: a task Ray reran shows two
+        f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {_worker()}\n")
     row: dict = {"problem": problem, "out": out, "status": "error", "reason": None, "parts": 0, "steps": 0}
     row.update(seconds=0.0, drawings=0, errors=[])
     try:
@@ -132,9 +137,22 @@ def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig) -> 
     except Exception as exc:  # a bug must not stop the batch: report it with the problem
         row.update(status="crashed", reason=f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}")
     row["seconds"] = time.perf_counter() - t0
-    out_dir.mkdir(parents=True, exist_ok=True)
+    row["worker"] = _worker()
+    row["attempts"] = len((out_dir / ATTEMPTS).read_text().splitlines())
     _write_atomic(out_dir / ROW, json.dumps(row, indent=1, default=float))
     return row
+
+
+def _worker() -> str:
+    """Where this task ran: "HOST pid N", and the Ray node's id inside a Ray worker."""
+    import socket
+    import sys
+
+    where = f"{socket.gethostname()} pid {os.getpid()}"
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        where += f" node {ray.get_runtime_context().get_node_id()[:12]}"
+    return where
 
 
 def done_row(item: BatchItem) -> dict | None:

@@ -101,6 +101,12 @@ class StepResult:
     depth_candidates: int = 0
     depth_uncertainty: float = 0.0
     pose: np.ndarray | None = None
+    camera: CameraSpec | None = None  # the step's camera (fitted when the file left keys out)
+    camera_given: list[str] = field(default_factory=list)  # camera keys the problem file gave
+    camera_fitted: list[str] = field(default_factory=list)  # keys fitted to the step's sketch
+    camera_fit: dict = field(default_factory=dict)  # roll_deg [deg], residual_px [px], renders, seconds [s]
+    sketch_box: tuple[int, int, int, int] | None = None  # crop of the page the sketch shows [page px]
+    sketch_scale: float = 1.0  # sketch px per page px (< 1: a large crop read down)
 
 
 @dataclass
@@ -113,7 +119,11 @@ class SolveResult:
     def to_json(self, units: str) -> dict:
         steps = []
         for s in self.steps:
-            d = {k: v for k, v in asdict(s).items() if k != "pose"}
+            d = {k: v for k, v in asdict(s).items() if k not in ("pose", "camera")}
+            d["camera"] = s.camera.to_dict() if s.camera is not None else None
+            if s.camera is not None and s.sketch_scale != 1.0:
+                # The same scale in px of the page as read (the crop's own pixels).
+                d["camera"]["units_per_page_px"] = float(s.camera.units_per_px * s.sketch_scale)
             steps.append(d)
         return {
             "units": units,

@@ -22,7 +22,6 @@ from __future__ import annotations
 import json
 import logging
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -31,8 +30,10 @@ from tqdm import tqdm
 
 from sketch2pose.drawing.render import LineRenderer
 from sketch2pose.drawing.scene import Scene
+from sketch2pose.drawing.sketch import Sketch
 from sketch2pose.envs.tasks import Task
 from sketch2pose.errors import Sketch2PoseError
+from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import shifted
 from sketch2pose.problem import Problem
 from sketch2pose.solver.coarse import coarse_starts
@@ -45,18 +46,46 @@ __all__ = ["DEFAULT_MODEL", "METHODS", "SolveResult", "SolverConfig", "StepResul
 log = logging.getLogger(__name__)
 
 
-def fit_problem_camera(problem: Problem, notes: list[str]) -> Problem:
-    """The problem with units_per_px / center_world fitted from the placed parts' drawing."""
+CAMERA_KEYS = ("view_dir", "screen_right", "screen_up", "units_per_px", "image_size", "center_world")
 
+
+def fit_step_camera(problem: Problem, k: int, poses: dict, sketch: Sketch, sr: StepResult, notes: list[str]) -> CameraSpec:
+    """Step k's camera: the problem's when it names every key; else fitted (scale unless given,
+    centre, roll) from the drawing of the parts placed before step k, at the sketch's size.
+    What was given and what fitted is recorded in `sr`."""
     from sketch2pose.drawing.camera_fit import fit_camera
 
-    cam, residual = fit_camera(problem.parts, problem.known, problem.camera, problem.load_sketch(0).lines)
+    unknown = problem.camera_unknown
+    sr.camera_given = [c for c in CAMERA_KEYS if c not in unknown]
+    sr.sketch_box, sr.sketch_scale = sketch.box, sketch.scale
+    guess = problem.step_camera(sketch)
+    if not unknown:
+        sr.camera = guess
+        return guess
+    placed = {n: T for n, T in poses.items() if n != problem.steps[k].adds}
+    fixed = "units_per_px" not in unknown
+    fit = fit_camera(problem.parts, placed, guess, sketch.lines, fixed_scale=fixed)
+    cam = fit.camera
+    sr.camera, sr.camera_fitted = cam, [*(() if fixed else ("units_per_px",)), "center_world", "roll_deg"]
+    sr.camera_fit = {"roll_deg": fit.roll_deg, "residual_px": fit.residual_px, "renders": fit.renders, "seconds": fit.seconds}
     notes.append(
-        f"the camera spec gave no {' or '.join(problem.camera_unknown)}: fitted from the drawing of the placed parts "
-        f"(units_per_px = {cam.units_per_px:.5g} {problem.units}, center_world = "
-        f"[{', '.join(f'{c:.4g}' for c in cam.center_world)}]; their lines lie {residual:.2f} px from the sketch's on average)"
+        f"step {k}: the camera spec gave no {' or '.join(unknown)}: fitted from the drawing of the placed parts "
+        f"(units_per_px = {cam.units_per_px:.5g} {problem.units}"
+        + (f" per sketch px, {cam.units_per_px * sketch.scale:.5g} per page px" if sketch.scale != 1.0 else "")
+        + f", center_world = [{', '.join(f'{c:.4g}' for c in cam.center_world)}], roll {fit.roll_deg:+.2f} deg; "
+        f"their lines lie {fit.residual_px:.2f} px from the sketch's on average)"
     )
-    return replace(problem, camera=cam, camera_unknown=())
+    return cam
+
+
+def step_scene(scene: Scene | None, problem: Problem, cam: CameraSpec) -> Scene:
+    """A scene drawing with `cam`: `scene` re-aimed when it has cam's view_dir and size, else a new one."""
+    if scene is not None:
+        if np.allclose(scene.camera.view_dir, cam.view_dir) and tuple(scene.camera.image_size) == tuple(cam.image_size):
+            scene.set_camera(cam)
+            return scene
+        scene.close()
+    return Scene(list(problem.parts), cam, problem.units)
 
 
 def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = True) -> SolveResult:
@@ -64,22 +93,27 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     cfg = cfg or SolverConfig()
     poses = dict(problem.known)
     result = SolveResult(poses={})
-    if problem.camera_unknown:
-        problem = fit_problem_camera(problem, result.notes)
-    result.camera = problem.camera
+    full = not problem.camera_unknown
+    result.camera = problem.camera if full else None
     agent = None
     if cfg.method != "refine":
         # Imported here: the agent needs torch and SB3 (seconds to import), the optimiser does not.
         from sketch2pose.solver.agent_runner import AgentRunner
 
         agent = AgentRunner(cfg.model, cfg.agent_lookahead, cfg.seed)
-    scene = Scene(list(problem.parts), problem.camera, problem.units)
+    # A full camera is one for every step; a fitted one is each step's own (step_scene).
+    scene = Scene(list(problem.parts), problem.camera, problem.units) if full else None
     try:
         for k, step in enumerate(tqdm(problem.steps, desc="solve", disable=not progress)):
             t0 = time.perf_counter()
             sr = StepResult(index=k, part=step.adds)
             try:
-                solve_step(problem, k, poses, scene, agent, cfg, sr)
+                sketch = problem.load_sketch(k)
+                cam = fit_step_camera(problem, k, poses, sketch, sr, result.notes)
+                if result.camera is None:
+                    result.camera = cam  # the first step's: every step's is in its StepResult
+                scene = step_scene(scene, problem, cam)
+                solve_step(problem, k, poses, scene, agent, cfg, sr, sketch, cam)
                 poses[step.adds] = sr.pose
                 result.poses[step.adds] = sr.pose
             except Sketch2PoseError as exc:
@@ -90,20 +124,33 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
             sr.seconds = time.perf_counter() - t0
             result.steps.append(sr)
     finally:
-        scene.close()
+        if scene is not None:
+            scene.close()
         if agent is not None:
             agent.close()
     return result
 
 
-def solve_step(problem: Problem, k: int, poses: dict, scene: Scene, agent, cfg: SolverConfig, sr: StepResult) -> None:
+def solve_step(
+    problem: Problem,
+    k: int,
+    poses: dict,
+    scene: Scene,
+    agent,
+    cfg: SolverConfig,
+    sr: StepResult,
+    sketch: Sketch | None = None,
+    cam: CameraSpec | None = None,
+) -> None:
+    """Solve step k into `sr`; `scene` draws with `cam` (default: the problem's camera) and
+    `sketch` is the step's (default: read)."""
     step = problem.steps[k]
     part = problem.part(step.adds)
     placed = [n for n in poses if n != step.adds]
-    sketch = problem.load_sketch(k)
+    sketch = sketch if sketch is not None else problem.load_sketch(k)
     scene.set_poses({n: poses[n] for n in placed})
     scorer = Scorer(scene, placed, step.adds, sketch.lines, sketch.raw)
-    cam = problem.camera
+    cam = cam if cam is not None else problem.camera
     placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
     c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
     R_frames = [np.eye(3), *(T[:3, :3] for T in problem.known.values())]
@@ -172,23 +219,23 @@ def write_result(result: SolveResult, problem: Problem, out: Path, overlays: boo
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result.to_json(problem.units), indent=1, default=float))
     if overlays and result.poses:
-        from dataclasses import replace
-
         from sketch2pose.drawing.viz import overlay
 
-        if result.camera is not None:
-            problem = replace(problem, camera=result.camera, camera_unknown=())
-
         poses = {**problem.known, **result.poses}
-        with Scene(list(problem.parts), problem.camera, problem.units) as scene:
-            r = LineRenderer(scene)
+        scene = None
+        try:
             shown = list(problem.known)
             for s in result.steps:
                 if s.pose is None:
                     break
                 shown.append(s.part)
-                d = r.draw({n: poses[n] for n in shown}, parts=shown)
+                # Each step's own camera (fitted per step when the file left keys out).
+                scene = step_scene(scene, problem, s.camera or result.camera or problem.camera)
+                d = LineRenderer(scene).draw({n: poses[n] for n in shown}, parts=shown)
                 sketch = problem.load_sketch(s.index)
                 path = out.parent / f"{out.stem}_overlay_step_{s.index:02d}.png"
                 cv2.imwrite(str(path), overlay(sketch.lines, d.lines)[..., ::-1])
+        finally:
+            if scene is not None:
+                scene.close()
     return out

@@ -295,7 +295,9 @@ def warm_start(
     sharded_rounds = (cfg.independent_rounds > 0 and cfg.shards > 1) or (
         cfg.rounds > cfg.independent_rounds and cfg.rollout_shards > 1
     )
-    with Pool(cfg.workers if sharded_rounds else 1, address if sharded_rounds else None) as pool:
+    with Pool(
+        cfg.workers if sharded_rounds else 1, address if sharded_rounds else None, warm=("sketch2pose.training.expert_data",)
+    ) as pool:
         for k in range(len(history), cfg.rounds):
             new = _collect_round(model, env, cfg, k, seed + 1000 * k, rng, pool)
             data = concat(data, new)

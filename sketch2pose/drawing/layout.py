@@ -1,0 +1,181 @@
+"""Finding the line drawings on a manual page (a pure function of the page's dark pixels).
+
+A manual page holds one or more step drawings plus captions, step numbers, arrows and a border.
+The drawings are found from the 8-connected components of the dark pixels, with sizes relative
+to the page's longer side L [px], so the same rules hold at any resolution:
+
+1. frames: a component at least `seed_frac` L across whose pixels lie almost all on its convex
+   hull's outline (a page border, a panel around a step, also askew) is dropped;
+2. seeds: a component at least `seed_frac` L across (the outline of a drawing) seeds a drawing;
+   seeds whose boxes come within `gap_frac` L of each other are one drawing (a part drawn apart
+   from the base, an exploded view);
+3. small components (dashes of hidden lines, small circles, glyphs): one inside a drawing's box
+   is the drawing's; one within `near_frac` L of it is too, unless it lies in a text row (two or
+   more components of similar height side by side: a caption); every other one is dropped
+   (captions, step numbers, isolated marks);
+4. a drawing under `min_rel` of the largest drawing's size is dropped (an arrow, a large digit).
+
+Boxes are returned in reading order: rows of drawings top to bottom, each row left to right.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+Box = tuple[int, int, int, int]  # (x0, y0, x1, y1) [px]; x1, y1 exclusive
+
+
+@dataclass(frozen=True, eq=False)
+class Region:
+    """One drawing found on a page.
+
+    Attributes:
+        box: (x0, y0, x1, y1) [px of the page], the drawing's lines plus a margin, within the page.
+        lines_box: the box of the drawing's own dark pixels [px of the page].
+        mask: (y1 - y0, x1 - x0) bool, the drawing's dark pixels within `box` (others dropped).
+    """
+
+    box: Box
+    lines_box: Box
+    mask: np.ndarray
+
+
+def _groups(n: int, pairs: list[np.ndarray]) -> np.ndarray:
+    """Connected-component labels (n,) of the graph of index pairs."""
+    if not pairs or not any(len(p) for p in pairs):
+        return np.arange(n)
+    ij = np.concatenate(pairs)
+    graph = coo_matrix((np.ones(len(ij)), (ij[:, 0], ij[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+def _close_boxes(boxes: np.ndarray, gap: float) -> np.ndarray:
+    """Pairs (i, j) of boxes (x0, y0, x1, y1) whose gap is at most `gap` [px] along both axes."""
+    out = []
+    for s in range(0, len(boxes), 512):  # chunks keep memory at 512 x N
+        a = boxes[s : s + 512, None, :]
+        gx = np.maximum(a[..., 0] - boxes[None, :, 2], boxes[None, :, 0] - a[..., 2])
+        gy = np.maximum(a[..., 1] - boxes[None, :, 3], boxes[None, :, 1] - a[..., 3])
+        i, j = np.nonzero((gx <= gap) & (gy <= gap))
+        out.append(np.stack([i + s, j], 1))
+    return np.concatenate(out) if out else np.zeros((0, 2), int)
+
+
+def _text_rows(boxes: np.ndarray) -> np.ndarray:
+    """(N,) bool: the box is in a row of at least two boxes of similar height side by side
+    (centres level within half a height, gaps under 1.5 heights): letters of a caption."""
+    if len(boxes) < 2:
+        return np.zeros(len(boxes), bool)
+    hgt = (boxes[:, 3] - boxes[:, 1]).astype(float)
+    cy = (boxes[:, 1] + boxes[:, 3]) / 2.0
+    pairs = []
+    for s in range(0, len(boxes), 512):
+        sl = slice(s, s + 512)
+        big = np.maximum(hgt[sl, None], hgt[None, :])
+        similar = big <= 2.0 * np.minimum(hgt[sl, None], hgt[None, :])
+        level = np.abs(cy[sl, None] - cy[None, :]) <= 0.5 * big
+        gap = np.maximum(boxes[sl, None, 0] - boxes[None, :, 2], boxes[None, :, 0] - boxes[sl, None, 2])
+        i, j = np.nonzero(similar & level & (gap <= 1.5 * big) & (hgt[sl, None] >= 3))
+        keep = i + s != j
+        pairs.append(np.stack([i[keep] + s, j[keep]], 1))
+    labels = _groups(len(boxes), pairs)
+    return np.bincount(labels)[labels] >= 2
+
+
+def _is_frame(sub: np.ndarray, edge: int) -> bool:
+    """Whether a component's pixels (the mask of its box) lie almost all within `edge` px of its
+    convex hull's outline: a border or panel, also when scanned askew or cut by the page edge (a
+    drawing has lines inside its outline)."""
+    pts = cv2.findNonZero(sub.astype(np.uint8))
+    band = np.zeros(sub.shape, np.uint8)
+    cv2.polylines(band, [cv2.convexHull(pts)], True, 1, thickness=2 * edge + 1)
+    return bool(sub[band.astype(bool)].sum() >= 0.9 * sub.sum())
+
+
+def reading_order(boxes: list[Box]) -> list[int]:
+    """Indices of boxes in reading order: rows (boxes overlapping vertically by half the
+    smaller height) top to bottom, each left to right."""
+    order = sorted(range(len(boxes)), key=lambda i: boxes[i][1])
+    rows: list[list[int]] = []
+    for i in order:
+        y0, y1 = boxes[i][1], boxes[i][3]
+        for row in rows:
+            r0, r1 = min(boxes[j][1] for j in row), max(boxes[j][3] for j in row)
+            if min(y1, r1) - max(y0, r0) >= 0.5 * min(y1 - y0, r1 - r0):
+                row.append(i)
+                break
+        else:
+            rows.append([i])
+    return [i for row in rows for i in sorted(row, key=lambda j: boxes[j][0])]
+
+
+def find_drawings(
+    dark: np.ndarray,
+    *,
+    seed_frac: float = 0.08,
+    gap_frac: float = 0.05,
+    near_frac: float = 0.015,
+    min_rel: float = 0.3,
+    pad_frac: float = 0.1,
+) -> list[Region]:
+    """The line drawings on a page, in reading order (module docstring for the rules).
+
+    Args:
+        dark: (H, W) bool, the page's dark pixels (True = ink).
+        seed_frac, gap_frac, near_frac: fractions of the page's longer side (see above).
+        min_rel: smallest drawing kept, as a fraction of the largest one's longer side.
+        pad_frac: margin added around each drawing's lines, a fraction of its longer side
+            (at least 4 px; the solver slides lines a little beyond their box).
+    """
+    dark = np.asarray(dark, bool)
+    h, w = dark.shape
+    long = max(h, w)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(dark.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return []
+    x, y, bw, bh = (stats[1:, k] for k in (cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP, cv2.CC_STAT_WIDTH, cv2.CC_STAT_HEIGHT))
+    boxes = np.stack([x, y, x + bw, y + bh], 1).astype(np.int64)
+    big = np.maximum(bw, bh) >= seed_frac * long
+    edge = max(2, round(0.01 * long))
+    frame = np.zeros(n - 1, bool)
+    for i in np.nonzero(big)[0]:
+        sub = labels[y[i] : y[i] + bh[i], x[i] : x[i] + bw[i]] == i + 1
+        frame[i] = _is_frame(sub, edge)
+    seeds = np.nonzero(big & ~frame)[0]
+    if len(seeds) == 0:
+        return []
+    group = _groups(len(seeds), [_close_boxes(boxes[seeds], gap_frac * long)])
+    members = [list(seeds[group == g]) for g in range(group.max() + 1)]
+    cboxes = np.array([[*boxes[m, :2].min(0), *boxes[m, 2:].max(0)] for m in members])
+    small = np.nonzero(~big)[0]
+    if len(small):
+        centre = (boxes[small, :2] + boxes[small, 2:]) / 2.0
+        text = _text_rows(boxes[small])
+        near = near_frac * long
+        for g, cb in enumerate(cboxes):
+            inside = (centre[:, 0] >= cb[0]) & (centre[:, 0] < cb[2]) & (centre[:, 1] >= cb[1]) & (centre[:, 1] < cb[3])
+            gx = np.maximum(cb[0] - boxes[small, 2], boxes[small, 0] - cb[2])
+            gy = np.maximum(cb[1] - boxes[small, 3], boxes[small, 1] - cb[3])
+            close = (gx <= near) & (gy <= near) & ~text
+            members[g] += list(small[inside | close])
+    regions = []
+    for m in members:
+        m = np.asarray(m)
+        lb = (*boxes[m, :2].min(0), *boxes[m, 2:].max(0))
+        regions.append((tuple(int(v) for v in lb), m))
+    longest = max(max(b[2] - b[0], b[3] - b[1]) for b, _ in regions)
+    regions = [(b, m) for b, m in regions if max(b[2] - b[0], b[3] - b[1]) >= min_rel * longest]
+    keep = np.zeros(n, bool)
+    out = []
+    for lb, m in regions:
+        pad = max(4, round(pad_frac * max(lb[2] - lb[0], lb[3] - lb[1])))
+        box = (max(0, lb[0] - pad), max(0, lb[1] - pad), min(w, lb[2] + pad), min(h, lb[3] + pad))
+        keep[:] = False
+        keep[m + 1] = True
+        out.append(Region(box, lb, keep[labels[box[1] : box[3], box[0] : box[2]]]))
+    return [out[i] for i in reading_order([r.lines_box for r in out])]

@@ -1,0 +1,65 @@
+"""A manual page in, no camera scale: the FreeCAD sample's goal_00 laid on a page with margins,
+a step number, a caption and a border, its camera giving only the view directions."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+
+from sketch2pose.cli import main
+from sketch2pose.geometry.poses import pose_errors
+from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.solver.solve import SolverConfig, solve, write_result
+from tests.datasets import FREECAD
+
+TRUE_UPP = 0.7  # mm per px of the sample's drawings (and of this page)
+
+
+def _page_problem(tmp_path, pages: int = 1) -> tuple:
+    """problem.json beside page.png (540 x 600: goal_00 once, or goal_00 and goal_01 stacked)."""
+    page = np.full((600, 540) if pages == 1 else (900, 540), 230, np.uint8)
+    for k in range(pages):
+        a = cv2.imread(str(FREECAD / "sketches" / f"goal_0{k}.png"), cv2.IMREAD_GRAYSCALE)
+        y = 150 + 380 * k
+        page[y : y + 224, 170:394] = np.minimum(page[y : y + 224, 170:394], a)
+        cv2.putText(page, str(k + 1), (40, y - 70), cv2.FONT_HERSHEY_SIMPLEX, 1.5, 0, 3)
+        cv2.putText(page, "Push the peg into the hole", (120, y + 300), cv2.FONT_HERSHEY_SIMPLEX, 0.55, 0, 1)
+    cv2.rectangle(page, (8, 8), (page.shape[1] - 9, page.shape[0] - 9), 0, 2)
+    cv2.imwrite(str(tmp_path / "page.png"), page)
+    data = json.loads((FREECAD / "problems" / "goal_00.json").read_text())
+    for key in ("units_per_px", "center_world", "image_size"):
+        data["camera"].pop(key)
+    for part in data["parts"]:
+        part["mesh"] = str((FREECAD / "problems" / part["mesh"]).resolve())
+    data["steps"][0]["sketch"] = "page.png"
+    (tmp_path / "problem.json").write_text(json.dumps(data))
+    return tmp_path / "problem.json", load_poses(FREECAD / "problems" / "goal_00.truth.json")
+
+
+def test_a_page_without_camera_scale_is_solved(tmp_path):
+    path, truth = _page_problem(tmp_path)
+    problem = load_problem(path)
+    result = solve(problem, SolverConfig(method="refine"), progress=False)
+    (step,) = result.steps
+    assert step.status == "ok"
+    assert abs(step.camera.units_per_px / TRUE_UPP - 1) < 0.01
+    assert step.camera_given == ["view_dir", "screen_right", "screen_up"]
+    assert step.camera_fitted == ["units_per_px", "center_world", "roll_deg"]
+    part = problem.part("peg")
+    e = pose_errors(result.poses["peg"], truth["peg"], part.mesh.vertices, symmetry=part.symmetry, units_per_px=TRUE_UPP)
+    assert e.adds < 0.1 * e.diameter and e.rotation_deg < 3.0 and e.translation_in_plane < 1.5
+    out = write_result(result, problem, tmp_path / "out" / "r.json")
+    res = json.loads(out.read_text())["steps"][0]
+    assert res["camera"]["image_size"] == list(step.camera.image_size) and res["sketch_box"] == list(step.sketch_box)
+    assert "roll_deg" in res["camera_fit"] and (tmp_path / "out" / "r_overlay_step_00.png").is_file()
+    overlay = cv2.imread(str(tmp_path / "out" / "r_overlay_step_00.png"))
+    assert overlay.shape[:2] == step.camera.image_size[::-1]
+
+
+def test_cli_refuses_a_page_of_two_drawings_without_crop(tmp_path, capsys):
+    path, _ = _page_problem(tmp_path, pages=2)
+    rc = main(["solve", str(path), "--out", str(tmp_path / "r.json")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "holds 2 drawings" in err and "'crop'" in err and len(err.splitlines()) == 1
