@@ -48,9 +48,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
     for note in result.notes:
         print(f"note: {note}")
     if args.truth:
-        from dataclasses import replace
-
-        print_errors(replace(problem, camera=result.camera or problem.camera), result.poses, truth)
+        cameras = {s.part: s.camera for s in result.steps if s.camera is not None}
+        print_errors(problem, result.poses, truth, cameras)
     print(f"wrote {out}")
     return 0 if all(s.status == "ok" for s in result.steps) and len(result.steps) == len(problem.steps) else 1
 
@@ -70,16 +69,18 @@ def cmd_solve_many(args: argparse.Namespace, config) -> int:
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 
-def print_errors(problem, found: dict, truth: dict) -> list[dict]:
+def print_errors(problem, found: dict, truth: dict, cameras: dict | None = None) -> list[dict]:
+    """Print and return each found part's errors against `truth`; MSPD in the pixels of the
+    part's step camera (`cameras`: part name -> camera; default the problem's)."""
     import numpy as np
 
     from sketch2pose.geometry.poses import pose_errors
 
-    cam = problem.camera
     rows = []
     for name, T in found.items():
         if name not in truth:
             continue
+        cam = (cameras or {}).get(name, problem.camera)
         part = problem.part(name)
         e = pose_errors(
             T, truth[name], part.mesh.vertices, symmetry=part.symmetry, view_dir=np.asarray(cam.view_dir),
