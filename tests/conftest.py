@@ -23,3 +23,14 @@ def _quiet_mesh_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         yield
+
+
+@pytest.fixture(scope="session")
+def ray_cluster():
+    """One embedded two-CPU Ray cluster for the tests of this process (each start costs ~6 s);
+    a `Pool` entered while it is up uses it and leaves it up."""
+    from sketch2pose.distributed import Pool
+
+    pool = Pool(workers=2).__enter__()
+    yield pool
+    pool.__exit__(None, None, None)

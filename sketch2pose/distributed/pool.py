@@ -59,6 +59,7 @@ class Pool:
     warm: tuple[str, ...] = ()
     startup_s: float = field(default=0.0, init=False)
     _ray: Any = field(default=None, init=False, repr=False)
+    _owned: bool = field(default=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if isinstance(self.workers, bool) or not isinstance(self.workers, int) or not 1 <= self.workers <= MAX_WORKERS:
@@ -78,6 +79,11 @@ class Pool:
             import ray
         except ImportError:
             raise DistributedError("Ray is not installed: pip install 'ray>=2.40' (or run with --workers 1)") from None
+        if ray.is_initialized():  # this process is already connected (a caller's cluster): use it, leave it up
+            self._ray, self._owned = ray, False
+            self._warm_up()
+            self.startup_s = time.perf_counter() - t0
+            return self
         env = {k: os.environ[k] for k in ("MUJOCO_GL", "PYOPENGL_PLATFORM") if k in os.environ}
         env.update(dict.fromkeys(THREAD_VARIABLES, "1"))
         kw: dict = {"runtime_env": {"env_vars": env}, "log_to_driver": False, "configure_logging": False}
@@ -90,16 +96,21 @@ class Pool:
         except Exception as exc:  # Ray raises ConnectionError, RuntimeError, ValueError... on a bad address
             where = f"the Ray cluster at {self.address}" if self.address else "a local Ray cluster"
             raise DistributedError(f"could not start or reach {where}: {' '.join(str(exc).split())[:200]}") from None
-        self._ray = ray
-        if self.warm:
-            n = self.workers if self.address is None else max(1, int(ray.cluster_resources().get("CPU", 1)))
-            ray.get([ray.remote(num_cpus=1)(import_modules).remote(self.warm) for _ in range(n)])
+        self._ray, self._owned = ray, True
+        self._warm_up()
         self.startup_s = time.perf_counter() - t0
         return self
 
+    def _warm_up(self) -> None:
+        if self.warm:
+            ray = self._ray
+            n = self.workers if self.address is None else max(1, int(ray.cluster_resources().get("CPU", 1)))
+            ray.get([ray.remote(num_cpus=1)(import_modules).remote(self.warm) for _ in range(n)])
+
     def __exit__(self, *exc: object) -> None:
         if self._ray is not None:
-            self._ray.shutdown()
+            if self._owned:
+                self._ray.shutdown()
             self._ray = None
 
     def share(self, obj: object) -> object:

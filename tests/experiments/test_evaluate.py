@@ -123,7 +123,7 @@ def test_the_shipped_agents_budget_counts_both_stages():
     assert len(b["train_stages"]) == 2 and b["train_wall_seconds"] > 3600
 
 
-def test_episodes_on_ray_are_those_of_one_process(tmp_path):
+def test_episodes_on_ray_are_those_of_one_process(tmp_path, ray_cluster):
     """The tables of `evaluate --workers 2` are bit-identical to one process's (seeds per episode)."""
     import json
 

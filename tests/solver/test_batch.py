@@ -57,7 +57,7 @@ def test_a_failing_problem_is_reported_and_a_rerun_skips_what_is_done(tmp_path):
     assert (out / "goal_00" / ROW).stat().st_mtime_ns == done
 
 
-def test_ray_workers_give_the_serial_results(tmp_path):
+def test_ray_workers_give_the_serial_results(tmp_path, ray_cluster):
     pattern = str(FREECAD / "problems" / "goal_0[34].json")
     serial, _ = solve_many(pattern, tmp_path / "serial", SolverConfig(), Pool(), progress=False)
     assert main(["solve", pattern, "--out", str(tmp_path / "ray"), "--workers", "2"]) == 0

@@ -14,7 +14,7 @@ def _same(a, b) -> bool:
     )
 
 
-def test_the_shards_fix_the_data_whatever_the_workers():
+def test_the_shards_fix_the_data_whatever_the_workers(ray_cluster):
     """The same seed gives the same dataset in this process and on two Ray workers, independent
     states and policy rollouts alike; shard s is its own environment's stream from seed + s."""
     from sb3_contrib import RecurrentPPO
