@@ -94,7 +94,7 @@ def _camera_edits() -> list[Edit]:
         set_edit("camera", value="iso"),
         set_edit("camera", value=None),
         set_edit("camera", value=5),
-        drop_edit(*c, "image_size"),
+        drop_edit(*c, "image_size", expect=None),  # then the sketch's own size
         drop_edit(*c, "view_dir"),
         drop_edit(*c, "screen_up"),
         drop_edit(*c, "units_per_px", expect=None),
@@ -180,6 +180,11 @@ def _part_edits() -> list[Edit]:
             set_edit("parts", k, value=[]),
             drop_edit(*p, "mesh"),
             drop_edit(*p, "name"),
+            set_edit(*p, "solid", value="plate"),  # a mesh holds one body
+            set_edit(*p, "solid", value=5),
+            set_edit(*p, "tolerance", value=-1.0),
+            set_edit(*p, "tolerance", value="fine"),
+            set_edit(*p, "tolerance", value=0.01, expect=None),
             set_edit(*p, "unknown", value=[1, 2], expect=None),
         ]
     edits += [
@@ -234,6 +239,17 @@ def _step_edits() -> list[Edit]:
         set_edit("steps", value=5),
         set_edit("steps", value=RAW_VALUES[3]),
         set_edit(*s, "extra", value=True, expect=None),
+        set_edit(*s, "crop", value=[0, 0, 10]),
+        set_edit(*s, "crop", value=[100, 100, 50, 50]),
+        set_edit(*s, "crop", value=[0, 0, 100000, 100000]),
+        set_edit(*s, "crop", value=[0.5, 0, 100, 100]),
+        set_edit(*s, "crop", value="all"),
+        set_edit(*s, "page", value=2),
+        set_edit(*s, "page", value=0),
+        set_edit(*s, "page", value="1"),
+        set_edit(*s, "dpi", value=10),
+        set_edit(*s, "dpi", value=float("nan")),
+        set_edit(*s, "dpi", value=300, expect=None),
     ]
 
 
