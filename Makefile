@@ -26,6 +26,9 @@ bench: setup
 	$(PY) benchmarks/stop_test.py
 	$(PY) benchmarks/lookahead.py --strict
 	$(PY) benchmarks/fine_stage.py
+	$(PY) benchmarks/real_inputs.py
+	$(PY) benchmarks/scale.py
+	$(PY) benchmarks/cluster.py
 
 fuzz: setup
 	$(PY) benchmarks/fuzz.py --cases 2000
