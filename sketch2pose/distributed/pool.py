@@ -22,8 +22,9 @@ from typing import Any
 
 from sketch2pose.errors import Sketch2PoseError
 
-# Each task uses one core: BLAS/OpenMP pools inside a task would fight the other tasks for it.
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+# Each task uses one core: BLAS/OpenMP pools and Mesa llvmpipe's render threads inside a task
+# would fight the other tasks for it.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS")
 MAX_WORKERS = 4096
 
 

@@ -69,7 +69,8 @@ def episodes(
     seeded by `seed + i` wherever it runs, so the list is the one a single process gives."""
     if pool is None or not pool.uses_ray:
         return run_episodes(model, cfg, list(range(n)), seed, goal_transform)
-    chunks = np.array_split(np.arange(n), min(n, 4 * max(pool.workers, 2))) if n else []
+    # Few tasks: each builds its environment and reads the model once (about a second).
+    chunks = np.array_split(np.arange(n), min(n, 2 * max(pool.workers, 2))) if n else []
     shared = pool.share(model)
     args = [(shared, cfg, [int(i) for i in c], seed, goal_transform) for c in chunks if len(c)]
     done: dict[int, list[EpisodeResult]] = {}
