@@ -56,8 +56,6 @@ def cmd_render(args: argparse.Namespace) -> int:
     import cv2
 
     from sketch2pose.drawing.render import LineRenderer
-    from sketch2pose.drawing.scene import Scene
-    from sketch2pose.drawing.sketch import load_sketch
     from sketch2pose.drawing.viz import overlay
     from sketch2pose.outputs import Outputs
 
@@ -82,25 +80,34 @@ def cmd_render(args: argparse.Namespace) -> int:
         missing = [s.adds for s in problem.steps if s.adds not in poses]
         if missing:
             raise Sketch2PoseError(f'no pose for {missing}: give them with --poses POSES.json ({{"poses": {{name: 4x4}}}})')
-        camera = problem.camera if not args.size else problem.camera.resized(args.size)
-        with Scene(list(problem.parts), camera) as scene:
-            scene.set_poses(poses)
-            renderer = LineRenderer(scene)
-            shown = list(problem.known)
-            last = None
+        from sketch2pose.solver.config import StepResult
+        from sketch2pose.solver.solve import fit_step_camera, step_scene
+
+        scene, shown, last, notes = None, list(problem.known), None, []
+        try:
             for k, step in enumerate(problem.steps):
+                ref = problem.load_sketch(k)
+                # A camera the file leaves open is fitted to the step's sketch, as the solver does.
+                before = {n: poses[n] for n in shown}
+                camera = fit_step_camera(problem, k, before, ref, StepResult(k, step.adds), notes)
+                if args.size:
+                    camera, ref = camera.resized(args.size), ref.resized(args.size)
+                scene = step_scene(scene, problem, camera)
                 shown.append(step.adds)
-                d = renderer.draw(parts=shown, hidden=not args.no_hidden)
+                scene.set_poses({n: poses[n] for n in shown})
+                d = LineRenderer(scene).draw(parts=shown, hidden=not args.no_hidden)
                 path = out / f"step_{k:02d}.png"
                 cv2.imwrite(str(path), d.image)
                 written.append(path)
-                ref = load_sketch(step.sketch, problem.camera)
-                if args.size:
-                    ref = ref.resized(args.size)
                 ov = out / f"step_{k:02d}_overlay.png"
                 _write_rgb(ov, overlay(ref.lines, d.lines))
                 written.append(ov)
                 last = d
+        finally:
+            if scene is not None:
+                scene.close()
+        for note in notes:
+            print(f"note: {note}")
     else:
         from sketch2pose.cad.library import load_assembly
         from sketch2pose.drawing.manual import write_manual

@@ -63,3 +63,18 @@ def test_cli_refuses_a_page_of_two_drawings_without_crop(tmp_path, capsys):
     rc = main(["solve", str(path), "--out", str(tmp_path / "r.json")])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "holds 2 drawings" in err and "'crop'" in err and len(err.splitlines()) == 1
+
+
+def test_render_fits_the_camera_of_a_page_as_the_solver_does(tmp_path, capsys):
+    """`render --poses` on a page problem draws at the found drawing's size with the fitted camera:
+    the truth's drawing lies on the sketch (the overlay's lines mostly black: both)."""
+    path, _ = _page_problem(tmp_path)
+    truth = FREECAD / "problems" / "goal_00.truth.json"
+    assert main(["render", str(path), "--poses", str(truth), "--out", str(tmp_path / "drawn")]) == 0
+    assert "fitted from the drawing of the placed parts" in capsys.readouterr().out
+    drawn = cv2.imread(str(tmp_path / "drawn" / "step_00.png"), cv2.IMREAD_GRAYSCALE) < 128
+    sketch = load_problem(path).load_sketch(0)
+    assert drawn.shape == sketch.lines.shape
+    from sketch2pose.drawing.distance import chamfer_distance
+
+    assert chamfer_distance(drawn, sketch.lines) < 1.0  # [px]
