@@ -5,7 +5,8 @@
 The problems: the manuals of the bundled assemblies (drawn here, every step) and the FreeCAD
 sample's five, repeated to `--problems`. They are solved by `sketch2pose.solver.batch.solve_many`
 in this process (one worker: no Ray), then on an embedded Ray cluster of `--workers` CPUs; the
-results must be identical. The same for evaluation episodes (`sketch2pose.experiments.protocol
+results must be identical (every process at one thread: BLAS, OpenMP and Mesa's llvmpipe, as
+each Ray worker runs). The same for evaluation episodes (`sketch2pose.experiments.protocol
 .episodes`, Fig. 8's first setting). Prints wall times, throughput ratios (with and without
 Ray's start-up, which is reported apart) and the load average; writes the JSON (--out).
 """
@@ -26,6 +27,7 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one thread per process, as in each Ray worker
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("LP_NUM_THREADS", "1")  # Mesa's render threads too: the serial run is one core's
 
 from sketch2pose.cad.library import list_assemblies, load_assembly
 from sketch2pose.distributed import Pool
