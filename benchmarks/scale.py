@@ -1,6 +1,6 @@
 """Throughput of batch solving and evaluation: one process against Ray workers, in one run.
 
-    python benchmarks/scale.py [--problems 24] [--workers 2] [--episodes 16] [--out results/scale.json]
+    python benchmarks/scale.py [--problems 24] [--workers 2] [--episodes 64] [--out results/scale.json]
 
 The problems: the manuals of the bundled assemblies (drawn here, every step) and the FreeCAD
 sample's five, repeated to `--problems`. They are solved by `sketch2pose.solver.batch.solve_many`
@@ -84,6 +84,7 @@ def bench_solve(n: int, workers: int, tmp: Path) -> dict:
 def bench_evaluate(episodes_n: int, workers: int) -> dict:
     from sketch2pose.agents.models import DEFAULT_MODEL, load_model
     from sketch2pose.experiments.protocol import BENCH_START, env_config, episodes
+    from sketch2pose.experiments.protocol import WARM_MODULES as EVAL_WARM
 
     model = load_model(DEFAULT_MODEL)
     cfg = env_config(DEFAULT_MODEL, sources=("seen",), **BENCH_START)
@@ -91,7 +92,7 @@ def bench_evaluate(episodes_n: int, workers: int) -> dict:
     one = episodes(model, cfg, episodes_n)
     serial = time.perf_counter() - t0
     t0 = time.perf_counter()
-    with Pool(workers, warm=("sketch2pose.experiments.protocol", "sketch2pose.agents.models")) as pool:
+    with Pool(workers, warm=EVAL_WARM) as pool:
         startup = pool.startup_s
         many = episodes(model, cfg, episodes_n, pool=pool)
     ray = time.perf_counter() - t0
@@ -104,7 +105,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problems", type=int, default=24)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--episodes", type=int, default=16)
+    ap.add_argument("--episodes", type=int, default=64)
     ap.add_argument("--out", default=str(ROOT / "results" / "scale.json"))
     args = ap.parse_args()
     load0 = os.getloadavg()

@@ -269,8 +269,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     outputs = Outputs("evaluate", [model, fine, freecad], force=args.force)
     outputs.folder(Path(args.out), empty_or_ours=True)
     from sketch2pose.distributed import Pool
+    from sketch2pose.experiments.protocol import WARM_MODULES
 
-    pool = Pool(args.workers, args.address, warm=("sketch2pose.experiments.protocol",))
+    pool = Pool(args.workers, args.address, warm=WARM_MODULES)
     evaluate(
         model, Path(args.out), only, args.episodes, Path(args.runs), freecad, args.lookahead, fine, args.fine_lookahead, pool
     )

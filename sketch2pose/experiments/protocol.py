@@ -24,6 +24,9 @@ from sketch2pose.envs.match_sketch import MatchSketchEnv
 
 REPO_DIR = ASSETS_DIR.parent
 FREECAD_SAMPLE = REPO_DIR / "tests" / "data" / "freecad_sample" / "problems"
+# What a Ray worker imports before its first episodes: reading a shipped model needs torch,
+# SB3 and our policy classes (about 1.5 s a process, otherwise paid inside the first task).
+WARM_MODULES = ("sketch2pose.experiments.protocol", "sketch2pose.agents.policies", "sb3_contrib")
 BENCH_START = {"start_translation_frac": (0.3, 0.3), "start_rotation_deg": (30.0, 30.0)}
 NEW_GOALS = {"goal_mode": "sampled", "goal_translation_frac": 0.2, "goal_rotation_deg": 30.0}
 STEP_ERROR_OFFSETS = (3.0, 6.0, 12.0, 24.0)
@@ -69,8 +72,8 @@ def episodes(
     seeded by `seed + i` wherever it runs, so the list is the one a single process gives."""
     if pool is None or not pool.uses_ray:
         return run_episodes(model, cfg, list(range(n)), seed, goal_transform)
-    # Few tasks: each builds its environment and reads the model once (about a second).
-    chunks = np.array_split(np.arange(n), min(n, 2 * max(pool.workers, 2))) if n else []
+    # One task per worker: each builds its environment and reads the model once (seconds).
+    chunks = np.array_split(np.arange(n), min(n, max(pool.workers, 2))) if n else []
     shared = pool.share(model)
     args = [(shared, cfg, [int(i) for i in c], seed, goal_transform) for c in chunks if len(c)]
     done: dict[int, list[EpisodeResult]] = {}

@@ -155,6 +155,18 @@ def _worker() -> str:
     return where
 
 
+def estimated_cost(item: BatchItem) -> float:
+    """A problem's relative cost: steps x parts (a step's solve grows with the parts already placed)."""
+    try:
+        import yaml
+
+        text = item.problem.read_text(encoding="utf-8")
+        data = json.loads(text) if item.problem.suffix.lower() == ".json" else yaml.safe_load(text)
+        return float(len(data["steps"]) * max(1, len(data["parts"])))
+    except (OSError, ValueError, TypeError, KeyError, yaml.YAMLError):
+        return 0.0
+
+
 def done_row(item: BatchItem) -> dict | None:
     """The row of a problem solved by an earlier run (None: not done, or its row is unreadable)."""
     try:
@@ -177,6 +189,9 @@ def solve_batch(items: list[BatchItem], cfg: SolverConfig, pool: Pool, progress:
             rows[i] = {**row, "skipped": True}
         else:
             todo.append(i)
+    if pool.uses_ray:
+        # Longest first: a long problem started last would leave the other workers idle at the end.
+        todo.sort(key=lambda i: -estimated_cost(items[i]))
     t0 = time.perf_counter()
     with pool, tqdm(total=len(items), initial=len(items) - len(todo), desc="solve", disable=not progress) as bar:
         args = [(str(items[i].problem), items[i].truth and str(items[i].truth), str(items[i].out), cfg) for i in todo]

@@ -9,7 +9,7 @@ import numpy as np
 
 from sketch2pose.cli import main
 from sketch2pose.distributed import Pool
-from sketch2pose.solver.batch import ROW, find_problems, solve_many
+from sketch2pose.solver.batch import ROW, BatchItem, estimated_cost, find_problems, solve_many
 from sketch2pose.solver.config import SolverConfig
 from tests.datasets import FREECAD
 
@@ -36,6 +36,19 @@ def test_a_folder_yields_its_problems_with_their_truth_files(tmp_path):
         "goal_01.json",
         "goal_02.json",
     ]
+
+
+def test_the_estimated_cost_is_steps_times_parts(tmp_path):
+    from sketch2pose.cad.library import load_assembly
+    from sketch2pose.drawing.manual import write_manual
+
+    one = BatchItem(FREECAD / "problems" / "goal_00.json", None, tmp_path)
+    write_manual(load_assembly("gearbox"), tmp_path / "gearbox")
+    (manual,) = [i for i in find_problems(tmp_path / "gearbox", tmp_path / "out")]
+    data = json.loads(manual.problem.read_text())
+    assert estimated_cost(one) == 2.0  # one step, two parts
+    assert estimated_cost(manual) == len(data["steps"]) * len(data["parts"]) > 2.0
+    assert estimated_cost(BatchItem(tmp_path / "missing.json", None, tmp_path)) == 0.0
 
 
 def test_a_failing_problem_is_reported_and_a_rerun_skips_what_is_done(tmp_path):
