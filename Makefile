@@ -27,6 +27,7 @@ bench: setup
 	$(PY) benchmarks/lookahead.py --strict
 	$(PY) benchmarks/fine_stage.py
 	$(PY) benchmarks/real_inputs.py
+	$(PY) benchmarks/hard.py
 	$(PY) benchmarks/scale.py
 	$(PY) benchmarks/cluster.py
 
