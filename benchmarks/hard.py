@@ -237,6 +237,7 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
             row = {"mode": mode, "assembly": manual.name, "seed": manual.seed, "part": s.part, "status": s.status}
             row.update({"step": manual.assembly.steps.index(s.part), "hover_mm": manual.hover_mm[s.part]})
             row.update({"hidden_share": manual.hidden_share[s.part], "seconds": s.seconds, "error": s.error})
+            row["undetermined"] = s.undetermined
             row["problem_seconds"] = wall / len(result.steps)
             row["adds_ok"] = row["adds_ok_002"] = False
             if s.pose is not None:
@@ -281,6 +282,10 @@ def summarise(rows: list[dict]) -> dict:
                 "median_seconds_per_step": med(rs, "seconds"),
                 "seconds_per_manual": float(sum(r["problem_seconds"] for r in rs) / len(manuals)),
                 "median_hidden_share": med(rs, "hidden_share"),
+                # The solver's own doubt: steps it flagged as not determined by the drawing, and
+                # the misses (ADD-S >= 0.1 d) it did not flag (silent guesses).
+                "flagged": int(sum(bool(r.get("undetermined")) for r in rs)),
+                "silent_misses": int(sum(not r["adds_ok"] and not r.get("undetermined") for r in rs)),
             }
     return out
 
@@ -289,7 +294,7 @@ def print_summary(summary: dict, size: int) -> None:
     print(f"\nhard benchmark at {size} px (success: ADD-S < 0.1 d / < 0.02 d; errors in mm, medians)")
     head = (
         "mode | assembly".ljust(30)
-        + " parts  <.1d  <.02d  seated  hover  failed  rot[deg]  plane  along  s/step  s/manual  hidden"
+        + " parts  <.1d  <.02d  seated  hover  failed  rot[deg]  plane  along  s/step  s/manual  hidden  flagged  silent"
     )
     print(head)
     for k, v in summary.items():
@@ -298,7 +303,7 @@ def print_summary(summary: dict, size: int) -> None:
             f"  {v['success_hovering']:5.2f}  {v['failed_steps']:6d}  {v['median_rotation_deg']:8.2f}"
             f"  {v['median_in_plane']:5.2f}"
             f"  {v['median_along_view']:5.2f}  {v['median_seconds_per_step']:6.1f}  {v['seconds_per_manual']:8.1f}"
-            f"  {v['median_hidden_share']:6.2f}"
+            f"  {v['median_hidden_share']:6.2f}  {v['flagged']:7d}  {v['silent_misses']:6d}"
         )
     print(
         f"targets: step-wise >= {TARGETS['step_adds_01']:.0%} < 0.1 d and >= {TARGETS['step_adds_002']:.0%} < 0.02 d; "
@@ -309,7 +314,7 @@ def print_summary(summary: dict, size: int) -> None:
 
 def run(args: argparse.Namespace, work: Path) -> dict:
     """Draw and solve every manual; the report (config, manuals, summary, rows)."""
-    cfg = SolverConfig()
+    cfg = SolverConfig() if args.grid is None else replace(SolverConfig(), grid=args.grid)
     rows, manuals = [], []
     for name in args.assemblies:
         for seed in args.seeds:
@@ -333,7 +338,8 @@ def run(args: argparse.Namespace, work: Path) -> dict:
                       f"hover {r['hover_mm']:4.1f} hidden {r['hidden_share']:.2f} {r['seconds']:5.1f} s", flush=True)  # fmt: skip
     config = {"assemblies": args.assemblies, "seeds": args.seeds, "size": args.size, "modes": args.modes}
     config["without"] = list(args.without)
-    config.update({"method": cfg.method, "refiner": cfg.refiner, "threads": 1, "quick": args.quick, "targets": TARGETS})
+    config.update({"method": cfg.method, "refiner": cfg.refiner, "grid": cfg.grid, "threads": 1})
+    config.update({"quick": args.quick, "targets": TARGETS})
     return {"config": config, "manuals": manuals, "summary": summarise(rows), "rows": rows}
 
 
@@ -342,6 +348,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--assemblies", nargs="+", default=None, help="hard assemblies (default: all of assets/hard/)")
     ap.add_argument("--seeds", "--seed", nargs="+", type=int, default=None, help="manual seeds (default: 0)")
     ap.add_argument("--size", type=int, default=None, help="drawing size [px] (default 448)")
+    ap.add_argument("--grid", type=int, default=None, help="the solver's SO(3) grid of coarse orientations (SolverConfig.grid)")
     ap.add_argument("--modes", nargs="+", choices=("step", "whole"), default=None, help="default: step whole")
     ap.add_argument("--without", nargs="+", choices=STRESSORS, default=[], help="a control: leave these stressors out")
     ap.add_argument("--quick", action="store_true", help="one 8-part manual at 128 px, step-wise (the test's subset)")

@@ -191,6 +191,9 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--method", default="refine", help="refine (default: no agent), agent+refine, or agent")
     so.add_argument("--refiner", default="edges", help="edges (default: edge tracking) or nelder-mead")
     so.add_argument("--model", help="agent model.zip (default: the shipped assets/models/ppo_lstm)")
+    so.add_argument(
+        "--grid", type=bounded(0, 4096), default=0, help="also try N orientations spread over all rotations (parts at any angle)"
+    )
     so.add_argument("--seed", type=bounded(0, 2**32 - 1), default=0)
     so.add_argument("--lookahead", type=bounded(1, 256), default=1, help="candidates per agent step (1: the policy alone)")
     so.add_argument("--force", action="store_true", help=FORCE_HELP)

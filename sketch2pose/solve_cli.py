@@ -24,7 +24,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     # after reading meshes), then against every file the problem reads.
     Outputs("solve", [args.problem, args.truth, args.model], force=args.force).claim(Path(args.out))
     problem = load_problem(args.problem)
-    kw = {"method": args.method, "refiner": args.refiner, "seed": args.seed, "agent_lookahead": args.lookahead}
+    kw = {"method": args.method, "refiner": args.refiner, "seed": args.seed, "agent_lookahead": args.lookahead, "grid": args.grid}
     if args.model:
         if args.method == "refine":
             raise Sketch2PoseError(
@@ -60,7 +60,7 @@ def cmd_solve_many(args: argparse.Namespace, config) -> int:
 
     if args.truth or args.model:
         raise Sketch2PoseError("a folder or glob of problems takes no --truth or --model: NAME.truth.json beside each is used")
-    cfg = config(method=args.method, refiner=args.refiner, seed=args.seed, agent_lookahead=args.lookahead)
+    cfg = config(method=args.method, refiner=args.refiner, seed=args.seed, agent_lookahead=args.lookahead, grid=args.grid)
     rows, info = solve_many(
         args.problem, Path(args.out), cfg, Pool(args.workers, args.address, warm=WARM_MODULES), force=args.force
     )

@@ -8,25 +8,66 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.drawing.distance import chamfer_distance, shifted_moved_distance
 from sketch2pose.drawing.resample import pixel_to_plane
 from sketch2pose.geometry.camera import CameraSpec
-from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
+from sketch2pose.geometry.poses import pose_about_centre, shifted
 from sketch2pose.solver.scoring import Scorer
 
+# Super-Fibonacci spiral constants (Alexa, "Super-Fibonacci Spirals", CVPR 2022).
+SPIRAL_PHI, SPIRAL_PSI = np.sqrt(2.0), 1.533751168755204288118041
 
-def coarse_orientations(R_frames: list[np.ndarray]) -> list[np.ndarray]:
-    """The 24 quarter-turn orientations in each frame (world and the known parts' frames), the
-    repeats dropped: CAD parts are mostly placed at quarter turns of the product, whose frame the
-    known base part gives even when the drawing does not look along the product's axes."""
-    out: list[np.ndarray] = []
-    for R_f in R_frames:
-        for R in Rotation.create_group("O").as_matrix():
-            R_w = R_f @ R
-            if all(rotation_error_deg(R_w, Q) > 1.0 for Q in out):
-                out.append(R_w)
-    return out
+
+def uniform_rotations(n: int) -> np.ndarray:
+    """n rotations (n, 3, 3) spread evenly over SO(3), the same for every call: the super-Fibonacci
+    spiral of unit quaternions, s = i + 1/2, q = (r sin a, r cos a, R sin b, R cos b) with
+    r = sqrt(s / n), R = sqrt(1 - s / n), a = 2 pi s / sqrt(2), b = 2 pi s / 1.5337.
+    288 of them leave no rotation more than 33 deg from one (median 18 deg); 576, 27 deg (15)."""
+    s = np.arange(n) + 0.5
+    r, R = np.sqrt(s / n), np.sqrt(1.0 - s / n)
+    a, b = 2.0 * np.pi * s / SPIRAL_PHI, 2.0 * np.pi * s / SPIRAL_PSI
+    q = np.stack([r * np.sin(a), r * np.cos(a), R * np.sin(b), R * np.cos(b)], axis=1)
+    return Rotation.from_quat(q).as_matrix()
+
+
+def distinct_rotations(Rs: np.ndarray, S: np.ndarray, tol_deg: float, after: np.ndarray | None = None) -> np.ndarray:
+    """The rotations of Rs (n, 3, 3), in order, each kept unless it lies within tol_deg [deg] of
+    one kept before it, or of one of `after` (m, 3, 3), up to a symmetry of the part: R_a and
+    R_b @ S_k (S: (K, 3, 3), the part's symmetry rotations in its own frame) draw the same part."""
+    cos_tol = np.cos(np.radians(tol_deg))
+    kept: list[np.ndarray] = []
+    # every rotation to compare with, times every symmetry
+    bank = np.empty((0, 3, 3)) if after is None else (after[:, None] @ S[None]).reshape(-1, 3, 3)
+    for R in Rs:
+        # cos of the angle between R and Q: (trace(R^T Q) - 1) / 2
+        if len(bank) and ((np.einsum("ij,kij->k", R, bank) - 1.0) / 2.0).max() > cos_tol:
+            continue
+        kept.append(R)
+        bank = np.concatenate([bank, R[None] @ S])
+    return np.asarray(kept).reshape(-1, 3, 3)
+
+
+def coarse_orientations(R_frames: list[np.ndarray], grid: int = 0, S: np.ndarray | None = None) -> list[np.ndarray]:
+    """The 24 quarter-turn orientations in each frame (world and the known parts' frames), then
+    `grid` rotations spread over all of SO(3) (`uniform_rotations`), the repeats dropped (within
+    1 deg among the quarter turns, half the grid's spacing among the rest, up to the part's
+    symmetry rotations S): CAD parts are mostly placed at quarter turns of the product, whose
+    frame the known base part gives even when the drawing does not look along its axes, and the
+    grid covers a part at any other angle."""
+    quarter = np.concatenate([R_f @ Rotation.create_group("O").as_matrix() for R_f in R_frames])
+    out = distinct_rotations(quarter, np.eye(3)[None], 1.0)
+    if grid:
+        S = np.eye(3)[None] if S is None else S
+        covering = 33.0 * (288.0 / grid) ** (1.0 / 3.0)  # [deg]; it scales as n^(-1/3)
+        out = np.concatenate([out, distinct_rotations(uniform_rotations(grid), S, covering / 2.0, after=out)])
+    return list(out)
 
 
 def coarse_starts(
-    scorer: Scorer, part, cam: CameraSpec, c_depth: np.ndarray, n: int, R_frames: list[np.ndarray] | None = None
+    scorer: Scorer,
+    part,
+    cam: CameraSpec,
+    c_depth: np.ndarray,
+    n: int,
+    R_frames: list[np.ndarray] | None = None,
+    grid: int = 0,
 ) -> list[tuple[float, np.ndarray]]:
     """The n best of the quarter-turn orientations (`coarse_orientations`), each at its best place in the drawing
     plane: drawn alone once at the unexplained lines' centroid, its lines are slid over the
@@ -41,7 +82,8 @@ def coarse_starts(
     right, up = np.asarray(cam.screen_right, float), np.asarray(cam.screen_up, float)
     diagonal = float(np.hypot(*scorer.sketch.shape))
     scored = []
-    for R in coarse_orientations(R_frames or [np.eye(3)]):
+    S = part.symmetry.transforms(36)[:, :3, :3]
+    for R in coarse_orientations(R_frames or [np.eye(3)], grid, S):
         T = pose_about_centre(part.centre, R, c)
         alone = scorer.draw_alone(T)
         if not alone.any():

@@ -26,6 +26,8 @@ class SolverConfig:
             The agent adds drawings and no accuracy the refinement lacks (docs/solver.md).
         model: the agent's model.zip.
         starts: coarse starts handed to the agent / optimiser.
+        grid: rotations spread over all of SO(3) scored by the coarse search besides the quarter
+            turns of the known frames (`solver.coarse.uniform_rotations`; 0: the quarter turns alone).
         agent_steps: most agent steps per start.
         agent_lookahead: candidates per agent step (`sketch2pose.agents.lookahead`: the policy's mean
             action and samples of its Gaussian, each drawn in the agent's view box, the closest
@@ -50,6 +52,7 @@ class SolverConfig:
     method: str = "refine"
     model: Path = DEFAULT_MODEL
     starts: int = 3
+    grid: int = 0
     agent_steps: int = 30
     agent_lookahead: int = 1
     refiner: str = "edges"
@@ -100,6 +103,7 @@ class StepResult:
     depth_rule: str = ""
     depth_candidates: int = 0
     depth_uncertainty: float = 0.0
+    undetermined: str = ""  # why the drawing does not fix the pose ("": it does)
     pose: np.ndarray | None = None
     camera: CameraSpec | None = None  # the step's camera (fitted when the file left keys out)
     camera_given: list[str] = field(default_factory=list)  # camera keys the problem file gave

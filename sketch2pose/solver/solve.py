@@ -123,6 +123,8 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
                 break
             sr.seconds = time.perf_counter() - t0
             result.steps.append(sr)
+            if sr.undetermined:
+                result.notes.append(f"step {k} ({step.adds}) is not determined by its drawing: {sr.undetermined}")
     finally:
         if scene is not None:
             scene.close()
@@ -154,7 +156,7 @@ def solve_step(
     placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
     c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
     R_frames = [np.eye(3), *(T[:3, :3] for T in problem.known.values())]
-    starts = coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames)
+    starts = coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames, cfg.grid)
     task_placed = tuple(problem.part(n) for n in placed)
     candidates = []
     for d_start, T in starts:
@@ -211,6 +213,22 @@ def solve_step(
     sr.distance_px = scorer(T)
     sr.renders, sr.pose = scorer.renders, T
     sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
+    sr.undetermined = undetermined(unc, part.size, part.units)
+
+
+UNDETERMINED_DEPTH = 0.05  # depths this far apart [part sizes] that explain the drawing alike: a guess
+
+
+def undetermined(spread: float, size: float, units: str) -> str:
+    """Why a step's pose is a guess ("" when it is not): the depths the hidden lines could not
+    tell apart span more than UNDETERMINED_DEPTH of the part's size (the first part's depth, with
+    nothing to rest on, is the problem's to give and is not counted)."""
+    if not np.isfinite(spread) or spread <= UNDETERMINED_DEPTH * size:
+        return ""
+    return (
+        f"depth along the view: poses {spread:.1f} {units} apart explain the drawing alike "
+        "(the one nearest the placed parts taken)"
+    )
 
 
 def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True) -> Path:

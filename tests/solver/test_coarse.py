@@ -1,6 +1,6 @@
 import numpy as np
 
-from sketch2pose.solver.coarse import coarse_orientations, shift_mask
+from sketch2pose.solver.coarse import coarse_orientations, distinct_rotations, shift_mask, uniform_rotations
 
 
 def test_shift_mask_moves_and_drops_what_leaves():
@@ -17,3 +17,38 @@ def test_coarse_orientations_are_the_24_quarter_turns_once():
     Rs = coarse_orientations([np.eye(3), np.eye(3)])
     assert len(Rs) == 24
     assert all(np.allclose(R @ R.T, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0) for R in Rs)
+
+
+def test_uniform_rotations_cover_so3_evenly_and_deterministically():
+    from scipy.spatial.transform import Rotation
+
+    R = uniform_rotations(288)
+    assert R.shape == (288, 3, 3) and np.allclose(R @ R.transpose(0, 2, 1), np.eye(3), atol=1e-9)
+    assert np.allclose(np.linalg.det(R), 1.0) and np.array_equal(R, uniform_rotations(288))
+    # Every one of 2000 random rotations lies within 34 deg of the grid (its covering radius, 33 deg).
+    q_grid = Rotation.from_matrix(R).as_quat()
+    q = Rotation.random(2000, random_state=0).as_quat()
+    worst = np.degrees(2 * np.arccos(np.clip(np.abs(q @ q_grid.T).max(1), -1, 1))).max()
+    assert 20.0 < worst < 34.0
+
+
+def test_distinct_rotations_drop_repeats_up_to_the_symmetry():
+    from scipy.spatial.transform import Rotation
+
+    Rz = Rotation.from_euler("z", np.array([0, 0.5, 90, 45])[:, None], degrees=True).as_matrix()
+    assert len(distinct_rotations(Rz, np.eye(3)[None], 1.0)) == 3  # 0.5 deg is a repeat
+    four_fold = Rotation.from_euler("z", np.array([0, 90, 180, 270])[:, None], degrees=True).as_matrix()
+    assert len(distinct_rotations(Rz, four_fold, 1.0)) == 2  # 90 deg is the identity for it
+    assert len(distinct_rotations(Rz, np.eye(3)[None], 1.0, after=np.eye(3)[None])) == 2
+    assert distinct_rotations(Rz[:1], np.eye(3)[None], 1.0, after=Rz[:1]).shape == (0, 3, 3)
+
+
+def test_the_grid_adds_orientations_a_round_part_tells_apart():
+    from sketch2pose.geometry.symmetry import Symmetry
+
+    quarter = coarse_orientations([np.eye(3)])
+    plain = coarse_orientations([np.eye(3)], grid=288)
+    assert len(plain) > 288 and all(np.array_equal(a, b) for a, b in zip(quarter, plain[:24], strict=True))
+    S = Symmetry.from_dict({"kind": "continuous", "axis": [0, 0, 1], "origin": [0, 0, 0]}).transforms(36)[:, :3, :3]
+    round_part = coarse_orientations([np.eye(3)], grid=288, S=S)
+    assert 24 < len(round_part) < len(plain) / 2  # turns about its axis are one orientation

@@ -213,3 +213,13 @@ def test_hidden_lines_seat_the_turned_shaft_in_its_gear(tmp_path):
         T, rule, _, _ = settle_depth(scorer, T_true, problem.part("shaft"), parts, problem.camera, SolverConfig())
     assert rule.startswith("seat")
     assert np.linalg.norm(T[:3, 3] - T_true[:3, 3]) < 1.0
+
+
+def test_a_step_is_flagged_when_depths_far_apart_explain_its_drawing():
+    from sketch2pose.solver.solve import UNDETERMINED_DEPTH, undetermined
+
+    assert undetermined(0.0, 40.0, "mm") == ""
+    assert undetermined(float("inf"), 40.0, "mm") == ""  # the first part: nothing to rest on
+    assert undetermined(UNDETERMINED_DEPTH * 40.0, 40.0, "mm") == ""
+    reason = undetermined(126.6, 36.5, "mm")
+    assert reason.startswith("depth along the view") and "126.6 mm" in reason
