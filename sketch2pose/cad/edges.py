@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import trimesh
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 
 @dataclass(frozen=True)
@@ -32,34 +34,119 @@ class EdgeSet:
 
 
 def chain_edges(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Order and orient undirected edges into chains; returns (edges (E,2), chain_start (E,))."""
-    if len(edges) == 0:
+    """Order and orient undirected edges into chains; returns (edges (E,2), chain_start (E,)).
+
+    A chain runs through vertices of degree 2 and ends at ends and junctions; chains are found
+    from those (the vertex named first by `edges` first, there by edge order), then the closed
+    loops (from their first-named vertex, along their lower edge). All in array operations
+    (pointer jumping): a fine mesh has 10^5 feature edges."""
+    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    n_e = len(edges)
+    if n_e == 0:
         return edges.reshape(0, 2), np.zeros(0, bool)
-    adjacency: dict[int, list[int]] = {}
-    for i, (a, b) in enumerate(edges):
-        adjacency.setdefault(int(a), []).append(i)
-        adjacency.setdefault(int(b), []).append(i)
-    used = np.zeros(len(edges), bool)
-    out: list[tuple[int, int]] = []
-    start: list[bool] = []
-    # Open chains start at ends or junctions (degree != 2); what is left are closed loops.
-    seeds = [v for v, es in adjacency.items() if len(es) != 2] + list(adjacency)
-    for seed in seeds:
-        for first in adjacency[seed]:
-            if used[first]:
-                continue
-            v, e, new = seed, first, True
-            while e is not None and not used[e]:
-                used[e] = True
-                a, b = (int(x) for x in edges[e])
-                nxt_v = b if a == v else a
-                out.append((v, nxt_v))
-                start.append(new)
-                new = False
-                v = nxt_v
-                nbrs = adjacency[v]
-                e = next((x for x in nbrs if not used[x]), None) if len(nbrs) == 2 else None
-    return np.asarray(out, dtype=np.int64), np.asarray(start, bool)
+    flat = edges.ravel()  # incidence k: edge k // 2 at vertex flat[k]; k ^ 1 is the edge's other end
+    ks = np.arange(2 * n_e)
+    deg = np.bincount(flat)
+    uniq, first_seen = np.unique(flat, return_index=True)
+    rank = np.zeros(len(deg), np.int64)
+    rank[uniq] = first_seen  # the order in which the edges name the vertices
+    order = np.argsort(flat, kind="stable")
+    v_sorted = flat[order]
+    head = np.flatnonzero(np.r_[True, v_sorted[1:] != v_sorted[:-1]])
+    two = head[deg[v_sorted[head]] == 2]
+    pair = np.full(2 * n_e, -1, np.int64)  # the other incidence at a vertex of degree 2
+    pair[order[two]], pair[order[two + 1]] = order[two + 1], order[two]
+    a, b = order[two] // 2, order[two + 1] // 2
+    _, comp_of_edge = connected_components(coo_matrix((np.ones(len(a)), (a, b)), shape=(n_e, n_e)), directed=False)
+    comp = comp_of_edge[ks // 2]
+    # Each chain starts at an end or junction (degree != 2), the first-named vertex first and
+    # there the lowest edge; a closed loop at its first-named vertex, by its lower edge.
+    is_end = deg[flat] != 2
+    n_c = int(comp_of_edge.max()) + 1
+    has_end = np.bincount(comp[is_end], minlength=n_c) > 0
+    cand = is_end | ~has_end[comp]
+    best = np.full(n_c, np.iinfo(np.int64).max)
+    np.minimum.at(best, comp[cand], (rank[flat] * (2 * n_e) + ks)[cand])
+    start_k = best % (2 * n_e)
+    loop = ~has_end
+    cut = start_k[loop]  # a loop is cut open at its start vertex
+    other = pair[cut]
+    pair[cut] = -1
+    pair[other[other >= 0]] = -1
+    succ = pair[ks ^ 1]  # leave edge k // 2 by its other end and enter the next edge there
+    # List ranking by pointer jumping: steps to the chain's end, and its last incidence.
+    dist = (succ >= 0).astype(np.int64)
+    last = np.where(succ >= 0, succ, ks)
+    jump = succ.copy()
+    ok = jump >= 0
+    while ok.any():
+        j = jump[ok]
+        dist[ok] += dist[j]
+        last[ok] = last[j]
+        jump[ok] = jump[j]
+        ok = jump >= 0
+    # The chains in the order they were found: those with ends first, by their start.
+    found = np.lexsort((start_k // 2, rank[flat[start_k]], loop))
+    chain_no = np.full(2 * n_e, -1, np.int64)
+    chain_no[last[start_k[found]]] = np.arange(n_c)
+    c = chain_no[last]
+    sel = np.flatnonzero(c >= 0)  # the incidences walked from each start (not the chains run backwards)
+    sel = sel[np.lexsort((-dist[sel], c[sel]))]
+    cs = c[sel]
+    return np.stack([flat[sel], flat[sel ^ 1]], axis=1), np.r_[True, cs[1:] != cs[:-1]]
+
+
+# Feature edges beyond which a part is a fine (vendor) tessellation whose chains are simplified.
+FINE_FEATURE_EDGES = 20_000
+SIMPLIFY_TOLERANCE = 1e-4  # the simplified chains' largest deviation [part sizes]: 0.05 px at 448 px
+
+
+def _kept_points(pts: np.ndarray, tol: float) -> np.ndarray:
+    """Douglas-Peucker on one open polyline (N, 3): the indices kept so that every dropped point
+    lies within tol of the segment between its kept neighbours [units]."""
+    keep = np.zeros(len(pts), bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(pts) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        a, d = pts[i], pts[j] - pts[i]
+        q = pts[i + 1 : j] - a
+        dd = float(d @ d)
+        if dd > 0:
+            t = np.clip(q @ d / dd, 0.0, 1.0)
+            off = np.linalg.norm(q - t[:, None] * d, axis=1)
+        else:
+            off = np.linalg.norm(q, axis=1)
+        k = int(np.argmax(off))
+        if off[k] > tol:
+            keep[i + 1 + k] = True
+            stack += [(i, i + 1 + k), (i + 1 + k, j)]
+    return np.flatnonzero(keep)
+
+
+def simplify_chains(
+    vertices: np.ndarray, feature: np.ndarray, chain_start: np.ndarray, tol: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Chained feature edges (as `chain_edges` gives them) with each chain's points thinned by
+    Douglas-Peucker to within tol [units]: a fine tessellation's circle of 25 000 sub-pixel edges
+    becomes about a hundred, drawn the same. A closed chain keeps its start and its farthest point."""
+    starts = np.flatnonzero(chain_start)
+    ends = np.append(starts[1:], len(feature))
+    out_e, out_s = [], []
+    for a, b in zip(starts, ends, strict=True):
+        ids = np.append(feature[a:b, 0], feature[b - 1, 1])
+        pts = vertices[ids]
+        if ids[0] == ids[-1] and len(ids) > 3:  # a loop: split where it is farthest from its start
+            m = int(np.argmax(np.linalg.norm(pts - pts[0], axis=1)))
+            kept = np.concatenate([_kept_points(pts[: m + 1], tol), m + _kept_points(pts[m:], tol)[1:]])
+        else:
+            kept = _kept_points(pts, tol)
+        k = ids[kept]
+        out_e.append(np.stack([k[:-1], k[1:]], axis=1))
+        out_s.append(np.arange(len(k) - 1) == 0)
+    return np.concatenate(out_e), np.concatenate(out_s)
 
 
 def open_edges_to_draw(mesh: trimesh.Trimesh, feature_angle_deg: float) -> np.ndarray:
@@ -103,6 +190,9 @@ def open_edges_to_draw(mesh: trimesh.Trimesh, feature_angle_deg: float) -> np.nd
 def _edge_set(mesh: trimesh.Trimesh, feature: np.ndarray, smooth: np.ndarray) -> EdgeSet:
     """The EdgeSet of `feature` edges (vertex pairs, chained here) and the adjacency edges marked `smooth`."""
     feature, chain_start = chain_edges(feature.astype(np.int64))
+    if len(feature) > FINE_FEATURE_EDGES:
+        size = float(np.linalg.norm(mesh.extents))
+        feature, chain_start = simplify_chains(np.asarray(mesh.vertices, float), feature, chain_start, SIMPLIFY_TOLERANCE * size)
     silhouette = mesh.face_adjacency_edges[smooth].astype(np.int64)
     # Only the vertices of drawable edges are kept (renumbered): a drawing projects every vertex
     # of the set, and most of a fine mesh's vertices lie inside flat or smooth patches.

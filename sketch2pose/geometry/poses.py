@@ -154,6 +154,7 @@ class PoseErrors:
 def part_diameter(points: np.ndarray) -> float:
     """Largest distance between two model points (exact on the convex hull's vertices)."""
     from scipy.spatial import ConvexHull, QhullError
+    from scipy.spatial.distance import pdist
 
     try:
         pts = points[ConvexHull(points).vertices]
@@ -161,8 +162,7 @@ def part_diameter(points: np.ndarray) -> float:
         pts = points
     if len(pts) > 3000:
         pts = pts[:: len(pts) // 3000 + 1]
-    d2 = ((pts[:, None, :] - pts[None, :, :]) ** 2).sum(-1)
-    return float(np.sqrt(d2.max()))
+    return float(pdist(np.asarray(pts, float)).max()) if len(pts) > 1 else 0.0
 
 
 def pose_errors(
