@@ -101,8 +101,10 @@ class _Segments:
 def silhouettes(edges: EdgeSet, R_world_part: np.ndarray, view_dir: np.ndarray) -> np.ndarray:
     """(S, 2) vertex ids of the silhouette edges at rotation R_world_part: the smooth edges whose
     two faces look opposite ways along view_dir (world)."""
-    s = edges.silhouette_normals @ (R_world_part.T @ np.asarray(view_dir, float))
-    return edges.silhouette_candidates[s[:, 0] * s[:, 1] < 0]
+    # One (2S, 3) @ (3,) product: numpy's stacked (S, 2, 3) matmul is 4x slower on 150k edges.
+    n = edges.silhouette_normals.reshape(-1, 3) @ (R_world_part.T @ np.asarray(view_dir, float))
+    s = np.signbit(n.reshape(-1, 2))
+    return edges.silhouette_candidates[s[:, 0] != s[:, 1]]
 
 
 def visible_samples(points: np.ndarray, depth: np.ndarray, tolerance: float) -> np.ndarray:
@@ -117,11 +119,22 @@ def visible_samples(points: np.ndarray, depth: np.ndarray, tolerance: float) -> 
     return inside & (points[:, 2] >= far[ri, ci] - tolerance)
 
 
-def _part_segments(part: Part, T: np.ndarray, camera_project, view_dir: np.ndarray) -> _Segments:
-    """The drawable segments of one part at pose T, in image coordinates."""
+FINE_VERTICES = 20_000  # beyond, a drawing projects only the vertices of its lines
+
+
+def _part_segments(part: Part, T: np.ndarray, camera_project, view_dir: np.ndarray, sil: np.ndarray | None = None) -> _Segments:
+    """The drawable segments of one part at pose T, in image coordinates (sil: its silhouette
+    edges at T's rotation, when known)."""
     e = part.edges
     R, t = T[:3, :3], T[:3, 3]
-    P = camera_project(e.vertices @ R.T + t)
+    sil = silhouettes(e, R, view_dir) if sil is None else sil
+    if len(e.vertices) > FINE_VERTICES:
+        # Only the vertices the lines use: most of a fine mesh's silhouette candidates are not lines.
+        used = np.unique(np.concatenate([e.feature.ravel(), sil.ravel()]))
+        P = np.empty((len(e.vertices), 3))
+        P[used] = camera_project(e.vertices[used] @ R.T + t)
+    else:
+        P = camera_project(e.vertices @ R.T + t)
     # Feature edges: the dash phase runs along each chain (cumulative projected length).
     fa, fb = P[e.feature[:, 0]], P[e.feature[:, 1]]
     L = np.hypot(*(fb[:, :2] - fa[:, :2]).T)
@@ -129,7 +142,6 @@ def _part_segments(part: Part, T: np.ndarray, camera_project, view_dir: np.ndarr
     starts = np.flatnonzero(e.feature_chain_start)
     chain = np.cumsum(e.feature_chain_start) - 1
     phase_f = cum - cum[starts][chain] if len(starts) else cum
-    sil = silhouettes(e, R, view_dir)
     sa, sb = P[sil[:, 0]], P[sil[:, 1]]
     d = sb[:, :2] - sa[:, :2]
     Ls = np.hypot(*d.T)
@@ -195,6 +207,21 @@ def stamp(shape: tuple[int, int], cols: np.ndarray, rows: np.ndarray, width: int
     return canvas[width:, width:].astype(bool)
 
 
+READ_MARGIN_PX = 3  # the depth read around the lines' box [px]: the 3x3 visibility test and line widths
+
+
+def _box(segs: list[_Segments]) -> tuple[int, int, int, int] | None:
+    """The image box (col0, row0, col1, row1 [px]) around the segments' ends, grown by
+    READ_MARGIN_PX: every line sample lies in it, and visibility reads the depth one pixel around
+    a sample, so the depth read-back (most of software GL's cost) is cut to it."""
+    a = np.concatenate([np.concatenate([s.a[:, :2], s.b[:, :2]]) for s in segs]) if segs else np.zeros((0, 2))
+    if not len(a):
+        return None
+    lo = np.floor(a.min(0)) - READ_MARGIN_PX
+    hi = np.ceil(a.max(0)) + READ_MARGIN_PX
+    return int(max(lo[0], -1)), int(max(lo[1], -1)), int(min(hi[0], 1 << 20)), int(min(hi[1], 1 << 20))
+
+
 MAX_LINE_SAMPLES = 50_000_000  # ~2.4 GB of float64 sample coordinates and their masks
 
 
@@ -205,6 +232,44 @@ class LineRenderer:
         self.scene = scene
         self.style = style or LineStyle.for_image(scene.camera.image_size[1])
         self._view_dir = np.asarray(scene.camera.view_dir, float)
+        # Per part index: (pose bytes, camera, segments, rotation bytes, silhouettes). Placed parts
+        # keep their pose through a step, and a depth search or shift keeps the rotation.
+        self._cache: dict[int, tuple[bytes, object, _Segments, bytes, np.ndarray]] = {}
+        self._still_depth: dict[tuple, np.ndarray] = {}
+
+    def _cached(self, i: int) -> bool:
+        """Whether part i's lines are cached at its current pose and the current camera."""
+        hit = self._cache.get(i)
+        return hit is not None and hit[0] == self.scene.pose(self.scene.parts[i].name).tobytes() and hit[1] == self.camera
+
+    def _composed_depth(self, still: list[int], moved: list[int]) -> np.ndarray:
+        """The depth buffer of parts `still` (unmoved since they were last drawn: rendered once
+        and kept) and `moved` (rendered now, alone): the nearest of the two at each pixel, as one
+        render's depth test would give. A step's placed parts stay put through hundreds of
+        drawings of the part being solved, whose own box is a fraction of the image."""
+        scene = self.scene
+        key = (tuple((i, self._cache[i][0]) for i in still), self.camera)
+        if key not in self._still_depth:
+            scene.set_visible([scene.parts[i].name for i in still])
+            self._still_depth = {key: scene.render_depth(_box([self._cache[i][2] for i in still]))}
+        depth = self._still_depth[key]
+        if moved:
+            scene.set_visible([scene.parts[i].name for i in moved])
+            depth = np.maximum(depth, scene.render_depth(_box([self._cache[i][2] for i in moved])))
+        scene.set_visible([scene.parts[i].name for i in sorted(still + moved)])
+        return depth
+
+    def _segments(self, i: int) -> _Segments:
+        part, cam = self.scene.parts[i], self.camera
+        T = self.scene.pose(part.name)
+        key, R_key = T.tobytes(), T[:3, :3].tobytes()
+        hit = self._cache.get(i)
+        if hit is not None and hit[0] == key and hit[1] == cam:
+            return hit[2]
+        sil = hit[4] if hit is not None and hit[3] == R_key else silhouettes(part.edges, T[:3, :3], self._view_dir)
+        segs = _part_segments(part, T, cam.project, self._view_dir, sil)
+        self._cache[i] = (key, cam, segs, R_key, sil)
+        return segs
 
     @property
     def camera(self):
@@ -236,16 +301,22 @@ class LineRenderer:
         if parts is not None or scene.visible_parts != [p.name for p in scene.parts]:
             scene.set_visible(parts)
         t0 = time.perf_counter()
-        depth = scene.render_depth()
-        seg = scene.render_segmentation() if masks else None
-        t1 = time.perf_counter()
         shown = set(scene.visible_parts)
         drawn = [i for i, p in enumerate(scene.parts) if p.name in shown]
-        segs = [_part_segments(scene.parts[i], scene.pose(scene.parts[i].name), cam.project, self._view_dir) for i in drawn]
+        hits = {i: self._cached(i) for i in drawn}
+        segs = [self._segments(i) for i in drawn]
         a = np.concatenate([s.a for s in segs])
         b = np.concatenate([s.b for s in segs])
         phase0 = np.concatenate([s.phase0 for s in segs])
         dphase = np.concatenate([s.dphase for s in segs])
+        t1 = time.perf_counter()
+        still = [i for i in drawn if hits[i]]
+        if masks or not still:
+            depth = scene.render_depth(_box(segs))
+            seg = scene.render_segmentation(_box(segs)) if masks else None
+        else:
+            depth, seg = self._composed_depth(still, [i for i in drawn if not hits[i]]), None
+        t2 = time.perf_counter()
         t2 = time.perf_counter()
         h, w = depth.shape
         a, b, phase0, dphase, kept = clip_to_view(a, b, phase0, dphase, w, h)
@@ -293,5 +364,5 @@ class LineRenderer:
             masks=seg,
             part_names=tuple(p.name for p in scene.parts),
             owners=owner,
-            timings={"render": t1 - t0, "edges": t2 - t1, "raster": t3 - t2},
+            timings={"render": t2 - t1, "edges": t1 - t0, "raster": t3 - t2},
         )

@@ -82,6 +82,9 @@ def build_spec(parts: Sequence[Part], camera: CameraSpec, scale: float) -> mujoc
     spec.visual.global_.offwidth = max(int(w), 64)
     spec.visual.global_.offheight = max(int(h), 64)
     spec.visual.quality.shadowsize = 0
+    # One depth sample a pixel: multisampling quadruples software GL's fill and resolve cost, and
+    # visibility reads depth at pixel centres only.
+    spec.visual.quality.offsamples = 0
     spec.visual.map.znear = _ZNEAR
     spec.visual.map.zfar = _ZFAR
     spec.stat.extent = 1.0
@@ -270,25 +273,52 @@ class Scene:
         scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = int(segmentation)
         mujoco.mjr_render(self._viewport, scn, mjr)
 
-    def render_depth(self) -> np.ndarray:
+    def _read_rect(self, box: tuple[int, int, int, int] | None) -> tuple[mujoco.MjrRect, slice, slice]:
+        """The GL rectangle of an image box (col0, row0, col1, row1; row 0 at the top) clipped to
+        the image, and the image rows and columns it fills."""
+        if box is None:
+            return self._viewport, slice(0, self._height), slice(0, self._width)
+        c0, r0 = max(int(box[0]), 0), max(int(box[1]), 0)
+        c1, r1 = min(int(box[2]), self._width), min(int(box[3]), self._height)
+        c1, r1 = max(c1, c0), max(r1, r0)
+        return mujoco.MjrRect(c0, self._height - r1, c1 - c0, r1 - r0), slice(r0, r1), slice(c0, c1)
+
+    def render_depth(self, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
         """(H, W) depth of the nearest surface, view_dir . (P - center_world) [scene units];
-        -inf where no part is drawn. Row 0 is the top of the image."""
+        -inf where no part is drawn. Row 0 is the top of the image.
+
+        box: read back only this image box (col0, row0, col1, row1 [px]; -inf outside): the
+        caller's promise that nothing drawn lies outside it. Software GL spends most of a
+        drawing's time in the read-back, which scales with the area read.
+        """
         self._render(segmentation=False)
         _, mjr, _ = self._gl
-        mujoco.mjr_readPixels(None, self._depth_raw, self._viewport, mjr)
-        raw = self._depth_raw[::-1]
+        rect, rows, cols = self._read_rect(box)
+        depth = np.full((self._height, self._width), -np.inf)
+        if rect.width == 0 or rect.height == 0:
+            return depth
+        raw_buf = np.empty((rect.height, rect.width), np.float32) if box is not None else self._depth_raw
+        mujoco.mjr_readPixels(None, raw_buf, rect, mjr)
+        raw = raw_buf[::-1]
         # Orthographic depth buffers are linear between the clipping planes (1 = far plane).
         dist = self._znear + raw.astype(np.float64) * (self._zfar - self._znear)
-        depth = (_CAMERA_DISTANCE - dist) / self.scale
-        depth[raw >= 1.0] = -np.inf
+        d = (_CAMERA_DISTANCE - dist) / self.scale
+        d[raw >= 1.0] = -np.inf
+        depth[rows, cols] = d
         return depth
 
-    def render_segmentation(self) -> np.ndarray:
-        """(H, W) index of the part drawn at each pixel (order of `parts`), -1 for none."""
+    def render_segmentation(self, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """(H, W) index of the part drawn at each pixel (order of `parts`), -1 for none (box: as
+        for render_depth)."""
         self._render(segmentation=True)
         _, mjr, scn = self._gl
-        mujoco.mjr_readPixels(self._rgb_raw, None, self._viewport, mjr)
-        rgb = self._rgb_raw[::-1].astype(np.int64)
+        rect, rows, cols = self._read_rect(box)
+        out = np.full((self._height, self._width), -1, np.int64)
+        if rect.width == 0 or rect.height == 0:
+            return out
+        buf = np.empty((rect.height, rect.width, 3), np.uint8) if box is not None else self._rgb_raw
+        mujoco.mjr_readPixels(buf, None, rect, mjr)
+        rgb = buf[::-1].astype(np.int64)
         seg = rgb[..., 0] + rgb[..., 1] * 256 + rgb[..., 2] * 65536 - 1
         lut = np.full(scn.ngeom + 1, -1, np.int64)
         for k in range(scn.ngeom):
@@ -296,7 +326,8 @@ class Scene:
             if g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
                 lut[k] = self.model.geom_bodyid[g.objid] - 1
         seg = np.where((seg >= 0) & (seg < scn.ngeom), seg, scn.ngeom)
-        return lut[seg]
+        out[rows, cols] = lut[seg]
+        return out
 
     def world_vertices(self, name: str) -> np.ndarray:
         """The vertices of the part's mesh as MuJoCo holds it (the part's own; its decimated copy

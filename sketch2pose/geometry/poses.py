@@ -151,18 +151,42 @@ class PoseErrors:
         return {k: float(v) for k, v in self.__dict__.items()}
 
 
-def part_diameter(points: np.ndarray) -> float:
-    """Largest distance between two model points (exact on the convex hull's vertices)."""
-    from scipy.spatial import ConvexHull, QhullError
+def part_diameter(points: np.ndarray, directions: int = 1000) -> float:
+    """Largest distance between two model points [model units].
+
+    Exact (all pairs) up to 3000 points. Beyond, the pairs among the extreme points along
+    ``directions`` near-uniform directions: the diameter's ends are the extremes along the
+    diameter's own direction, and some sampled direction lies within half the sampling spacing
+    theta ~ sqrt(4 pi / directions) / 2 of it, so the result is at least d cos(theta)
+    (within 0.1 % at 1000 directions). A convex hull would be exact, but Qhull takes minutes on
+    the co-circular vertices of a finely turned part.
+    """
     from scipy.spatial.distance import pdist
 
-    try:
-        pts = points[ConvexHull(points).vertices]
-    except (QhullError, ValueError):
-        pts = points
+    pts = np.asarray(points, float)
     if len(pts) > 3000:
-        pts = pts[:: len(pts) // 3000 + 1]
-    return float(pdist(np.asarray(pts, float)).max()) if len(pts) > 1 else 0.0
+        # Only a point at least L - R from the centre can end a pair longer than L (R the largest
+        # distance from the centre): a coarse L from 100 directions prunes the rest first.
+        r = np.linalg.norm(pts - (pts.min(0) + pts.max(0)) / 2, axis=1)
+        coarse = pts[_extremes(pts, 100)]
+        pts = pts[r >= pdist(coarse).max() - r.max() - 1e-12]
+        if len(pts) > 3000:
+            pts = pts[_extremes(pts, directions)]
+    return float(pdist(pts).max()) if len(pts) > 1 else 0.0
+
+
+def _extremes(pts: np.ndarray, directions: int) -> np.ndarray:
+    """Indices of the points extreme along and against near-uniform (Fibonacci) directions."""
+    k = np.arange(directions) + 0.5
+    z = 1.0 - 2.0 * k / directions
+    phi = np.pi * (1.0 + 5**0.5) * k
+    u = np.stack([np.sqrt(1.0 - z * z) * np.cos(phi), np.sqrt(1.0 - z * z) * np.sin(phi), z], axis=1)
+    ends: set[int] = set()
+    for chunk in np.array_split(u, max(1, directions // 100)):
+        h = chunk @ pts.T
+        ends.update(h.argmax(1).tolist())
+        ends.update(h.argmin(1).tolist())
+    return np.array(sorted(ends))
 
 
 def pose_errors(
