@@ -155,3 +155,39 @@ def test_a_tiny_pixel_size_draws_without_asking_for_billions_of_samples():
     with Scene([part], CameraSpec(units_per_px=1e-6, image_size=(64, 64), center_world=(50.0, 30.0, 20.0))) as scene:
         d = LineRenderer(scene).draw({"box": np.eye(4)})
     assert d.image.shape == (64, 64)  # a corner of the box, 1e8 px away from the others
+
+
+def test_kept_depth_of_unmoved_parts_draws_as_a_fresh_renderer():
+    """A renderer that keeps the placed parts' depth and lines between drawings (the solver's
+    case: one part moves) draws exactly what a fresh renderer draws at the same poses."""
+    a = load_assembly("table")
+    truth = dict(a.assembled)
+    moved = a.parts[-1].name
+    rng = np.random.default_rng(0)
+    with Scene(list(a.parts), a.camera(224)) as scene:
+        kept = LineRenderer(scene)
+        for k in range(4):
+            T = truth[moved].copy()
+            T[:3, 3] += rng.normal(size=3) * 5.0
+            d = kept.draw({**truth, moved: T})
+            alone = kept.draw(parts=[moved])
+            with Scene(list(a.parts), a.camera(224)) as fresh_scene:
+                fresh = LineRenderer(fresh_scene).draw({**truth, moved: T})
+                fresh_alone = LineRenderer(fresh_scene).draw(parts=[moved])
+            assert np.array_equal(d.image, fresh.image)
+            assert np.array_equal(d.depth, fresh.depth)
+            assert np.array_equal(alone.image, fresh_alone.image)
+
+
+def test_depth_read_in_a_box_is_the_full_depth_there():
+    a = load_assembly("plate_peg")
+    with Scene(list(a.parts), a.camera(224)) as scene:
+        scene.set_poses(a.assembled)
+        full = scene.render_depth()
+        box = (40, 50, 170, 160)
+        part = scene.render_depth(box)
+    inside = np.zeros(full.shape, bool)
+    inside[50:160, 40:170] = True
+    assert np.isfinite(full[inside]).any()
+    assert np.array_equal(part[inside], full[inside])
+    assert np.isneginf(part[~inside]).all()

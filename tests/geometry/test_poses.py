@@ -7,6 +7,7 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.errors import ProblemError
 from sketch2pose.geometry.poses import (
     as_pose,
+    part_diameter,
     euler_from_pose,
     pose_errors,
     pose_from_euler,
@@ -87,3 +88,21 @@ def test_errors_measure_a_known_shift():
     assert e.mssd == pytest.approx(3.0) and e.add == pytest.approx(3.0)
     assert e.mspd_px == pytest.approx(0.0, abs=1e-9)  # a shift along view_dir is not drawn
     assert e.adds <= e.add
+
+
+def test_part_diameter_exact_on_few_points_and_close_on_many(rng):
+    from scipy.spatial import ConvexHull
+    from scipy.spatial.distance import pdist
+
+    few = rng.normal(size=(2000, 3)) * [3.0, 1.0, 0.5]
+    assert part_diameter(few) == pytest.approx(pdist(few).max(), rel=1e-12)
+    many = rng.normal(size=(50_000, 3)) * [3.0, 1.0, 0.5]
+    exact = pdist(many[ConvexHull(many).vertices]).max()  # the diameter's ends are hull vertices
+    assert exact * (1 - 1e-3) <= part_diameter(many) <= exact
+
+
+def test_part_diameter_of_a_finely_turned_ring():
+    """A million co-circular points (a fine tessellation turned about its axis): Qhull takes minutes."""
+    t = np.linspace(0, 2 * np.pi, 500_000, endpoint=False)
+    ring = np.concatenate([np.stack([np.cos(t), np.sin(t), np.full_like(t, z)], 1) for z in (0.0, 1.0)])
+    assert part_diameter(ring) == pytest.approx(np.sqrt(5.0), rel=1e-3)
