@@ -17,7 +17,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from sketch2pose.cad.parts import Part
 from sketch2pose.drawing.gl import ensure_backend, make_context
@@ -68,7 +67,9 @@ _ZNEAR = 0.01
 
 
 def _quat_wxyz(R: np.ndarray) -> np.ndarray:
-    return Rotation.from_matrix(R).as_quat(scalar_first=True)
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, float).ravel())
+    return q
 
 
 RENDER_MAX_FACES = 50_000  # triangles of a part's depth-buffer mesh (software GL renders ~7 M/s here)

@@ -166,12 +166,27 @@ def resample_centre_lines(centre: np.ndarray, image_size: tuple[int, int]) -> np
         pts.append(np.stack([(c[:, None] + 0.5 + t * dc).ravel(), (r[:, None] + 0.5 + t * dr).ravel()], 1))
     p = np.concatenate(pts)
     out = stamp((new_h, new_w), p[:, 0] * sx, p[:, 1] * sy, 1)
-    return skeletonize(out)
+    return skeleton(out)
+
+
+def skeleton(lines: np.ndarray) -> np.ndarray:
+    """The 1-px skeleton (Zhang-Suen, as skimage's `skeletonize`) of a binary mask, thinned in the
+    box around its pixels only: thinning is local (3x3), so a 1-px empty border keeps it exact,
+    and a part's lines fill a fraction of the image."""
+    lines = np.asarray(lines, bool)
+    rows, cols = np.nonzero(lines.any(1))[0], np.nonzero(lines.any(0))[0]
+    out = np.zeros_like(lines)
+    if len(rows) == 0:
+        return out
+    r0, r1 = max(rows[0] - 1, 0), min(rows[-1] + 2, lines.shape[0])
+    c0, c1 = max(cols[0] - 1, 0), min(cols[-1] + 2, lines.shape[1])
+    out[r0:r1, c0:c1] = skeletonize(lines[r0:r1, c0:c1])
+    return out
 
 
 def canonical_lines(lines: np.ndarray, width_px: int) -> tuple[np.ndarray, np.ndarray]:
     """(redrawn lines, skeleton) of a binary line mask: widths normalised."""
-    centre = skeletonize(np.asarray(lines, bool))
+    centre = skeleton(lines)
     return redraw(centre, width_px), centre
 
 

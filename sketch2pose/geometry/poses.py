@@ -18,6 +18,9 @@ from sketch2pose.errors import ProblemError
 from sketch2pose.geometry.symmetry import Symmetry
 from sketch2pose.schema import MAX_COORDINATE
 
+_EYE3 = np.eye(3)
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+
 
 def as_pose(matrix: object, what: str = "pose") -> np.ndarray:
     """Validate and return a 4x4 rigid transform as float64 (ProblemError when it is not one).
@@ -37,9 +40,10 @@ def as_pose(matrix: object, what: str = "pose") -> np.ndarray:
     if T.shape != (4, 4) or not np.isfinite(T).all():
         raise ProblemError(f"{what} must be a finite 4x4 matrix, got shape {T.shape}")
     R = T[:3, :3]
-    if not np.allclose(R.T @ R, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
+    # Plain comparisons, not np.allclose: a drawing validates each pose it is given.
+    if np.abs(R.T @ R - _EYE3).max() > 1e-4 or np.dot(np.cross(R[0], R[1]), R[2]) < 0:
         raise ProblemError(f"{what}: the upper 3x3 block is not a rotation (orthonormal, det +1)")
-    if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-9):
+    if np.abs(T[3] - _LAST_ROW).max() > 1e-9:
         raise ProblemError(f"{what}: the last row must be [0, 0, 0, 1], got {T[3].tolist()}")
     if np.abs(T[:3, 3]).max() > MAX_COORDINATE:
         raise ProblemError(f"{what}: translation {T[:3, 3].tolist()} is beyond +-{MAX_COORDINATE:g} units, no assembly")

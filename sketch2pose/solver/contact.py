@@ -17,6 +17,7 @@ intervals.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -69,12 +70,24 @@ class Seat:
         return self.overlap <= 1e-9
 
 
-def _samples(mesh: trimesh.Trimesh, n: int, seed: int, inset: float) -> np.ndarray:
-    """Surface samples (vertices + even samples) moved `inset` inwards along their normals."""
-    pts, faces = trimesh.sample.sample_surface_even(mesh, n, seed=seed)
-    p = np.concatenate([np.asarray(mesh.vertices), pts])
-    normals = np.concatenate([np.asarray(mesh.vertex_normals), np.asarray(mesh.face_normals)[faces]])
-    return p - inset * normals
+# Surface samples per mesh object, in its own frame (weak keys: they go with the mesh).
+_SAMPLES: weakref.WeakKeyDictionary[trimesh.Trimesh, dict[tuple[int, int], tuple[np.ndarray, np.ndarray]]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _samples(mesh: trimesh.Trimesh, n: int, seed: int, inset: float, T: np.ndarray) -> np.ndarray:
+    """Surface samples (vertices + even samples) moved `inset` inwards along their normals, at
+    pose T. Sampled once per mesh, seed and count in the mesh frame: a step settles depth a few
+    times, and even sampling (rejection of close points) is the costly part."""
+    made = _SAMPLES.setdefault(mesh, {})
+    if (n, seed) not in made:
+        pts, faces = trimesh.sample.sample_surface_even(mesh, n, seed=seed)
+        p = np.concatenate([np.asarray(mesh.vertices), pts])
+        normals = np.concatenate([np.asarray(mesh.vertex_normals), np.asarray(mesh.face_normals)[faces]])
+        made[(n, seed)] = (p, normals)
+    p, normals = made[(n, seed)]
+    return (p - inset * normals) @ T[:3, :3].T + T[:3, 3]
 
 
 MAX_CROSSINGS = 10_000  # per ray, far beyond any real part: Embree's loop only runs as long as rays still hit
@@ -155,19 +168,23 @@ def depth_candidates(
     v = np.asarray(direction, float)
     v = v / np.linalg.norm(v)
     tol = 0.002 * moved.size if tolerance is None else tolerance
-    m_mesh = moved.physics_mesh(5000).copy()
-    m_mesh.apply_transform(T_world_moved)
+    # Rays are cast in each mesh's own frame (the ray parameter is the same in any rigid frame),
+    # so every mesh keeps its one Embree scene instead of a moved copy's new one per call.
+    m_mesh = moved.physics_mesh(5000)
+    R_m, t_m = T_world_moved[:3, :3], T_world_moved[:3, 3]
     intervals: list[tuple[float, float]] = []
     n_tested = 0
-    p = _samples(m_mesh, samples, seed, clearance / 2)
+    p = _samples(m_mesh, samples, seed, clearance / 2, T_world_moved)
     for part, T in placed:
-        mesh = part.physics_mesh(5000).copy()
-        mesh.apply_transform(T)
+        mesh = part.physics_mesh(5000)
+        R, t = T[:3, :3], T[:3, 3]
         # Moved samples inside the placed part: rays from p - reach v along +v; s = t + reach.
-        intervals += [(a - reach, b - reach) for a, b in _inside_intervals(p - reach * v, v, mesh, reach)]
+        inside = _inside_intervals((p - reach * v - t) @ R, R.T @ v, mesh, reach)
+        intervals += [(a - reach, b - reach) for a, b in inside]
         # Placed samples inside the moved part: q - t v inside it, rays from q + reach v along -v.
-        q = _samples(mesh, samples, seed + 1, clearance / 2)
-        intervals += [(a - reach, b - reach) for a, b in _inside_intervals(q + reach * v, -v, m_mesh, reach)]
+        q = _samples(mesh, samples, seed + 1, clearance / 2, T)
+        inside = _inside_intervals((q + reach * v - t_m) @ R_m, -(R_m.T @ v), m_mesh, reach)
+        intervals += [(a - reach, b - reach) for a, b in inside]
         n_tested += len(p) + len(q)
     t_grid, overlap = _profile(intervals, reach, tol / 2)
     bad = _union(intervals, -reach, reach, tol)

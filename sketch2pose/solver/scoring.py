@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-from skimage.morphology import skeletonize
 
 from sketch2pose.drawing.centres import centre_lines
 from sketch2pose.drawing.distance import distance_to_lines, moved_part_distance
 from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
-from sketch2pose.drawing.sketch import canonical_lines, despeckle, split_dashed
+from sketch2pose.drawing.sketch import canonical_lines, despeckle, skeleton, split_dashed
 
 
 class Scorer:
@@ -44,7 +43,7 @@ class Scorer:
         self.residual = sketch_lines & (placed_dt > 1.5 * width)
         self.sketch_dt = distance_to_lines(sketch_lines)
         self.index = [p.name for p in scene.parts].index(moved)
-        centre = skeletonize(sketch_lines)
+        centre = skeleton(sketch_lines)
         self.solid, self.dashed = split_dashed(centre)
         self.dt_solid, self.dt_dashed = distance_to_lines(self.solid), distance_to_lines(self.dashed)
         # Where the sketch's lines run to a fraction of a pixel, for edge tracking (the lines as
@@ -93,7 +92,7 @@ class Scorer:
         a wrong one (0.018 against 0.003)."""
         d = self.draw(T)
         redrawn = canonical_lines(despeckle(d.lines), self.width)[0]
-        solid, dashed = split_dashed(skeletonize(redrawn))
+        solid, dashed = split_dashed(skeleton(redrawn))
         dt_solid, dt_dashed = distance_to_lines(solid), distance_to_lines(dashed)
         bad = total = 0
         for (s_mine, d_mine), (dt_s, dt_d) in (
