@@ -196,7 +196,7 @@ def _edge_set(mesh: trimesh.Trimesh, feature: np.ndarray, smooth: np.ndarray) ->
     silhouette = mesh.face_adjacency_edges[smooth].astype(np.int64)
     # Only the vertices of drawable edges are kept (renumbered): a drawing projects every vertex
     # of the set, and most of a fine mesh's vertices lie inside flat or smooth patches.
-    used = np.unique(np.concatenate([feature.ravel(), silhouette.ravel()]))
+    used = np.flatnonzero(np.bincount(np.concatenate([feature.ravel(), silhouette.ravel()]), minlength=len(mesh.vertices)))
     renumber = np.zeros(len(mesh.vertices), np.int64)
     renumber[used] = np.arange(len(used))
     return EdgeSet(

@@ -13,7 +13,7 @@ import numpy as np
 import trimesh
 
 from sketch2pose import schema
-from sketch2pose.cad.decimate import decimate
+from sketch2pose.cad.decimate import decimate, merge_vertices
 from sketch2pose.cad.edges import EdgeSet, brep_edges, extract_edges
 from sketch2pose.cad.step import CAD_FORMATS, CadSolid, read_cad
 from sketch2pose.errors import MeshError, ProblemError, UnitsError, choices_message
@@ -134,7 +134,13 @@ def _read_mesh(path: Path) -> trimesh.Trimesh:
     if size > MAX_MESH_BYTES:
         raise MeshError(f"mesh file {path} is {size / 2**20:.0f} MiB, over the {MAX_MESH_BYTES // 2**20} MiB limit; decimate it")
     try:
-        loaded = trimesh.load(str(path), force="mesh", process=False)
+        if path.suffix.lower() == ".stl":
+            # trimesh.load makes a Scene and copies it into one mesh: a third of a fine part's load.
+            with path.open("rb") as f:
+                kw = trimesh.exchange.stl.load_stl(f)
+            loaded = trimesh.Trimesh(vertices=kw["vertices"], faces=kw["faces"], process=False)
+        else:
+            loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types on corrupt input
         raise MeshError(f"could not read mesh {path}: {exc}; expected a valid {path.suffix.upper()[1:]} file") from None
     if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", ())) == 0:
@@ -142,6 +148,13 @@ def _read_mesh(path: Path) -> trimesh.Trimesh:
     if len(loaded.faces) > MAX_TRIANGLES:
         raise MeshError(f"mesh {path} has {len(loaded.faces)} triangles, over the {MAX_TRIANGLES} limit; decimate it")
     return loaded
+
+
+def _signed_volume(mesh: trimesh.Trimesh) -> float:
+    """The enclosed volume [units^3] by the divergence theorem (trimesh's mass_properties also
+    integrates the inertia, 10x the work)."""
+    t = np.asarray(mesh.vertices, float)[np.asarray(mesh.faces)]
+    return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
 
 
 def make_part(
@@ -169,8 +182,7 @@ def make_part(
     if not np.isfinite(vertices).all():
         raise MeshError(f"{label} has non-finite vertex coordinates")
     # Merge the per-face duplicate vertices of STL so edges have two faces; keeps coordinates.
-    clean = trimesh.Trimesh(vertices, faces, process=True, validate=False)
-    clean.remove_unreferenced_vertices()
+    clean = trimesh.Trimesh(*merge_vertices(vertices, faces), process=False)
     extent = clean.bounds[1] - clean.bounds[0]
     if len(clean.faces) == 0 or np.sort(extent)[0] <= 1e-9 * max(extent.max(), 1e-30):
         raise MeshError(f"{label} has zero volume (extent {extent.tolist()} {units}); expected a solid")
@@ -178,7 +190,7 @@ def make_part(
     spread = np.linalg.svd(centred[:: max(1, len(centred) // 20000)], compute_uv=False)
     if len(spread) < 3 or spread[2] <= 1e-9 * spread[0]:
         raise MeshError(f"{label} is flat (all its vertices lie in one plane); expected a solid")
-    if clean.is_watertight and abs(clean.volume) <= 1e-12 * extent.prod():
+    if clean.is_watertight and abs(_signed_volume(clean)) <= 1e-12 * extent.prod():
         raise MeshError(f"{label} has zero volume; expected a closed solid")
     if not clean.is_watertight:
         warnings.warn(f"{label} is not watertight: hidden lines and contacts may be unreliable", MeshWarning, stacklevel=3)

@@ -130,7 +130,7 @@ def _part_segments(part: Part, T: np.ndarray, camera_project, view_dir: np.ndarr
     sil = silhouettes(e, R, view_dir) if sil is None else sil
     if len(e.vertices) > FINE_VERTICES:
         # Only the vertices the lines use: most of a fine mesh's silhouette candidates are not lines.
-        used = np.unique(np.concatenate([e.feature.ravel(), sil.ravel()]))
+        used = np.flatnonzero(np.bincount(np.concatenate([e.feature.ravel(), sil.ravel()]), minlength=len(e.vertices)))
         P = np.empty((len(e.vertices), 3))
         P[used] = camera_project(e.vertices[used] @ R.T + t)
     else:

@@ -166,7 +166,7 @@ def test_kept_depth_of_unmoved_parts_draws_as_a_fresh_renderer():
     rng = np.random.default_rng(0)
     with Scene(list(a.parts), a.camera(224)) as scene:
         kept = LineRenderer(scene)
-        for k in range(4):
+        for _ in range(4):
             T = truth[moved].copy()
             T[:3, 3] += rng.normal(size=3) * 5.0
             d = kept.draw({**truth, moved: T})

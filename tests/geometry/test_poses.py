@@ -7,8 +7,8 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.errors import ProblemError
 from sketch2pose.geometry.poses import (
     as_pose,
-    part_diameter,
     euler_from_pose,
+    part_diameter,
     pose_errors,
     pose_from_euler,
     pose_from_quat,
