@@ -200,8 +200,7 @@ def shifted_moved_distance(
     with U the goal lines no placed part explains and DT_G, DT_M, DT_P the distance transforms of
     the goal's, the moved part's and the placed parts' lines, `moved_part_distance` is
         d(s) = mean of the pooled {DT_G(m + s) : m in M} u {min(DT_P(u), DT_M(u - s)) : u in U}.
-    All shifts at once (those keeping M's box within the image grown by a quarter, and within a
-    quarter of M's size of U's box) by two
+    All shifts at once (those keeping M's box within the image grown by a quarter) by two
     correlations of the terms without DT_P (moved lines leaving the image count as the largest
     goal distance); then d(s) exactly at the `top` best local minima (at least `radius` px apart).
     Returns [(d, (rows, cols))], best first.
@@ -219,19 +218,6 @@ def shifted_moved_distance(
     mr_, mc_ = h // 4, w // 4  # margins [px]
     lo_r, hi_r = max(-h, -int(rows.min()) - mr_), min(h, h - int(rows.max()) - 1 + mr_)
     lo_c, hi_c = max(-w, -int(cols.min()) - mc_), min(w, w - int(cols.max()) - 1 + mc_)
-    if u.any():
-        # And M's box within reach of the goal lines it is to explain (U's box grown by a quarter
-        # of M's size): a shift that leaves all of U a box away explains none of it.
-        u_r, u_c = np.nonzero(u)
-        gr = (int(rows.max()) - int(rows.min())) // 4 + 3
-        gc = (int(cols.max()) - int(cols.min())) // 4 + 3
-        lo_r = max(lo_r, int(u_r.min()) - gr - int(rows.max()))
-        hi_r = min(hi_r, int(u_r.max()) + gr - int(rows.min()))
-        lo_c = max(lo_c, int(u_c.min()) - gc - int(cols.max()))
-        hi_c = min(hi_c, int(u_c.max()) + gc - int(cols.min()))
-        if lo_r > hi_r or lo_c > hi_c:  # the two boxes cannot meet within the image: no restriction
-            lo_r, hi_r = max(-h, -int(rows.min()) - mr_), min(h, h - int(rows.max()) - 1 + mr_)
-            lo_c, hi_c = max(-w, -int(cols.min()) - mc_), min(w, w - int(cols.max()) - 1 + mc_)
     n_r, n_c = hi_r - lo_r + 1, hi_c - lo_c + 1
     # F[a, b] = sum_m DT_G(m + s), s = (lo_r + a, lo_c + b).
     forward = _correlate(g_pad, m, h + lo_r, w + lo_c, n_r, n_c)

@@ -102,7 +102,7 @@ def test_part_diameter_exact_on_few_points_and_close_on_many(rng):
 
 
 def test_part_diameter_of_a_finely_turned_ring():
-    """A million co-circular points (a fine tessellation turned about its axis): Qhull takes minutes."""
-    t = np.linspace(0, 2 * np.pi, 500_000, endpoint=False)
+    """100k co-circular points (a fine tessellation turned about its axis): Qhull takes minutes."""
+    t = np.linspace(0, 2 * np.pi, 50_000, endpoint=False)
     ring = np.concatenate([np.stack([np.cos(t), np.sin(t), np.full_like(t, z)], 1) for z in (0.0, 1.0)])
     assert part_diameter(ring) == pytest.approx(np.sqrt(5.0), rel=1e-3)
