@@ -22,7 +22,9 @@ bench: setup
 	$(PY) benchmarks/render.py
 	$(PY) benchmarks/env.py
 	$(PY) benchmarks/ik.py
-	$(PY) benchmarks/solve.py
+	$(PY) benchmarks/solve.py --baseline 6a97d62
+	$(PY) benchmarks/solve.py --turn 30 --methods refine agent+refine --out results/solve_turn30.json
+	$(PY) benchmarks/solve.py --methods refine --assemblies heavy --out results/solve_heavy.json
 	$(PY) benchmarks/stop_test.py
 	$(PY) benchmarks/lookahead.py --strict
 	$(PY) benchmarks/fine_stage.py
