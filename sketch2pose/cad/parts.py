@@ -134,12 +134,14 @@ def _read_mesh(path: Path) -> trimesh.Trimesh:
     if size > MAX_MESH_BYTES:
         raise MeshError(f"mesh file {path} is {size / 2**20:.0f} MiB, over the {MAX_MESH_BYTES // 2**20} MiB limit; decimate it")
     try:
+        kw: dict = {}
         if path.suffix.lower() == ".stl":
             # trimesh.load makes a Scene and copies it into one mesh: a third of a fine part's load.
             with path.open("rb") as f:
                 kw = trimesh.exchange.stl.load_stl(f)
+        if "vertices" in kw:
             loaded = trimesh.Trimesh(vertices=kw["vertices"], faces=kw["faces"], process=False)
-        else:
+        else:  # other formats, and an ASCII STL of several solids (joined into one mesh)
             loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types on corrupt input
         raise MeshError(f"could not read mesh {path}: {exc}; expected a valid {path.suffix.upper()[1:]} file") from None

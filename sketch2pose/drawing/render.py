@@ -312,11 +312,11 @@ class LineRenderer:
         t1 = time.perf_counter()
         still = [i for i in drawn if hits[i]]
         if masks or not still:
-            depth = scene.render_depth(_box(segs))
-            seg = scene.render_segmentation(_box(segs)) if masks else None
+            box = _box(segs)
+            depth = scene.render_depth(box)
+            seg = scene.render_segmentation(box) if masks else None
         else:
             depth, seg = self._composed_depth(still, [i for i in drawn if not hits[i]]), None
-        t2 = time.perf_counter()
         t2 = time.perf_counter()
         h, w = depth.shape
         a, b, phase0, dphase, kept = clip_to_view(a, b, phase0, dphase, w, h)

@@ -24,6 +24,17 @@ def test_formats_keep_the_file_frame(tmp_path, ext):
     assert len(p.edges.feature) == 12  # a box: 12 creases, no triangle diagonals
 
 
+def test_an_ascii_stl_of_several_solids_loads_as_one_part(tmp_path):
+    a, b = trimesh.creation.box((10, 10, 10)), trimesh.creation.box((4, 4, 4))
+    b.apply_translation((20.0, 0, 0))
+    text = "".join(trimesh.exchange.stl.export_stl_ascii(m).replace("solid ", f"solid {n}", 1) for n, m in (("a", a), ("b", b)))
+    path = tmp_path / "two.stl"
+    path.write_text(text)
+    p = load_part(path, "mm")
+    assert len(p.mesh.faces) == 24
+    np.testing.assert_allclose(p.bounds, [[-5, -5, -5], [22, 5, 5]], atol=1e-6)
+
+
 def test_units_and_conversion(tmp_path):
     f = _box_file(tmp_path, ".stl")
     with pytest.raises(UnitsError, match="valid choices: 'mm', 'm'"):
