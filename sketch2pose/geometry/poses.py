@@ -162,7 +162,7 @@ def part_diameter(points: np.ndarray, directions: int = 1000) -> float:
     ``directions`` near-uniform directions: the diameter's ends are the extremes along the
     diameter's own direction, and some sampled direction lies within half the sampling spacing
     theta ~ sqrt(4 pi / directions) / 2 of it, so the result is at least d cos(theta)
-    (within 0.1 % at 1000 directions). A convex hull would be exact, but Qhull takes minutes on
+    (within 0.2 % at 1000 directions). A convex hull would be exact, but Qhull takes minutes on
     the co-circular vertices of a finely turned part.
     """
     from scipy.spatial.distance import pdist
