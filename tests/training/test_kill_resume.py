@@ -136,6 +136,9 @@ def _kill_and_resume(tmp_path: Path, kills: list[tuple[int, float]], capsys) -> 
                 _check_resume_point(before, log.read_text())
             if at_kill is None:  # it finished first: resuming a finished run must give the same weights
                 at_kill = _on_disk(killed)
+        # a session killed after it wrote its summary (or one that finished first) counts
+        summary = killed / "summary.json"
+        sessions_before = json.loads(summary.read_text())["sessions"] if summary.is_file() else 0
         with (killed / "log.jsonl").open("a") as f:
             f.write('{"timesteps": 1')  # an evaluation line cut short by the kill
         log = tmp_path / "killed.resumed.log"
@@ -155,7 +158,7 @@ def _kill_and_resume(tmp_path: Path, kills: list[tuple[int, float]], capsys) -> 
         assert all(torch.equal(s[n], b.optimizer["state"][k][n]) for n in s)
     # the same evaluations, none lost and none repeated
     assert _evaluations(killed) == _evaluations(whole)
-    assert json.loads((killed / "summary.json").read_text())["sessions"] == 1  # the killed sessions wrote none
+    assert json.loads(summary.read_text())["sessions"] == sessions_before + 1
     assert not (killed / "warm_start_rounds").exists()
 
     # a checkpoint cut short (as by a kill during a save that wrote in place) is skipped
