@@ -8,7 +8,7 @@ the placed parts and matching their lines to the sketch's:
 
 1. a few scales (at which the placed parts fill between the whole image and a quarter of it),
    each drawn once and slid over the sketch by the solver's shift search (every pixel shift at
-   once: `distance.shifted_moved_distance`, template matching on the distance maps);
+   once: `shift_search.ShiftSearch`, template matching on the distance maps);
 2. the best few (scale, shift) by the robust line distance below, polished by Nelder-Mead over
    scale, shift and roll (at most MAX_ROLL_DEG).
 """
@@ -21,9 +21,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import minimize
 
-from sketch2pose.drawing.distance import distance_to_lines, shifted_moved_distance
+from sketch2pose.drawing.distance import distance_to_lines
 from sketch2pose.drawing.render import LineRenderer
 from sketch2pose.drawing.scene import Scene
+from sketch2pose.drawing.shift_search import ShiftSearch
 from sketch2pose.errors import CameraError
 from sketch2pose.geometry.camera import CameraSpec
 
@@ -139,12 +140,12 @@ def fit_camera(
             over = max(0.0, abs(float(p[3])) - max_roll_deg)  # the clip makes a flat wall: slope it
             return robust(draw(p)) + over
 
-        starts = []
+        starts, search = [], ShiftSearch(dt, sketch_lines)
         for s in [0.0] if fixed_scale else np.linspace(0.0, np.log(4.0), scales):
             lines = draw(np.array([s, 0.0, 0.0, 0.0]))
             if not lines.any():
                 continue
-            for _, (dr, dc) in shifted_moved_distance(dt, sketch_lines, lines, top=3, radius=3):
+            for _, (dr, dc) in search.search(lines, top=3, radius=3):
                 starts.append((robust(_shift(lines, dr, dc)), np.array([s, dc, dr, 0.0])))
         if not starts:
             raise CameraError("cannot fit the camera: the placed parts draw no line at any scale tried")

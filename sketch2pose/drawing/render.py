@@ -207,6 +207,23 @@ def stamp(shape: tuple[int, int], cols: np.ndarray, rows: np.ndarray, width: int
     return canvas[width:, width:].astype(bool)
 
 
+def stamp_max(shape: tuple[int, int], cols: np.ndarray, rows: np.ndarray, labels: np.ndarray, width: int) -> np.ndarray:
+    """`stamp` with labels (1 to 65535; 0 = no line): each pixel gets the largest label of the
+    squares covering it."""
+    h, w = shape
+    off = (width - 1) / 2.0
+    c = np.floor(cols - off).astype(np.int64)
+    r = np.floor(rows - off).astype(np.int64)
+    ok = (c >= -width) & (c < w) & (r >= -width) & (r < h)
+    dtype = np.uint8 if len(labels) == 0 or labels.max() < 256 else np.uint16
+    canvas = np.zeros((h + width) * (w + width), dtype)
+    np.maximum.at(canvas, (r[ok] + width) * (w + width) + c[ok] + width, labels[ok].astype(dtype))
+    canvas = canvas.reshape(h + width, w + width)
+    if width > 1:  # a grey dilation: the largest label under the square
+        canvas = cv2.dilate(canvas, np.ones((width, width), np.uint8), anchor=(width - 1, width - 1))
+    return canvas[width:, width:]
+
+
 READ_MARGIN_PX = 3  # the depth read around the lines' box [px]: the 3x3 visibility test and line widths
 
 
@@ -347,14 +364,14 @@ class LineRenderer:
         image = np.where(visible | hidden_px, 0, 255).astype(np.uint8)
         owner = None
         if owners:
-            owner = np.full((h, w), -1, np.int8)
+            # Where lines of several parts overlap, the part drawn last (the highest index) owns the pixel.
             part_of_sample = np.repeat(np.repeat(drawn, [len(s.a) for s in segs])[kept], n)
-            for i in drawn:
-                mine = part_of_sample == i
-                own = stamp((h, w), col[vis & mine], row[vis & mine], style.visible_width_px)
-                if draw_hidden:
-                    own |= stamp((h, w), col[hid & mine], row[hid & mine], style.hidden_width_px) & ~visible
-                owner[own] = i
+            owner = stamp_max((h, w), col[vis], row[vis], part_of_sample[vis] + 1, style.visible_width_px)
+            if draw_hidden:
+                hidden_owner = stamp_max((h, w), col[hid], row[hid], part_of_sample[hid] + 1, style.hidden_width_px)
+                owner = np.where(hidden_px, hidden_owner, owner)
+            index_type = np.int8 if len(scene.parts) < 128 else np.int16
+            owner = np.where(visible | hidden_px, owner.astype(np.int32) - 1, -1).astype(index_type)
         t3 = time.perf_counter()
         return Drawing(
             image=image,

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sketch2pose.drawing.distance import chamfer_distance, shifted_moved_distance
+from sketch2pose.drawing.distance import chamfer_distance
 from sketch2pose.drawing.resample import pixel_to_plane
+from sketch2pose.drawing.shift_search import ShiftSearch
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import pose_about_centre, shifted
 from sketch2pose.solver.scoring import Scorer
@@ -71,7 +72,7 @@ def coarse_starts(
 ) -> list[tuple[float, np.ndarray]]:
     """The n best of the quarter-turn orientations (`coarse_orientations`), each at its best place in the drawing
     plane: drawn alone once at the unexplained lines' centroid, its lines are slid over the
-    sketch (`shifted_moved_distance`, every pixel shift at once, the placed parts' lines counted
+    sketch (`ShiftSearch`, every pixel shift at once, the placed parts' lines counted
     as explaining the sketch's) and it is scored where they fit best: one drawing per orientation.
     The centroid alone misplaces a part whose lines are mostly hidden in or coincide with the
     placed parts' (a shaft in its bore: only its ends are left)."""
@@ -83,13 +84,14 @@ def coarse_starts(
     diagonal = float(np.hypot(*scorer.sketch.shape))
     scored = []
     S = part.symmetry.transforms(36)[:, :3, :3]
+    search = ShiftSearch(scorer.sketch_dt, scorer.residual, scorer.placed_dt, step=shift_step(scorer.sketch.shape))
     for R in coarse_orientations(R_frames or [np.eye(3)], grid, S):
         T = pose_about_centre(part.centre, R, c)
         alone = scorer.draw_alone(T)
         if not alone.any():
             scored.append((diagonal, T, alone))
             continue
-        d, (dr, dc) = shifted_moved_distance(scorer.sketch_dt, scorer.residual, alone, scorer.placed_dt, top=3)[0]
+        d, (dr, dc) = search.search(alone, top=3)[0]
         scored.append((d, shifted(T, cam.units_per_px * (dc * right - dr * up)), shift_mask(alone, dr, dc)))
     scored.sort(key=lambda x: x[0])
     # Distinct starts only: orientations a symmetry makes look alike draw the same lines.
@@ -100,6 +102,13 @@ def coarse_starts(
         if len(kept) == n:
             break
     return [(d, T) for d, T, _ in kept]
+
+
+def shift_step(shape: tuple[int, ...]) -> int:
+    """The shift search's block size for a sketch of this shape [px]: every other shift from
+    160 px up (its finds walked to the exact minimum; about 4x cheaper), every shift below, where
+    a part's lines are few and a block would blur them."""
+    return 2 if min(shape) >= 160 else 1
 
 
 def shift_mask(mask: np.ndarray, rows: int, cols: int) -> np.ndarray:

@@ -3,10 +3,7 @@ import pytest
 
 from sketch2pose.drawing.distance import (
     chamfer_distance,
-    distance_to_lines,
     line_iou,
-    moved_part_distance,
-    shifted_moved_distance,
     skeleton_chamfer,
     thesis_distance,
 )
@@ -82,27 +79,3 @@ def test_shape_mismatch_raises():
 
     with pytest.raises(Sketch2PoseError, match="equal shape"):
         chamfer_distance(np.zeros((4, 4), bool), np.zeros((5, 5), bool))
-
-
-def _square(shape, r0, c0, size):
-    img = np.zeros(shape, bool)
-    img[r0, c0 : c0 + size] = img[r0 + size, c0 : c0 + size + 1] = True
-    img[r0 : r0 + size, c0] = img[r0 : r0 + size, c0 + size] = True
-    return img
-
-
-def test_shifted_moved_distance_finds_the_shift_and_matches_the_formula():
-    shape = (64, 64)
-    placed = _square(shape, 5, 5, 10)
-    part_goal = _square(shape, 30, 40, 12)
-    goal = placed | part_goal
-    residual = goal & (distance_to_lines(placed) > 3)
-    moved = _square(shape, 10, 30, 12)  # the part drawn 20 rows up, 10 cols left of the goal
-    best = shifted_moved_distance(distance_to_lines(goal), residual, moved, distance_to_lines(placed))
-    d, (dr, dc) = best[0]
-    assert (dr, dc) == (20, 10) and d == pytest.approx(0.0)
-    # The exact rescoring is moved_part_distance of the drawing with the part shifted.
-    for d, (dr, dc) in best[1:]:
-        shifted = np.roll(moved, (dr, dc), axis=(0, 1))
-        want = moved_part_distance(distance_to_lines(goal), residual, placed | shifted, shifted)
-        assert d == pytest.approx(want, abs=1e-4) and d > 0

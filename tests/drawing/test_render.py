@@ -6,7 +6,7 @@ from sketch2pose.cad.library import list_assemblies, load_assembly
 from sketch2pose.cad.parts import load_part
 from sketch2pose.drawing.distance import skeleton_chamfer
 from sketch2pose.drawing.manual import draw_manual
-from sketch2pose.drawing.render import LineRenderer, LineStyle
+from sketch2pose.drawing.render import LineRenderer, LineStyle, stamp, stamp_max
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.geometry.poses import pose_from_euler
 from sketch2pose.problem import load_poses, load_problem
@@ -191,3 +191,14 @@ def test_depth_read_in_a_box_is_the_full_depth_there():
     assert np.isfinite(full[inside]).any()
     assert np.array_equal(part[inside], full[inside])
     assert np.isneginf(part[~inside]).all()
+
+
+def test_stamp_max_gives_each_pixel_the_largest_label_covering_it():
+    rng = np.random.default_rng(0)
+    cols, rows = rng.uniform(-3, 40, 300), rng.uniform(-3, 30, 300)
+    labels = rng.integers(1, 6, 300)
+    for width in (1, 2, 3):
+        want = np.zeros((30, 40), np.uint8)
+        for k in range(1, 6):  # the per-label stamps, the larger label painted over the smaller
+            want[stamp((30, 40), cols[labels == k], rows[labels == k], width)] = k
+        assert np.array_equal(stamp_max((30, 40), cols, rows, labels, width), want)
