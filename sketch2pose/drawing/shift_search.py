@@ -105,9 +105,11 @@ class ShiftSearch:
         self.u_pixels = (ur, uc)
         self.u_placed_dt = None if placed_dt is None else np.asarray(placed_dt, np.float64)[ur, uc]
 
-    def search(self, moved_lines: np.ndarray, top: int = 5, radius: int = 3) -> list[tuple[float, tuple[int, int]]]:
+    def search(self, moved_lines: np.ndarray, top: int = 5, radius: int = 3, subpixel: bool = False) -> list[tuple[float, tuple]]:
         """[(d(s), s)] at the `top` best local minima of d (at least `radius` px apart), best
-        first, among the shifts that keep M's box within the image grown by a quarter of its size.
+        first, among the shifts that keep M's box within the image grown by a quarter of its size;
+        with `subpixel`, each s moved to where a V fitted to d along each axis through s and its
+        two neighbours is lowest (within half a pixel; d stays the value at the whole pixel).
         All shifts at once by two correlations of the terms without DT_P, then d(s) exactly where
         they are lowest (with step k > 1, walked downhill on d itself one pixel at a time)."""
         m = np.asarray(moved_lines, bool)
@@ -168,7 +170,26 @@ class ShiftSearch:
                     break
                 s, d = best, seen[best]
             ends[s] = d  # walks that meet end once
-        return sorted(((d, s) for s, d in ends.items()), key=lambda x: x[0])
+        found = sorted(((d, s) for s, d in ends.items()), key=lambda x: x[0])
+        if not subpixel:
+            return found
+
+        def value(t: tuple[int, int]) -> float:
+            if t not in seen:
+                seen[t] = exact(*t)
+            return seen[t]
+
+        out = []
+        for d, (i, j) in found:
+            # d is V-shaped about its minimum (a mean of distances): the V through the three
+            # values on each axis puts the minimum within half a pixel.
+            offset = []
+            for lo, hi in (((i - 1, j), (i + 1, j)), ((i, j - 1), (i, j + 1))):
+                a, b = value(lo), value(hi)
+                rise = max(a, b) - d
+                offset.append(0.0 if rise <= 1e-12 else float(np.clip(0.5 * (a - b) / rise, -0.5, 0.5)))
+            out.append((d, (i + offset[0], j + offset[1])))
+        return out
 
 
 def shifted_moved_distance(

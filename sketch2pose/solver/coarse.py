@@ -47,15 +47,16 @@ def distinct_rotations(Rs: np.ndarray, S: np.ndarray, tol_deg: float, after: np.
 
 def coarse_orientations(R_frames: list[np.ndarray], grid: int = 0, S: np.ndarray | None = None) -> list[np.ndarray]:
     """The 24 quarter-turn orientations in each frame (world and the known parts' frames), then
-    `grid` rotations spread over all of SO(3) (`uniform_rotations`), the repeats dropped (within
-    1 deg among the quarter turns, half the grid's spacing among the rest, up to the part's
-    symmetry rotations S): CAD parts are mostly placed at quarter turns of the product, whose
-    frame the known base part gives even when the drawing does not look along its axes, and the
-    grid covers a part at any other angle."""
+    `grid` rotations spread over all of SO(3) (`uniform_rotations`), the repeats dropped up to the
+    part's symmetry rotations S (within 1 deg among the quarter turns, half the grid's spacing
+    among the rest): CAD parts are mostly placed at quarter turns of the product, whose frame the
+    known base part gives even when the drawing does not look along its axes, and the grid covers
+    a part at any other angle. A part round about an axis has 6 distinct quarter turns (the
+    directions its axis can point), not 24: the others draw the same lines."""
+    S = np.eye(3)[None] if S is None else S
     quarter = np.concatenate([R_f @ Rotation.create_group("O").as_matrix() for R_f in R_frames])
-    out = distinct_rotations(quarter, np.eye(3)[None], 1.0)
+    out = distinct_rotations(quarter, S, 1.0)
     if grid:
-        S = np.eye(3)[None] if S is None else S
         covering = 33.0 * (288.0 / grid) ** (1.0 / 3.0)  # [deg]; it scales as n^(-1/3)
         out = np.concatenate([out, distinct_rotations(uniform_rotations(grid), S, covering / 2.0, after=out)])
     return list(out)
@@ -91,8 +92,9 @@ def coarse_starts(
         if not alone.any():
             scored.append((diagonal, T, alone))
             continue
-        d, (dr, dc) = search.search(alone, top=3)[0]
-        scored.append((d, shifted(T, cam.units_per_px * (dc * right - dr * up)), shift_mask(alone, dr, dc)))
+        d, (dr, dc) = search.search(alone, top=3, subpixel=True)[0]
+        mask = shift_mask(alone, round(dr), round(dc))
+        scored.append((d, shifted(T, cam.units_per_px * (dc * right - dr * up)), mask))
     scored.sort(key=lambda x: x[0])
     # Distinct starts only: orientations a symmetry makes look alike draw the same lines.
     kept: list = []

@@ -111,6 +111,7 @@ def settle_depth(
 
 
 CLEAN_SEAT = "seat (clearance "
+UNPOLISHED_MARGIN_PX = 1.0
 
 
 def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list, cam: CameraSpec, cfg: SolverConfig):
@@ -139,8 +140,11 @@ def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list,
             T_f[:3, :3], T_f[:3, 3] = R, c - R @ part.centre
             flips.append((scorer(T_f), T_f))
     # The turned and tilted best pose first (what the drawing cannot tell apart), then the others.
-    for d, T in [*sorted(flips, key=lambda x: x[0]), *others]:
-        if d > d_best + cfg.seat_margin_px or min(rotation_error_deg(T[:3, :3], R) for R in tried) < 3.0:
+    near = [(d, T, UNPOLISHED_MARGIN_PX if k < 3 else cfg.seat_margin_px) for k, (d, T) in enumerate(flips)]
+    for d, T, margin in [*sorted(near, key=lambda x: x[0]), *((d, T, cfg.seat_margin_px) for d, T in others)]:
+        # Unpolished, a part turned end over end may draw up to a pixel worse (it turns about its
+        # box centre, not where it would seat): its margin applies once it is polished.
+        if d > d_best + margin or min(rotation_error_deg(T[:3, :3], R) for R in tried) < 3.0:
             continue
         if len(tried) > 5:  # the render budget: five alternatives polished at most
             break

@@ -63,3 +63,16 @@ def test_one_search_serves_many_drawings_and_refuses_bad_input():
         search.search(moved[:10])
     with pytest.raises(Sketch2PoseError, match="step must be"):
         ShiftSearch(goal_dt, residual, step=0)
+
+
+def test_subpixel_shifts_find_the_bottom_of_a_v_between_pixels():
+    # A goal whose distance map is the V |col - 20.3| + |row - 15.8| (two lines crossing between
+    # pixels): a one-pixel drawing at (10, 10) fits best shifted by (5.8, 10.3).
+    rows, cols = np.mgrid[0:40, 0:40].astype(float)
+    goal_dt = np.abs(cols + 0.5 - 20.8) + np.abs(rows + 0.5 - 16.3)
+    moved = np.zeros((40, 40), bool)
+    moved[10, 10] = True
+    whole = ShiftSearch(goal_dt, np.zeros_like(moved)).search(moved, top=1)
+    ((d, (dr, dc)),) = ShiftSearch(goal_dt, np.zeros_like(moved)).search(moved, top=1, subpixel=True)
+    assert whole[0][1] == (6, 10) and d == pytest.approx(whole[0][0])
+    assert (dr, dc) == (pytest.approx(5.8, abs=1e-9), pytest.approx(10.3, abs=1e-9))

@@ -51,4 +51,9 @@ def test_the_grid_adds_orientations_a_round_part_tells_apart():
     assert len(plain) > 288 and all(np.array_equal(a, b) for a, b in zip(quarter, plain[:24], strict=True))
     S = Symmetry.from_dict({"kind": "continuous", "axis": [0, 0, 1], "origin": [0, 0, 0]}).transforms(36)[:, :3, :3]
     round_part = coarse_orientations([np.eye(3)], grid=288, S=S)
-    assert 24 < len(round_part) < len(plain) / 2  # turns about its axis are one orientation
+    assert 6 < len(round_part) < len(plain) / 2  # turns about its axis are one orientation
+    # Its quarter turns: the six directions its axis can point, each once.
+    axes = np.array([R[:, 2] for R in coarse_orientations([np.eye(3)], S=S)])
+    assert len(axes) == 6 and np.allclose(np.sort(np.round(axes, 9), axis=0), np.sort(np.vstack([np.eye(3), -np.eye(3)]), axis=0))
+    two_fold = Symmetry.from_dict({"kind": "nfold", "n": 2, "axis": [0, 0, 1], "origin": [0, 0, 0]}).transforms()[:, :3, :3]
+    assert len(coarse_orientations([np.eye(3)], S=two_fold)) == 12
