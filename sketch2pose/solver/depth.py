@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
 from sketch2pose.geometry.symmetry import SurfaceDistance
+from sketch2pose.solver.coarse import distinct_rotations
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats
 from sketch2pose.solver.refine import refine
@@ -42,15 +43,16 @@ def mirror_symmetries(part, tolerance: float = 0.005) -> list[np.ndarray]:
 def mirror_twins(T: np.ndarray, part, view_dir: np.ndarray) -> list[np.ndarray]:
     """Poses that draw the same wireframe as T: reflected through the drawing plane (through the
     part's centre) and back onto the part by one of its mirror symmetries, R' = M R S with
-    M = I - 2 v v^T. Only their hidden lines differ."""
+    M = I - 2 v v^T, one of each set that the part's symmetry rotations map onto each other. Only
+    their hidden lines differ."""
     v = np.asarray(view_dir, float)
     M = np.eye(3) - 2.0 * np.outer(v, v)
     c = T[:3, :3] @ part.centre + T[:3, 3]
-    out = []
-    for S in mirror_symmetries(part):
-        R = M @ T[:3, :3] @ S
-        out.append(pose_about_centre(part.centre, R, c))
-    return out
+    Rs = np.asarray([M @ T[:3, :3] @ S for S in mirror_symmetries(part)]).reshape(-1, 3, 3)
+    # Twins that one of the part's symmetry rotations maps onto each other are one pose (the two
+    # mirror planes through a round part's axis give the same twin): settled once.
+    kept = distinct_rotations(Rs, part.symmetry.transforms(36)[:, :3, :3], 0.5)
+    return [pose_about_centre(part.centre, R, c) for R in kept]
 
 
 def settle_depth(
