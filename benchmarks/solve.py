@@ -322,8 +322,10 @@ def main() -> None:
             report["ratios"] = ratios(summary, old["summary"])
             print(f"\nagainst {args.baseline} (old / new)")
             for k, r in report["ratios"].items():
+                # the 0.1.0 benchmark did not time a part with its loading
+                part = "n/a" if np.isnan(r["speedup_part"]) else f"{r['speedup_part']:.1f}x"
                 print(
-                    f"{k:26s} speed-up per step {r['speedup_step']:5.1f}x, per part with loading {r['speedup_part']:5.1f}x;"
+                    f"{k:26s} speed-up per step {r['speedup_step']:5.1f}x, per part with loading {part:>5s};"
                     f" drawings {r['drawings_old']:.0f} -> {r['drawings_new']:.0f}; success {r['success_old']:.2f} ->"
                     f" {r['success_new']:.2f}; rot {r['rotation_deg_old']:.2f} -> {r['rotation_deg_new']:.2f} deg"
                 )
