@@ -182,10 +182,14 @@ class ShiftSearch:
         out = []
         for d, (i, j) in found:
             # d is V-shaped about its minimum (a mean of distances): the V through the three
-            # values on each axis puts the minimum within half a pixel.
+            # values on each axis puts the minimum within half a pixel. At the edge of the range
+            # searched (where the padded maps end) the shift stays whole on that axis.
             offset = []
-            for lo, hi in (((i - 1, j), (i + 1, j)), ((i, j - 1), (i, j + 1))):
-                a, b = value(lo), value(hi)
+            for before, after, ok in (
+                ((i - 1, j), (i + 1, j), lo_r < i < hi_r),
+                ((i, j - 1), (i, j + 1), lo_c < j < hi_c),
+            ):
+                a, b = (value(before), value(after)) if ok else (d, d)
                 rise = max(a, b) - d
                 offset.append(0.0 if rise <= 1e-12 else float(np.clip(0.5 * (a - b) / rise, -0.5, 0.5)))
             out.append((d, (i + offset[0], j + offset[1])))
