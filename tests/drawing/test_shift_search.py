@@ -76,4 +76,3 @@ def test_subpixel_shifts_find_the_bottom_of_a_v_between_pixels():
     ((d, (dr, dc)),) = ShiftSearch(goal_dt, np.zeros_like(moved)).search(moved, top=1, subpixel=True)
     assert whole[0][1] == (6, 10) and d == pytest.approx(whole[0][0])
     assert (dr, dc) == (pytest.approx(5.8, abs=1e-9), pytest.approx(10.3, abs=1e-9))
-
