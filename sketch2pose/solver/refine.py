@@ -25,9 +25,14 @@ def refine(
     return nelder_mead(scorer, T0, part, cam, max(4, round(cfg.refine_renders * share)))
 
 
+# The finish's first simplex: a quarter pixel and a quarter degree from the pose; half of each
+# ended at 0.27 instead of 0.18 deg median rotation on the seen manuals (FreeCAD's: 0.62, 0.35).
+FINISH_STEP_PX, FINISH_STEP_DEG = 0.25, 0.25
+
+
 def finish(scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, cfg: SolverConfig) -> tuple[float, np.ndarray]:
     """The last polish of a step's pose: `cfg.finish_renders` drawings of Nelder-Mead on the drawing
-    distance from a simplex half a pixel and half a degree wide (nothing when 0 or with the
+    distance from a simplex a quarter pixel and a quarter degree wide (nothing when 0 or with the
     "nelder-mead" refiner, whose own runs end the same way).
 
     Why, after edge tracking: a binary sketch puts each line on whole pixels, up to half a pixel
@@ -36,7 +41,8 @@ def finish(scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, cfg: SolverCon
     pixel and degree that the sub-pixel edge model cannot see through the rasterisation."""
     if cfg.refiner != "edges" or cfg.finish_renders == 0:
         return scorer(T0), T0
-    return nelder_mead(scorer, T0, part, cam, cfg.finish_renders, (0.5 * cam.units_per_px, np.radians(0.5)))
+    step = (FINISH_STEP_PX * cam.units_per_px, np.radians(FINISH_STEP_DEG))
+    return nelder_mead(scorer, T0, part, cam, cfg.finish_renders, step)
 
 
 def nelder_mead(
