@@ -39,6 +39,9 @@ class DepthCandidates:
         overlap: (M,) S(t), summed over the samples inside the other part at offset t, the
             distance each would slide along v to get out [units].
         samples: samples tested (both parts, all placed parts).
+        support: (K, 2) at each end of each feasible interval, the samples that start to
+            penetrate within `support_width` past it: how much of the surfaces touch there (a face
+            on a face: many; an edge on a face: few).
     """
 
     contacts: np.ndarray
@@ -47,6 +50,7 @@ class DepthCandidates:
     t: np.ndarray
     overlap: np.ndarray
     samples: int
+    support: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -150,6 +154,7 @@ def depth_candidates(
     tolerance: float | None = None,
     clearance: float = 0.0,
     seed: int = 0,
+    support_width: float | None = None,
 ) -> DepthCandidates:
     """Contact offsets t (moved part at T + t v) against the placed parts within [-reach, reach].
 
@@ -161,6 +166,8 @@ def depth_candidates(
         samples: surface samples per part (plus its vertices).
         tolerance: overlaps thinner than this along v count as touching [units] (default 0.2 %
             of the size).
+        support_width: how far past an end of a feasible interval a sample may start to
+            penetrate and still count as touching there [units] (default 1 % of the size).
         clearance: interpenetration up to this across the surfaces is allowed [units]: both parts'
             samples move this far inwards, so a pose a little off in the drawing plane still seats
             (the solver passes its in-plane uncertainty).
@@ -196,9 +203,45 @@ def depth_candidates(
     if start < reach:
         feasible.append((start, reach))
     contacts = sorted({round(x, 9) for iv in feasible for x in iv if -reach < x < reach})
-    return DepthCandidates(
-        np.asarray(contacts, float), np.asarray(feasible, float).reshape(-1, 2), float(reach), t_grid, overlap, n_tested
-    )
+    free = np.asarray(feasible, float).reshape(-1, 2)
+    w = 0.01 * moved.size if support_width is None else support_width
+    ab = np.asarray(intervals, float).reshape(-1, 2)
+    ab = ab[ab[:, 1] - ab[:, 0] > tol]
+    support = np.zeros((len(free), 2), int)
+    for i, (lo, hi) in enumerate(free):
+        support[i, 0] = int(((ab[:, 1] >= lo - w) & (ab[:, 1] <= lo + tol)).sum())
+        support[i, 1] = int(((ab[:, 0] >= hi - tol) & (ab[:, 0] <= hi + w)).sum())
+    return DepthCandidates(np.asarray(contacts, float), free, float(reach), t_grid, overlap, n_tested, support)
+
+
+FACE_RATIO = 2.0  # one end of a play holds this many times the other's touching samples: it is the mate
+
+
+def touching(loose: DepthCandidates, exact: DepthCandidates, t: float, width: float) -> tuple[float, str]:
+    """A depth t found with a clearance (`loose`: both parts' samples moved inwards, so at t the
+    parts may overlap by up to the clearance) placed where the parts fit without it, in
+    `exact`'s penetration-free interval (found without clearance) nearest t within loose's
+    interval holding t and within `width` of t: where the part can slide between two faces that
+    touch alike (`DepthCandidates.support` within FACE_RATIO of each other: a pin in a bore), the
+    middle of that play, as a designer centres it; else the end where the most surface touches (a
+    shoulder on a face, a part resting on another). Returns (depth, how); (t, "") when there is
+    no such interval (the pose is a little off and penetrates at every depth there) [units]."""
+    for a, b in loose.feasible:
+        if not a - 1e-9 <= t <= b + 1e-9:
+            continue
+        inside = [(lo, hi, sup) for (lo, hi), sup in zip(exact.feasible, exact.support) if lo >= a - 1e-9 and hi <= b + 1e-9]
+        inside = [iv for iv in inside if max(iv[0] - t, t - iv[1], 0.0) <= width]
+        if not inside:
+            return t, ""
+        lo, hi, (s_lo, s_hi) = min(inside, key=lambda iv: max(iv[0] - t, t - iv[1], 0.0))
+        ends = [(float(e), int(n)) for e, n in ((lo, s_lo), (hi, s_hi)) if -exact.reach < e < exact.reach and n > 0]
+        if len(ends) == 2 and max(s_lo, s_hi) <= FACE_RATIO * min(s_lo, s_hi):
+            return float(lo + hi) / 2, f"the middle of a {hi - lo:.2f} play between faces touching alike ({s_lo}, {s_hi} samples)"
+        ends = [en for en in ends if abs(en[0] - t) <= width]
+        if ends:
+            e, n = max(ends, key=lambda en: en[1])
+            return e, f"where the most surface touches ({n} samples)"
+    return t, ""
 
 
 def _profile(intervals: list[tuple[float, float]], reach: float, step: float) -> tuple[np.ndarray, np.ndarray]:

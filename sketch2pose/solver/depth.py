@@ -12,7 +12,7 @@ from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, sh
 from sketch2pose.geometry.symmetry import SurfaceDistance
 from sketch2pose.solver.coarse import distinct_rotations
 from sketch2pose.solver.config import SolverConfig
-from sketch2pose.solver.contact import depth_candidates, seats
+from sketch2pose.solver.contact import depth_candidates, seats, touching
 from sketch2pose.solver.refine import refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -107,8 +107,23 @@ def settle_depth(
         rule += f"; hidden lines chose among {len(ts)} ({int(tie.sum())} tied)"
     else:
         tie, best = np.ones(1, bool), 0
+    t_best = float(ts[best])
+    if clearance > 0 and rule.startswith(("contact", "seat")):
+        # Found with the clearance (so that a pose a little off still fits), placed without it:
+        # the clearance would leave the part in the other by up to its width, or a tight fit's V
+        # off its bottom by as much.
+        exact = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=0.0, seed=cfg.seed)
+        if rule.startswith(CLEAN_SEAT) or rule.startswith("contact"):
+            t_fit, how = touching(cands, exact, t_best, 0.05 * part.size)
+        else:
+            dips = [st.t for st in seats(exact, 0.05 * part.size) if abs(st.t - t_best) <= 0.05 * part.size]
+            t_fit = min(dips, key=lambda x: abs(x - t_best)) if dips else t_best
+            how = "the bottom of the same seat" if dips else ""
+        if how:
+            rule += f"; without the clearance at {how}: moved {t_fit - t_best:+.2f} {part.units}"
+        t_best = t_fit
     T_out = T.copy()
-    T_out[:3, 3] += ts[best] * v
+    T_out[:3, 3] += t_best * v
     return T_out, rule, len(ts), float(ts_a[tie].max() - ts_a[tie].min())
 
 

@@ -2,7 +2,7 @@ import numpy as np
 
 from sketch2pose.cad.library import load_assembly
 from sketch2pose.geometry.camera import ISO_VIEW_DIR
-from sketch2pose.solver.contact import depth_candidates, seats
+from sketch2pose.solver.contact import depth_candidates, seats, touching
 
 
 def test_peg_seats_in_its_hole_and_rests_on_the_plate():
@@ -61,6 +61,52 @@ def test_resting_on_a_face_is_a_contact_not_a_seat():
     c = depth_candidates(peg, T, [(plate, asm.assembled[plate.name])], down, reach=2 * peg.size, samples=400)
     assert len(c.contacts) >= 1  # it lands on the plate ...
     assert seats(c, 0.05 * peg.size) == []  # ... but nothing holds it there
+
+
+def _found_and_placed(name: str, offset: float, clearance: float):
+    """The moved part of `name` `offset` along the view from its assembled pose: its depth found
+    with `clearance` (the clean seat nearest the truth), then placed by `touching`."""
+    asm = load_assembly(name)
+    base, moved = asm.parts
+    v = np.asarray(ISO_VIEW_DIR, float)
+    T = asm.assembled[moved.name].copy()
+    T[:3, 3] += offset * v
+    placed = [(base, asm.assembled[base.name])]
+    loose = depth_candidates(moved, T, placed, v, reach=moved.size, samples=800, clearance=clearance)
+    exact = depth_candidates(moved, T, placed, v, reach=moved.size, samples=800, clearance=0.0)
+    clean = [st.t for st in seats(loose, 0.05 * moved.size) if st.clean]
+    t = min(clean, key=lambda x: abs(x + offset))
+    return t, touching(loose, exact, t, 0.05 * moved.size)
+
+
+def test_a_shoulder_seat_is_placed_where_its_face_touches():
+    """A leg's tenon has play in its socket, its shoulder sits on the top's face: found with a
+    clearance, the seat's middle is a fraction of a millimetre off; placed, the leg touches."""
+    t, (t_fit, how) = _found_and_placed("tabletop_leg", 9.0, 1.5)
+    assert "most surface" in how
+    assert abs(t_fit - (-9.0)) < 0.02 < abs(t - (-9.0))
+
+
+def test_a_pin_with_play_between_alike_faces_is_centred():
+    """A bolt in a bore with play along the view, both walls alike: the middle of the play, as
+    the assembly has it."""
+    _, (t_fit, how) = _found_and_placed("nut_bolt", 5.0, 1.5)
+    assert "middle" in how and abs(t_fit - (-5.0)) < 0.02
+
+
+def test_touching_keeps_the_depth_when_the_pose_penetrates_everywhere_there():
+    """A leg tilted off its socket fits nowhere there without the clearance: the depth stays."""
+    asm = load_assembly("tabletop_leg")
+    top, leg = asm.parts
+    v = np.asarray(ISO_VIEW_DIR, float)
+    T = _tilted(asm.assembled[leg.name], 0.5, 0.0 * v)
+    placed = [(top, asm.assembled[top.name])]
+    exact = depth_candidates(leg, T, placed, v, reach=leg.size, samples=800)
+    loose = depth_candidates(leg, T, placed, v, reach=leg.size, samples=800, clearance=3.0)
+    in_socket = [(a, b) for a, b in exact.feasible if a <= 0.0 <= b]
+    assert in_socket == []
+    t = float(np.mean(next(iv for iv in loose.feasible if iv[0] <= 0.5 and iv[1] >= -0.5)))
+    assert touching(loose, exact, t, 0.05 * leg.size) == (t, "")
 
 
 def _brute_force_intervals(origins: np.ndarray, v: np.ndarray, triangles: np.ndarray) -> list[tuple[float, float]]:
