@@ -182,9 +182,18 @@ def depth_candidates(
     intervals: list[tuple[float, float]] = []
     n_tested = 0
     p = _samples(m_mesh, samples, seed, clearance / 2, T_world_moved)
+    # Sliding along v, the part meets only the placed parts its outline overlaps in the drawing
+    # plane: the others' rays are not cast (their samples still count in the seat test's scale).
+    plane = np.linalg.svd(v[None])[2][1:]  # two unit axes square to v
+    p_lo, p_hi = (p @ plane.T).min(0), (p @ plane.T).max(0)
     for part, T in placed:
         mesh = part.physics_mesh(5000)
         R, t = T[:3, :3], T[:3, 3]
+        corners = np.stack(np.meshgrid(*np.asarray(mesh.bounds, float).T, indexing="ij"), -1).reshape(-1, 3) @ R.T + t
+        c2 = corners @ plane.T
+        if (c2.min(0) > p_hi + tol).any() or (c2.max(0) < p_lo - tol).any():
+            n_tested += len(p) + len(_samples(mesh, samples, seed + 1, clearance / 2, T))
+            continue
         # Moved samples inside the placed part: rays from p - reach v along +v; s = t + reach.
         inside = _inside_intervals((p - reach * v - t) @ R, R.T @ v, mesh, reach)
         intervals += [(a - reach, b - reach) for a, b in inside]

@@ -8,8 +8,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from sketch2pose.geometry.camera import CameraSpec
+from sketch2pose.geometry.mirrors import Mirror, mirror_planes
 from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
-from sketch2pose.geometry.symmetry import SurfaceDistance
 from sketch2pose.solver.coarse import distinct_rotations
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats, touching
@@ -18,41 +18,36 @@ from sketch2pose.solver.scoring import Scorer
 
 log = logging.getLogger(__name__)
 
-_MIRRORS: dict[int, list[np.ndarray]] = {}
+_MIRRORS: dict[int, list[Mirror]] = {}
 
 
-def mirror_symmetries(part, tolerance: float = 0.005) -> list[np.ndarray]:
-    """Reflections S (3x3, about the bounding-box centre, across the part frame's coordinate
-    planes) that map the part's surface onto itself within `tolerance` x its size."""
+def mirror_symmetries(part, tolerance: float = 0.005) -> list[Mirror]:
+    """The part's mirror planes (`geometry.mirrors.mirror_planes` on its physics mesh), found
+    once per mesh."""
     key = id(part.mesh)
     if key not in _MIRRORS:
-        mesh = part.physics_mesh(5000)
-        pts = np.asarray(mesh.sample(1000, seed=0))
-        c = part.centre
-        nearest = SurfaceDistance(mesh)
-        found = []
-        for k in range(3):
-            S = np.eye(3)
-            S[k, k] = -1.0
-            if nearest.maps((pts - c) @ S + c, tolerance * part.size, 4 * tolerance * part.size):
-                found.append(S)
-        _MIRRORS[key] = found
+        _MIRRORS[key] = mirror_planes(part.physics_mesh(5000), part.symmetry, part.centre, tolerance)
     return _MIRRORS[key]
 
 
 def mirror_twins(T: np.ndarray, part, view_dir: np.ndarray) -> list[np.ndarray]:
-    """Poses that draw the same wireframe as T: reflected through the drawing plane (through the
-    part's centre) and back onto the part by one of its mirror symmetries, R' = M R S with
-    M = I - 2 v v^T, one of each set that the part's symmetry rotations map onto each other. Only
-    their hidden lines differ."""
+    """Poses that draw the same wireframe as T: reflected through the drawing plane (through a
+    point of the part's mirror plane) and back onto the part by that plane's reflection S about
+    its point o: R' = M R S with M = I - 2 v v^T, o kept where T puts it; one of each set that the
+    part's symmetry rotations map onto each other. Only their hidden lines differ."""
     v = np.asarray(view_dir, float)
     M = np.eye(3) - 2.0 * np.outer(v, v)
-    c = T[:3, :3] @ part.centre + T[:3, 3]
-    Rs = np.asarray([M @ T[:3, :3] @ S for S in mirror_symmetries(part)]).reshape(-1, 3, 3)
+    mirrors = mirror_symmetries(part)
+    Rs = np.asarray([M @ T[:3, :3] @ m.S for m in mirrors]).reshape(-1, 3, 3)
     # Twins that one of the part's symmetry rotations maps onto each other are one pose (the two
     # mirror planes through a round part's axis give the same twin): settled once.
-    kept = distinct_rotations(Rs, part.symmetry.transforms(36)[:, :3, :3], 0.5)
-    return [pose_about_centre(part.centre, R, c) for R in kept]
+    sym = part.symmetry.transforms(36)[:, :3, :3]
+    out: list[np.ndarray] = []
+    for R, m in zip(Rs, mirrors):
+        if len(distinct_rotations(R[None], sym, 0.5, np.asarray([Q[:3, :3] for Q in out]).reshape(-1, 3, 3))) == 0:
+            continue
+        out.append(pose_about_centre(m.origin, R, T[:3, :3] @ m.origin + T[:3, 3]))
+    return out
 
 
 def settle_depth(
@@ -128,6 +123,28 @@ def settle_depth(
 
 
 CLEAN_SEAT = "seat (clearance "
+
+
+def fit_rank(rule: str) -> int:
+    """How well a settled depth fits the placed parts, by its rule: 0 a clean seat, 1 a seat with
+    overlap left, 2 a contact, 3 neither (no contact within reach)."""
+    return 0 if rule.startswith(CLEAN_SEAT) else 1 if rule.startswith("seat") else 2 if rule.startswith("contact") else 3
+
+
+def choose_twin(options: list[tuple], margin: float) -> tuple:
+    """The pose among a pose and its mirror twins, each (line-type mismatch, T, rule, candidates,
+    spread, is_twin): a twin must draw its hidden lines better by `margin` (those of other CAD
+    programs differ in detail); where they cannot tell the poses apart within it (a part drawn
+    all hidden, inside a housing), the one that fits the placed parts best (`fit_rank`: seat
+    before shape). Returns the option with what decided it appended."""
+    best = min(options, key=lambda o: o[0] + (margin if o[5] else 0.0))
+    tied = [o for o in options if o[0] <= best[0] + margin and (not o[5] or o[0] <= min(x[0] for x in options) + margin)]
+    fitting = min(tied, key=lambda o: (fit_rank(o[2]), o[0] + (margin if o[5] else 0.0)))
+    if fit_rank(fitting[2]) < fit_rank(best[2]):
+        return (*fitting, "its fit to the placed parts, the hidden lines tied")
+    return (*best, "hidden lines")
+
+
 UNPOLISHED_MARGIN_PX = 1.0
 
 

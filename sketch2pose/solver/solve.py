@@ -38,7 +38,7 @@ from sketch2pose.geometry.poses import shifted
 from sketch2pose.problem import Problem
 from sketch2pose.solver.coarse import coarse_starts
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
-from sketch2pose.solver.depth import CLEAN_SEAT, mirror_twins, prefer_seated, settle_depth
+from sketch2pose.solver.depth import CLEAN_SEAT, choose_twin, mirror_twins, prefer_seated, settle_depth
 from sketch2pose.solver.refine import finish, refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -205,11 +205,9 @@ def solve_step(
         for Tw in twins:
             Tw, r_w, n_w, u_w = settle_depth(scorer, Tw, part, placed_parts, cam, cfg)
             options.append((scorer.line_type_mismatch(Tw), Tw, r_w, n_w, u_w, True))
-        # A twin must be clearly better: hidden lines of other CAD programs differ in detail.
-        best = min(options, key=lambda o: o[0] + (cfg.twin_margin if o[5] else 0.0))
-        log.info("mirror twins: %s", [round(o[0], 4) for o in options])
-        _, T, rule, n_cand, unc, was_twin = best
-        rule += f"; mirror twin {'chosen' if was_twin else 'rejected'} by hidden lines ({len(twins)} twin(s))"
+        log.info("mirror twins: %s", [(round(o[0], 4), o[2][:30]) for o in options])
+        _, T, rule, n_cand, unc, was_twin, why = choose_twin(options, cfg.twin_margin)
+        rule += f"; mirror twin {'chosen' if was_twin else 'rejected'} by {why} ({len(twins)} twin(s))"
     sr.distance_px = scorer(T)
     sr.renders, sr.pose = scorer.renders, T
     sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
