@@ -22,3 +22,20 @@ def test_a_round_part_has_one_mirror_twin_and_it_draws_the_same_wireframe():
         a, b = (renderer.draw({peg.name: pose}) for pose in (T, twin))
     assert chamfer_distance(a.lines, b.lines) < 0.5  # the same lines, visible and hidden together
     assert not np.allclose(twin[:3, :3], T[:3, :3], atol=1e-3)  # at another orientation
+
+
+def test_a_twin_replaces_the_pose_by_its_hidden_lines_or_where_they_tie_by_its_fit():
+    from sketch2pose.solver.depth import CLEAN_SEAT, choose_twin
+
+    pose, twin = np.eye(4), np.diag([-1.0, -1.0, 1.0, 1.0])
+    seat, contact = f"{CLEAN_SEAT}1.00 mm)", "contact"
+
+    def pick(ltm_pose, rule_pose, ltm_twin, rule_twin):
+        out = choose_twin([(ltm_pose, pose, rule_pose, 1, 0.0, False), (ltm_twin, twin, rule_twin, 1, 0.0, True)], 0.03)
+        return ("twin" if out[5] else "pose"), out[-1]
+
+    assert pick(0.10, contact, 0.05, contact) == ("twin", "hidden lines")  # clearly better drawn
+    assert pick(0.10, contact, 0.09, contact) == ("pose", "hidden lines")  # within the margin: kept
+    assert pick(0.00, contact, 0.01, seat)[0] == "twin"  # tied, and only the twin seats
+    assert pick(0.00, contact, 0.05, seat) == ("pose", "hidden lines")  # it seats, but draws worse
+    assert pick(0.01, seat, 0.00, contact) == ("pose", "hidden lines")  # the pose seats: kept
