@@ -231,10 +231,11 @@ def touching(loose: DepthCandidates, exact: DepthCandidates, t: float, width: fl
     parts may overlap by up to the clearance) placed where the parts fit without it, in
     `exact`'s penetration-free interval (found without clearance) nearest t within loose's
     interval holding t and within `width` of t: where the part can slide between two faces that
-    touch alike (`DepthCandidates.support` within FACE_RATIO of each other: a pin in a bore), the
-    middle of that play, as a designer centres it; else the end where the most surface touches (a
-    shoulder on a face, a part resting on another). Returns (depth, how); (t, "") when there is
-    no such interval (the pose is a little off and penetrates at every depth there) [units]."""
+    touch alike (`DepthCandidates.support` within FACE_RATIO of each other: a pin in a bore) and
+    the play is a fit's (at most 2 width), the middle of that play, as a designer centres it;
+    else the end where the most surface touches (a shoulder on a face, a part resting on
+    another). Returns (depth, how); (t, "") when there is no such interval (the pose is a little
+    off and penetrates at every depth there) [units]."""
     for a, b in loose.feasible:
         if not a - 1e-9 <= t <= b + 1e-9:
             continue
@@ -244,7 +245,7 @@ def touching(loose: DepthCandidates, exact: DepthCandidates, t: float, width: fl
             return t, ""
         lo, hi, (s_lo, s_hi) = min(inside, key=lambda iv: max(iv[0] - t, t - iv[1], 0.0))
         ends = [(float(e), int(n)) for e, n in ((lo, s_lo), (hi, s_hi)) if -exact.reach < e < exact.reach and n > 0]
-        if len(ends) == 2 and max(s_lo, s_hi) <= FACE_RATIO * min(s_lo, s_hi):
+        if len(ends) == 2 and max(s_lo, s_hi) <= FACE_RATIO * min(s_lo, s_hi) and hi - lo <= 2 * width:
             return float(lo + hi) / 2, f"the middle of a {hi - lo:.2f} play between faces touching alike ({s_lo}, {s_hi} samples)"
         ends = [en for en in ends if abs(en[0] - t) <= width]
         if ends:

@@ -153,3 +153,17 @@ def test_ray_crossings_match_a_float64_brute_force():
         fallback = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
         fallback.ray = trimesh.ray.ray_triangle.RayMeshIntersector(fallback)
         np.testing.assert_allclose(np.asarray(_inside_intervals(p - reach * v, v, fallback, reach)), np.asarray(want), atol=1e-9)
+
+
+def test_a_long_play_is_no_fit_to_centre_in():
+    """A nut around a bolt slides 38 mm along the view between faces that touch alike: that is
+    no fit's play, and the depth stays at the end the contact was found at."""
+    from sketch2pose.solver.contact import DepthCandidates
+
+    def cands(feasible, support):
+        return DepthCandidates(np.zeros(0), np.asarray(feasible, float), 100.0, np.zeros(0), np.zeros(0), 1, np.asarray(support))
+
+    loose, exact = cands([[-10.0, 30.0]], [[0, 0]]), cands([[-9.0, 29.0]], [[20, 24]])
+    assert touching(loose, exact, -10.0, 1.2) == (-9.0, "where the most surface touches (20 samples)")
+    near = cands([[-9.0, -8.0]], [[20, 24]])  # a play of 1 mm: centred
+    assert touching(cands([[-10.0, -7.0]], [[0, 0]]), near, -10.0, 1.2)[0] == -8.5
