@@ -46,6 +46,9 @@ class SolverConfig:
         twin_margin: how much lower a mirror twin's line-type mismatch must be to replace the pose.
         seat_margin_px: how much worse [px] another candidate pose may draw and still replace the
             best one because it seats (fits into a placed part) where the best one only touches.
+        max_hover: how far along its symmetry axis a part that seats nowhere along the view is
+            searched for a seat it hovers off (an exploded view, `solver.hover`) [part sizes];
+            0: not searched.
         seed: seed of the sampling.
     """
 
@@ -64,6 +67,7 @@ class SolverConfig:
     clearance_px: float = 2.0
     twin_margin: float = 0.03
     seat_margin_px: float = 0.2
+    max_hover: float = 0.5
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -83,7 +87,7 @@ class SolverConfig:
             raise Sketch2PoseError(
                 f"SolverConfig.refine_renders must be >= 4 (a quarter goes to each short polish), got {self.refine_renders}"
             )
-        for name in ("twin_margin", "seat_margin_px", "clearance_px"):
+        for name in ("twin_margin", "seat_margin_px", "clearance_px", "max_hover"):
             if getattr(self, name) < 0:
                 raise Sketch2PoseError(f"SolverConfig.{name} must be >= 0, got {getattr(self, name)}")
 

@@ -13,6 +13,7 @@ from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, sh
 from sketch2pose.solver.coarse import distinct_rotations
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats, touching
+from sketch2pose.solver.hover import hover_seat
 from sketch2pose.solver.refine import refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -51,7 +52,7 @@ def mirror_twins(T: np.ndarray, part, view_dir: np.ndarray) -> list[np.ndarray]:
 
 
 def settle_depth(
-    scorer: Scorer, T: np.ndarray, part, placed: list, cam: CameraSpec, cfg: SolverConfig
+    scorer: Scorer, T: np.ndarray, part, placed: list, cam: CameraSpec, cfg: SolverConfig, hover: bool = False
 ) -> tuple[np.ndarray, str, int, float]:
     """Depth along view_dir by what an assembly means (see the module docstring), in order:
     seats first (a V-shaped dip of the overlap profile: the part fits into another; a clean one,
@@ -61,7 +62,10 @@ def settle_depth(
     ends of the penetration-free intervals: the part touches a placed part); the sketch's hidden
     lines choose among several, ties going to the depth nearest the placed parts; with no contact
     in reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
-    candidates and the spread of the depths the evidence could not tell apart [units]."""
+    candidates and the spread of the depths the evidence could not tell apart [units].
+    With `hover`, a part that seats nowhere along v and has a symmetry axis is searched for a seat
+    it hovers off along that axis (`solver.hover`: an exploded view), taken where its hidden lines
+    agree with it as well as with the best contact."""
     v = np.asarray(cam.view_dir, float)
     if not placed:
         return T, "none (first part: nothing to rest on; depth kept)", 0, float("inf")
@@ -102,6 +106,18 @@ def settle_depth(
         rule += f"; hidden lines chose among {len(ts)} ({int(tie.sum())} tied)"
     else:
         tie, best = np.ones(1, bool), 0
+    spread = float(ts_a[tie].max() - ts_a[tie].min())
+    if hover and not found and spread > UNDETERMINED_DEPTH * part.size and cfg.max_hover > 0 and part.symmetry.kind != "none":
+        # The drawing leaves the depth open and the part fits nowhere along the view: an exploded
+        # view may draw it off its seat along its axis.
+        h = hover_seat(part, T, placed, v, T[:3, :3] @ np.asarray(part.symmetry.axis, float), reach,
+                       cfg.max_hover * part.size, max(clearance, 0.02 * part.size), clearance, cfg.depth_samples,
+                       cfg.seed)  # fmt: skip
+        if h is not None:
+            T_h = shifted(T, h.t * v)
+            if scorer.line_type_mismatch(T_h) <= scores.min() + 0.01:
+                rule = f"hovering {abs(h.s):.1f} {part.units} (or more) off a clean seat along its axis (an exploded view)"
+                return T_h, rule, 1, 0.0
     t_best = float(ts[best])
     if clearance > 0 and rule.startswith(("contact", "seat")):
         # Found with the clearance (so that a pose a little off still fits), placed without it:
@@ -119,16 +135,19 @@ def settle_depth(
         t_best = t_fit
     T_out = T.copy()
     T_out[:3, 3] += t_best * v
-    return T_out, rule, len(ts), float(ts_a[tie].max() - ts_a[tie].min())
+    return T_out, rule, len(ts), spread
 
 
 CLEAN_SEAT = "seat (clearance "
+UNDETERMINED_DEPTH = 0.05  # depths this far apart [part sizes] that explain the drawing alike: a guess
 
 
 def fit_rank(rule: str) -> int:
     """How well a settled depth fits the placed parts, by its rule: 0 a clean seat, 1 a seat with
-    overlap left, 2 a contact, 3 neither (no contact within reach)."""
-    return 0 if rule.startswith(CLEAN_SEAT) else 1 if rule.startswith("seat") else 2 if rule.startswith("contact") else 3
+    overlap left or one hovered off along the axis, 2 a contact, 3 neither (no contact within reach)."""
+    if rule.startswith(CLEAN_SEAT):
+        return 0
+    return 1 if rule.startswith(("seat", "hovering")) else 2 if rule.startswith("contact") else 3
 
 
 def choose_twin(options: list[tuple], margin: float) -> tuple:

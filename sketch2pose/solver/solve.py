@@ -38,7 +38,7 @@ from sketch2pose.geometry.poses import shifted
 from sketch2pose.problem import Problem
 from sketch2pose.solver.coarse import coarse_starts
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
-from sketch2pose.solver.depth import CLEAN_SEAT, choose_twin, mirror_twins, prefer_seated, settle_depth
+from sketch2pose.solver.depth import CLEAN_SEAT, UNDETERMINED_DEPTH, choose_twin, mirror_twins, prefer_seated, settle_depth
 from sketch2pose.solver.refine import finish, refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -195,7 +195,7 @@ def solve_step(
         # at the settled depth and settle again from there.
         _, T = refine(scorer, T, part, cam, cfg, 0.5)
         _, T = finish(scorer, T, part, cam, cfg)
-        T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg)
+        T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg, hover=True)
     elif cfg.method != "agent":
         _, T = finish(scorer, T, part, cam, cfg)
     twins = mirror_twins(T, part, np.asarray(cam.view_dir)) if placed else []
@@ -203,7 +203,8 @@ def solve_step(
         # A mirror twin draws the same wireframe; its hidden lines (at its own settled depth) decide.
         options = [(scorer.line_type_mismatch(T), T, rule, n_cand, unc, False)]
         for Tw in twins:
-            Tw, r_w, n_w, u_w = settle_depth(scorer, Tw, part, placed_parts, cam, cfg)
+            # A twin hovering off a seat cannot outrank the pose's own seat: searched only where it has none.
+            Tw, r_w, n_w, u_w = settle_depth(scorer, Tw, part, placed_parts, cam, cfg, hover=not rule.startswith("seat"))
             options.append((scorer.line_type_mismatch(Tw), Tw, r_w, n_w, u_w, True))
         log.info("mirror twins: %s", [(round(o[0], 4), o[2][:30]) for o in options])
         _, T, rule, n_cand, unc, was_twin, why = choose_twin(options, cfg.twin_margin)
@@ -212,9 +213,6 @@ def solve_step(
     sr.renders, sr.pose = scorer.renders, T
     sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
     sr.undetermined = undetermined(unc, part.size, part.units)
-
-
-UNDETERMINED_DEPTH = 0.05  # depths this far apart [part sizes] that explain the drawing alike: a guess
 
 
 def undetermined(spread: float, size: float, units: str) -> str:
