@@ -49,6 +49,8 @@ class SolverConfig:
         max_hover: how far along its symmetry axis a part that seats nowhere along the view is
             searched for a seat it hovers off (an exploded view, `solver.hover`) [part sizes];
             0: not searched.
+        coaxial: whether a part whose depth the drawing leaves open is put on the axis of a
+            placed part it is drawn in line with (an exploded view, `solver.hover`).
         seed: seed of the sampling.
     """
 
@@ -68,6 +70,7 @@ class SolverConfig:
     twin_margin: float = 0.03
     seat_margin_px: float = 0.2
     max_hover: float = 0.5
+    coaxial: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:

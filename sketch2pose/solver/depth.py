@@ -13,7 +13,7 @@ from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, sh
 from sketch2pose.solver.coarse import distinct_rotations
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats, touching
-from sketch2pose.solver.hover import hover_seat
+from sketch2pose.solver.hover import axis_starts, coaxial_depths, hover_seat
 from sketch2pose.solver.refine import refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -63,9 +63,11 @@ def settle_depth(
     lines choose among several, ties going to the depth nearest the placed parts; with no contact
     in reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
     candidates and the spread of the depths the evidence could not tell apart [units].
-    With `hover`, a part that seats nowhere along v and has a symmetry axis is searched for a seat
-    it hovers off along that axis (`solver.hover`: an exploded view), taken where its hidden lines
-    agree with it as well as with the best contact."""
+    With `hover`, a part with a symmetry axis whose depth the drawing leaves open and that has no
+    clean seat along v is put where its axis lies on a placed part's (`solver.hover.coaxial_depths`),
+    else, if it seats nowhere, searched for a seat it hovers off along its axis (`hover_seat`):
+    an exploded view; either taken where its hidden lines agree with it as well as with the best
+    candidate and it penetrates nothing."""
     v = np.asarray(cam.view_dir, float)
     if not placed:
         return T, "none (first part: nothing to rest on; depth kept)", 0, float("inf")
@@ -107,7 +109,22 @@ def settle_depth(
     else:
         tie, best = np.ones(1, bool), 0
     spread = float(ts_a[tie].max() - ts_a[tie].min())
-    if hover and not found and spread > UNDETERMINED_DEPTH * part.size and cfg.max_hover > 0 and part.symmetry.kind != "none":
+    open_depth = hover and not clean and spread > UNDETERMINED_DEPTH * part.size and part.symmetry.kind != "none"
+    if open_depth and cfg.coaxial:
+        # The drawing leaves the depth open: an exploded view draws a part on the axis of the part
+        # it goes onto, where it does not penetrate anything.
+        slack = 0.01 * part.size
+        for c in coaxial_depths(part, T, placed, v, max(2 * clearance, 0.02 * part.size)):
+            free = any(lo - slack <= c.t <= hi + slack for lo, hi in cands.feasible)
+            how = "free" if free else "penetrates"
+            log.debug("%s on the axis of %s at t %.2f (miss %.2f): %s", part.name, c.partner, c.t, c.miss, how)
+            if not free:
+                continue
+            T_c = shifted(T, c.t * v)
+            if scorer.line_type_mismatch(T_c) <= scores.min() + 0.01:
+                rule = f"coaxial with {c.partner} (axes {c.miss:.2f} {part.units} apart: an exploded view)"
+                return T_c, rule, 1, 0.0
+    if open_depth and not found and cfg.max_hover > 0:
         # The drawing leaves the depth open and the part fits nowhere along the view: an exploded
         # view may draw it off its seat along its axis.
         h = hover_seat(part, T, placed, v, T[:3, :3] @ np.asarray(part.symmetry.axis, float), reach,
@@ -144,10 +161,11 @@ UNDETERMINED_DEPTH = 0.05  # depths this far apart [part sizes] that explain the
 
 def fit_rank(rule: str) -> int:
     """How well a settled depth fits the placed parts, by its rule: 0 a clean seat, 1 a seat with
-    overlap left or one hovered off along the axis, 2 a contact, 3 neither (no contact within reach)."""
+    overlap left, one hovered off along the axis or one on a placed part's axis, 2 a contact, 3
+    neither (no contact within reach)."""
     if rule.startswith(CLEAN_SEAT):
         return 0
-    return 1 if rule.startswith(("seat", "hovering")) else 2 if rule.startswith("contact") else 3
+    return 1 if rule.startswith(("seat", "hovering", "coaxial")) else 2 if rule.startswith("contact") else 3
 
 
 def choose_twin(options: list[tuple], margin: float) -> tuple:
@@ -213,3 +231,27 @@ def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list,
             note = f"; seated orientation chosen over the best-drawn one (+{d - d_best:.3f} px), which {how}"
             return T_s, rule + note, n_cand, unc
     return best[1:]
+
+
+def prefer_coaxial(scorer: Scorer, settled: tuple, part, placed: list, cam: CameraSpec, cfg: SolverConfig) -> tuple:
+    """A part with an axis whose depth the drawing leaves open and that seats nowhere cleanly, mostly
+    hidden, may be drawn a few tens of degrees off in tilt toward the viewer: turned so that its
+    axis runs along a nearby placed part's (`hover.axis_starts`), polished, it is taken where it
+    draws better than the settled pose, or within `seat_margin_px` of it and its depth then puts
+    it on that axis (`coaxial_depths`). `settled` and the result are (T, rule, candidates, spread)."""
+    T_best, rule, _, spread = settled
+    if not cfg.coaxial or part.symmetry.kind == "none" or rule.startswith(("coaxial", CLEAN_SEAT)):
+        return settled
+    if spread <= UNDETERMINED_DEPTH * part.size:
+        return settled
+    v = np.asarray(cam.view_dir, float)
+    d_best = scorer(T_best)
+    for name, T in axis_starts(part, T_best, placed, v, 0.1 * part.size):
+        d, T = refine(scorer, T, part, cam, cfg, 0.5)
+        log.info("axis start along %s: polished to %.3f px (settled %.3f)", name, d, d_best)
+        if d > d_best + cfg.seat_margin_px:
+            continue
+        T_s, r_s, n_s, u_s = settle_depth(scorer, T, part, placed, cam, cfg, hover=True)
+        if r_s.startswith("coaxial") or d < d_best:
+            return T_s, r_s + f"; turned onto the axis of {name} ({d - d_best:+.3f} px)", n_s, u_s
+    return settled

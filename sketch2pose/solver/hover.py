@@ -7,6 +7,11 @@ view_dir v. Moved along its axis a by s (which moves its drawing as well, a not 
 part seats at some (t, s) where its axis runs through the seat; drawn where it is, the part's
 pose is T + t v, and s is how far it hovers. T + s a + t v seats in a placed part when the
 overlap profile along v at T + s a has a clean seat at t (`contact.seats`).
+
+A part drawn off a part that has an axis of its own (a nut off its bolt, a pulley off its shaft,
+a peg over its hole) is drawn on that axis: exploded views keep mating parts coaxial. Where the
+two axes are parallel, one depth t puts the part's axis on the other's (`coaxial_depths`); other
+parallel parts' axes miss it by their spacing in the drawing plane.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from sketch2pose.geometry.poses import shifted
 from sketch2pose.solver.contact import depth_candidates, seats
@@ -35,6 +41,95 @@ class Hover:
     t: float
     s: float
     axis: np.ndarray
+
+
+COAXIAL_ANGLE_DEG = 15.0  # axes this close in direction count as parallel [deg]: a mostly hidden part is often some degrees off
+
+
+@dataclass(frozen=True)
+class Coaxial:
+    """A depth at which the part's axis runs along a placed part's.
+
+    Attributes:
+        t: the depth along view_dir: T + t v puts the axes on one line [units].
+        miss: the distance left between the two axis lines there [units].
+        partner: the placed part's name.
+    """
+
+    t: float
+    miss: float
+    partner: str
+
+
+def axis_line(part, T_world_part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The part's symmetry axis in the world: (a point [units], the unit direction)."""
+    a = T_world_part[:3, :3] @ np.asarray(part.symmetry.axis, float)
+    o = T_world_part[:3, :3] @ np.asarray(part.symmetry.origin, float) + T_world_part[:3, 3]
+    return o, a / np.linalg.norm(a)
+
+
+def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: float) -> list[Coaxial]:
+    """The depths t along v at which the part's axis lies on a placed part's axis, nearest miss
+    first: for each placed part with a symmetry axis parallel to the part's (within
+    COAXIAL_ANGLE_DEG), with P = I - a a^T projecting square to its axis a and w the offset of
+    the two axes' points, t = -(P v . P w) / |P v|^2 minimises the miss |P (w + t v)|, kept
+    where the miss is at most `tolerance` [units]. None where the axes run along v (then depth
+    moves neither)."""
+    o_m, a_m = axis_line(part, T)
+    out = []
+    for q, T_q in placed:
+        if q.symmetry.kind == "none":
+            continue
+        o_q, a_q = axis_line(q, T_q)
+        if abs(a_m @ a_q) < np.cos(np.radians(COAXIAL_ANGLE_DEG)):
+            continue
+        P = np.eye(3) - np.outer(a_q, a_q)
+        Pv, Pw = P @ v, P @ (o_m - o_q)
+        if Pv @ Pv < 1e-6:
+            continue
+        t = -float(Pv @ Pw) / float(Pv @ Pv)
+        miss = float(np.linalg.norm(Pw + t * Pv))
+        if miss <= tolerance:
+            out.append(Coaxial(t, miss, q.name))
+    return sorted(out, key=lambda c: c.miss)
+
+
+AXIS_START_DEG = 45.0  # a placed part's axis this far from the part's is tried as its own [deg]
+
+
+def axis_starts(part, T: np.ndarray, placed: list, v: np.ndarray, reach: float) -> list[tuple[str, np.ndarray]]:
+    """Poses of the part on a placed part's axis: turned so that its axis runs along the other's
+    (the least turn, at most AXIS_START_DEG) and its axis point moved to the nearest point of that
+    axis, for each placed part whose axis, seen along v, passes within `reach` [units] of the
+    part's axis point: starts for a mostly hidden part whose drawing leaves its tilt toward the
+    viewer loose. (partner name, pose); coaxial partners give one."""
+    o_m, a_m = axis_line(part, T)
+    out: list[tuple[str, np.ndarray]] = []
+    for q, T_q in placed:
+        if q.symmetry.kind == "none":
+            continue
+        o_q, a_q = axis_line(q, T_q)
+        a_q = a_q if a_q @ a_m >= 0 else -a_q
+        cos = float(np.clip(a_q @ a_m, -1.0, 1.0))
+        # Seen along v: the offset of the axis point from the partner's axis line, in the drawing plane.
+        P = np.eye(3) - np.outer(v, v)
+        d2, w2 = P @ a_q, P @ (o_m - o_q)
+        miss = float(np.linalg.norm(w2 - (w2 @ d2) / max(d2 @ d2, 1e-12) * d2)) if d2 @ d2 > 1e-6 else float(np.linalg.norm(w2))
+        if np.degrees(np.arccos(cos)) > AXIS_START_DEG or miss > reach:
+            continue
+        axis = np.cross(a_m, a_q)
+        angle = float(np.arctan2(np.linalg.norm(axis), cos))
+        R = Rotation.from_rotvec(angle * axis / np.linalg.norm(axis)).as_matrix() if angle > 1e-9 else np.eye(3)
+        R_new = R @ T[:3, :3]
+        if any(np.linalg.norm(R_new - Tp[:3, :3]) < 1e-3 for _, Tp in out):
+            continue
+        # On the partner's axis (the nearest point of it): only the slide along it is left open.
+        o_new = o_q + ((o_m - o_q) @ a_q) * a_q
+        T_new = np.eye(4)
+        T_new[:3, :3] = R_new
+        T_new[:3, 3] = o_new - R_new @ np.asarray(part.symmetry.origin, float)
+        out.append((q.name, T_new))
+    return out
 
 
 def _clean_seats(

@@ -38,7 +38,15 @@ from sketch2pose.geometry.poses import shifted
 from sketch2pose.problem import Problem
 from sketch2pose.solver.coarse import coarse_starts
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
-from sketch2pose.solver.depth import CLEAN_SEAT, UNDETERMINED_DEPTH, choose_twin, mirror_twins, prefer_seated, settle_depth
+from sketch2pose.solver.depth import (
+    CLEAN_SEAT,
+    UNDETERMINED_DEPTH,
+    choose_twin,
+    mirror_twins,
+    prefer_coaxial,
+    prefer_seated,
+    settle_depth,
+)
 from sketch2pose.solver.refine import finish, refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -190,6 +198,7 @@ def solve_step(
     if cfg.method != "agent" and placed and not rule.startswith(CLEAN_SEAT):
         found = (d_best, T, rule, n_cand, unc)
         T, rule, n_cand, unc = prefer_seated(scorer, found, candidates[1:], part, placed_parts, cam, cfg)
+        T, rule, n_cand, unc = prefer_coaxial(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg)
     if cfg.method != "agent" and placed:
         # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
         # at the settled depth and settle again from there.

@@ -1,8 +1,10 @@
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from sketch2pose.cad.library import load_assembly
+from sketch2pose.cad.hard import HARD_DIR
+from sketch2pose.cad.library import load_assembly, load_assembly_file
 from sketch2pose.geometry.camera import ISO_VIEW_DIR
-from sketch2pose.solver.hover import hover_seat
+from sketch2pose.solver.hover import axis_line, axis_starts, coaxial_depths, hover_seat
 
 
 def _peg_out_of_its_hole(out: float, depth: float):
@@ -28,3 +30,57 @@ def test_a_part_that_seats_nowhere_along_its_axis_has_no_hover():
     peg, T, placed, v, a = _peg_out_of_its_hole(20.0, 7.0)
     T[:3, 3] += 3.0 * peg.size * np.cross(a, v) / np.linalg.norm(np.cross(a, v))  # beside the plate
     assert hover_seat(peg, T, placed, v, a, 2 * peg.size, 0.8 * peg.size, 0.5, 0.5, 800, 0) is None
+
+
+def _nut_off_its_bolt(out: float, depth: float):
+    asm = load_assembly_file(HARD_DIR / "bolted_channel" / "assembly.yaml")
+    nut = next(p for p in asm.parts if p.name == "nut1")
+    bolts = [(p, asm.assembled[p.name]) for p in asm.parts if p.name.startswith("bolt")]
+    T = asm.assembled[nut.name].copy()
+    _, a = axis_line(nut, T)
+    v = np.asarray(ISO_VIEW_DIR, float)
+    T[:3, 3] += out * a + depth * v
+    return nut, T, bolts, v, a
+
+
+def test_a_nut_drawn_off_its_bolt_is_put_on_the_bolts_axis_not_on_its_neighbours():
+    """Moved 12 mm out along its axis and 15 mm along the view: one depth puts its axis back on
+    its own bolt's; the two other bolts, parallel to it, miss by their spacing."""
+    nut, T, bolts, v, _ = _nut_off_its_bolt(12.0, 15.0)
+    found = coaxial_depths(nut, T, bolts, v, tolerance=1.0)
+    assert [c.partner for c in found] == ["bolt1"]
+    assert abs(found[0].t - (-15.0)) < 1e-6 and found[0].miss < 1e-6
+    every = coaxial_depths(nut, T, bolts, v, tolerance=1e3)  # every parallel axis, nearest first
+    assert len(every) == 3 and every[0].partner == "bolt1" and every[1].miss > 10.0
+
+
+def test_a_part_turned_off_the_axis_or_beside_it_is_coaxial_with_nothing():
+    nut, T, bolts, v, a = _nut_off_its_bolt(12.0, 15.0)
+    side = np.cross(a, v) / np.linalg.norm(np.cross(a, v))
+    beside = T.copy()
+    beside[:3, 3] += 5.0 * side  # off the bolt in the drawing plane: no depth brings it back
+    assert coaxial_depths(nut, beside, bolts, v, tolerance=1.0) == []
+    turned = T.copy()
+    turned[:3, :3] = Rotation.from_rotvec(np.radians(25.0) * side).as_matrix() @ T[:3, :3]
+    assert coaxial_depths(nut, turned, bolts, v, tolerance=1e3) == []
+
+
+def test_a_nut_drawn_tilted_off_its_bolt_has_a_start_on_the_bolts_axis():
+    """Tilted 20 deg toward the viewer (what a mostly hidden part's drawing leaves loose): the start
+    turns it back onto its bolt's axis and puts its axis point on that axis; the other bolts are
+    too far off in the drawing plane to be tried."""
+    nut, T, bolts, v, a = _nut_off_its_bolt(12.0, 15.0)
+    side = np.cross(a, v) / np.linalg.norm(np.cross(a, v))
+    o, _ = axis_line(nut, T)
+    R = Rotation.from_rotvec(np.radians(20.0) * side).as_matrix()
+    tilted = T.copy()
+    tilted[:3, :3] = R @ T[:3, :3]
+    tilted[:3, 3] = o - tilted[:3, :3] @ np.asarray(nut.symmetry.origin, float)  # about its axis point
+    starts = axis_starts(nut, tilted, bolts, v, 0.1 * nut.size)
+    assert [name for name, _ in starts] == ["bolt1"]
+    o_s, a_s = axis_line(nut, starts[0][1])
+    o_b, a_b = axis_line(*bolts[0])
+    assert abs(abs(a_s @ a_b) - 1.0) < 1e-9
+    assert np.linalg.norm(np.cross(o_s - o_b, a_b)) < 1e-6  # on the bolt's axis line
+    tilted[:3, 3] += 5.0 * side  # seen 5 mm off the bolt: beyond a reach of 3.5 mm
+    assert axis_starts(nut, tilted, bolts, v, 0.1 * nut.size) == []
