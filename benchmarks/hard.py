@@ -238,6 +238,7 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
             row.update({"step": manual.assembly.steps.index(s.part), "hover_mm": manual.hover_mm[s.part]})
             row.update({"hidden_share": manual.hidden_share[s.part], "seconds": s.seconds, "error": s.error})
             row["undetermined"] = s.undetermined
+            row.update({"distance_px": s.distance_px, "depth_rule": s.depth_rule})
             row["problem_seconds"] = wall / len(result.steps)
             row["adds_ok"] = row["adds_ok_002"] = False
             if s.pose is not None:

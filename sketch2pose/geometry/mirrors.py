@@ -60,6 +60,16 @@ def surface_axes(mesh) -> tuple[np.ndarray, np.ndarray]:
     return c, np.linalg.eigh(M)[1].T
 
 
+def principal_frame(mesh) -> np.ndarray:
+    """R_part_principal (3, 3): the principal axes of the surface (`surface_axes`, smallest second
+    moment first) as columns, a right-handed frame. Parts of a product lie square to each other's
+    principal axes whatever frames their files use."""
+    R = surface_axes(mesh)[1].T.copy()
+    if np.linalg.det(R) < 0:
+        R[:, 2] *= -1.0
+    return R
+
+
 def _basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     a = axis / np.linalg.norm(axis)
     e1 = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])

@@ -1,6 +1,9 @@
-"""Coarse starts: the quarter-turn orientations, each slid over the sketch to where it fits best."""
+"""Coarse starts: the quarter-turn orientations and the principal alignments with the placed parts,
+each slid over the sketch to where it fits best."""
 
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -9,6 +12,7 @@ from sketch2pose.drawing.distance import chamfer_distance
 from sketch2pose.drawing.resample import pixel_to_plane
 from sketch2pose.drawing.shift_search import ShiftSearch
 from sketch2pose.geometry.camera import CameraSpec
+from sketch2pose.geometry.mirrors import principal_frame
 from sketch2pose.geometry.poses import pose_about_centre, shifted
 from sketch2pose.solver.scoring import Scorer
 
@@ -45,17 +49,45 @@ def distinct_rotations(Rs: np.ndarray, S: np.ndarray, tol_deg: float, after: np.
     return np.asarray(kept).reshape(-1, 3, 3)
 
 
-def coarse_orientations(R_frames: list[np.ndarray], grid: int = 0, S: np.ndarray | None = None) -> list[np.ndarray]:
+# R_part_principal per mesh object (weak keys: they go with the mesh).
+_PRINCIPAL: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def principal_axes(part) -> np.ndarray:
+    """R_part_principal of the part's physics mesh (`geometry.mirrors.principal_frame`), once per mesh."""
+    if part.mesh not in _PRINCIPAL:
+        _PRINCIPAL[part.mesh] = principal_frame(part.physics_mesh(5000))
+    return _PRINCIPAL[part.mesh]
+
+
+ALIGNED_APART_DEG = 5.0  # a principal alignment this close to a quarter turn already tried adds nothing [deg]
+
+
+def principal_alignments(R_part_principal: np.ndarray, R_world_principal: list[np.ndarray]) -> np.ndarray:
+    """(24 k, 3, 3) orientations R_world_part that lay the part's principal axes along each of k
+    frames' (the world's, the placed parts' principal axes in the world) in each of the 24 ways:
+    R = R_world_principal Q R_part_principal^T for Q in the rotation group of the cube."""
+    Q = Rotation.create_group("O").as_matrix()
+    return np.concatenate([R_f @ Q @ R_part_principal.T for R_f in R_world_principal]).reshape(-1, 3, 3)
+
+
+def coarse_orientations(
+    R_frames: list[np.ndarray], grid: int = 0, S: np.ndarray | None = None, aligned: np.ndarray | None = None
+) -> list[np.ndarray]:
     """The 24 quarter-turn orientations in each frame (world and the known parts' frames), then
-    `grid` rotations spread over all of SO(3) (`uniform_rotations`), the repeats dropped up to the
-    part's symmetry rotations S (within 1 deg among the quarter turns, half the grid's spacing
+    the `aligned` orientations (`principal_alignments`), then `grid` rotations spread over all of
+    SO(3) (`uniform_rotations`), the repeats dropped up to the part's symmetry rotations S (within
+    1 deg among the quarter turns, ALIGNED_APART_DEG for the aligned, half the grid's spacing
     among the rest): CAD parts are mostly placed at quarter turns of the product, whose frame the
-    known base part gives even when the drawing does not look along its axes, and the grid covers
+    known base part gives even when the drawing does not look along its axes, and square to each
+    other's principal axes when their files' frames say nothing (a vendor's mesh); the grid covers
     a part at any other angle. A part round about an axis has 6 distinct quarter turns (the
     directions its axis can point), not 24: the others draw the same lines."""
     S = np.eye(3)[None] if S is None else S
     quarter = np.concatenate([R_f @ Rotation.create_group("O").as_matrix() for R_f in R_frames])
     out = distinct_rotations(quarter, S, 1.0)
+    if aligned is not None and len(aligned):
+        out = np.concatenate([out, distinct_rotations(aligned, S, ALIGNED_APART_DEG, after=out)])
     if grid:
         covering = 33.0 * (288.0 / grid) ** (1.0 / 3.0)  # [deg]; it scales as n^(-1/3)
         out = np.concatenate([out, distinct_rotations(uniform_rotations(grid), S, covering / 2.0, after=out)])
@@ -70,6 +102,7 @@ def coarse_starts(
     n: int,
     R_frames: list[np.ndarray] | None = None,
     grid: int = 0,
+    aligned: np.ndarray | None = None,
 ) -> list[tuple[float, np.ndarray]]:
     """The n best of the quarter-turn orientations (`coarse_orientations`), each at its best place in the drawing
     plane: drawn alone once at the unexplained lines' centroid, its lines are slid over the
@@ -86,7 +119,7 @@ def coarse_starts(
     scored = []
     S = part.symmetry.transforms(36)[:, :3, :3]
     search = ShiftSearch(scorer.sketch_dt, scorer.residual, scorer.placed_dt, step=shift_step(scorer.sketch.shape))
-    for R in coarse_orientations(R_frames or [np.eye(3)], grid, S):
+    for R in coarse_orientations(R_frames or [np.eye(3)], grid, S, aligned):
         T = pose_about_centre(part.centre, R, c)
         alone = scorer.draw_alone(T)
         if not alone.any():

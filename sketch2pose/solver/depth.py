@@ -233,25 +233,55 @@ def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list,
     return best[1:]
 
 
-def prefer_coaxial(scorer: Scorer, settled: tuple, part, placed: list, cam: CameraSpec, cfg: SolverConfig) -> tuple:
-    """A part with an axis whose depth the drawing leaves open and that seats nowhere cleanly, mostly
-    hidden, may be drawn a few tens of degrees off in tilt toward the viewer: turned so that its
-    axis runs along a nearby placed part's (`hover.axis_starts`), polished, it is taken where it
-    draws better than the settled pose, or within `seat_margin_px` of it and its depth then puts
-    it on that axis (`coaxial_depths`). `settled` and the result are (T, rule, candidates, spread)."""
+ALIGNED_NEAR_DEG = 15.0  # a principal alignment this close to the settled rotation is tried [deg]
+
+
+def nearest_alignment(T: np.ndarray, part, aligned: np.ndarray) -> np.ndarray | None:
+    """T turned about the part's centre onto the nearest of the `aligned` orientations
+    (`coarse.principal_alignments`: the part square to a placed part's principal axes), up to the
+    part's symmetry; None when none lies within ALIGNED_NEAR_DEG or T already holds one (0.5 deg)."""
+    if aligned is None or not len(aligned):
+        return None
+    S = part.symmetry.transforms(36)[:, :3, :3]
+    # cos of the angle between T's rotation and each aligned one times each symmetry
+    cos = (np.einsum("ij,aik,skj->as", T[:3, :3], aligned, S) - 1.0) / 2.0
+    a = int(cos.max(axis=1).argmax())
+    angle = float(np.degrees(np.arccos(np.clip(cos[a].max(), -1.0, 1.0))))
+    if angle > ALIGNED_NEAR_DEG or angle < 0.5:
+        return None
+    return pose_about_centre(part.centre, aligned[a], T[:3, :3] @ part.centre + T[:3, 3])
+
+
+def prefer_aligned(
+    scorer: Scorer, settled: tuple, part, placed: list, cam: CameraSpec, cfg: SolverConfig, aligned: np.ndarray | None = None
+) -> tuple:
+    """A part whose depth the drawing leaves open and that seats nowhere cleanly may be drawn some
+    degrees off in tilt toward the viewer (mostly hidden, or seen near edge-on): so far off it cannot
+    seat. Tried from there, each polished: the settled pose turned square to the nearest principal
+    alignment with a placed part (`nearest_alignment`), and, with `coaxial` and a symmetry axis,
+    turned and moved onto a nearby placed part's axis (`hover.axis_starts`: a shaft inside a
+    housing, 30 deg off). One is taken where it draws better than the settled pose, or within
+    `seat_margin_px` of it and then seats cleanly or lies on that axis by the depth rule
+    (`coaxial_depths`). `settled` and the result are (T, rule, candidates, spread)."""
     T_best, rule, _, spread = settled
-    if not cfg.coaxial or part.symmetry.kind == "none" or rule.startswith(("coaxial", CLEAN_SEAT)):
-        return settled
-    if spread <= UNDETERMINED_DEPTH * part.size:
+    if rule.startswith(("coaxial", CLEAN_SEAT)) or spread <= UNDETERMINED_DEPTH * part.size:
         return settled
     v = np.asarray(cam.view_dir, float)
+    starts = []
+    T_a = nearest_alignment(T_best, part, aligned)
+    if T_a is not None:
+        starts.append(("the principal axes of the placed parts", T_a))
+    if cfg.coaxial and part.symmetry.kind != "none":
+        starts += [(f"the axis of {name}", T) for name, T in axis_starts(part, T_best, placed, v, 0.1 * part.size)]
+    if not starts:
+        return settled
     d_best = scorer(T_best)
-    for name, T in axis_starts(part, T_best, placed, v, 0.1 * part.size):
+    for name, T in starts:
         d, T = refine(scorer, T, part, cam, cfg, 0.5)
-        log.info("axis start along %s: polished to %.3f px (settled %.3f)", name, d, d_best)
+        log.info("start square to %s: polished to %.3f px (settled %.3f)", name, d, d_best)
         if d > d_best + cfg.seat_margin_px:
             continue
         T_s, r_s, n_s, u_s = settle_depth(scorer, T, part, placed, cam, cfg, hover=True)
-        if r_s.startswith("coaxial") or d < d_best:
-            return T_s, r_s + f"; turned onto the axis of {name} ({d - d_best:+.3f} px)", n_s, u_s
+        if r_s.startswith(("coaxial", CLEAN_SEAT)) or d < d_best:
+            return T_s, r_s + f"; turned square to {name} ({d - d_best:+.3f} px)", n_s, u_s
     return settled

@@ -36,14 +36,14 @@ from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import shifted
 from sketch2pose.problem import Problem
-from sketch2pose.solver.coarse import coarse_starts
+from sketch2pose.solver.coarse import coarse_starts, principal_alignments, principal_axes
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
 from sketch2pose.solver.depth import (
     CLEAN_SEAT,
     UNDETERMINED_DEPTH,
     choose_twin,
     mirror_twins,
-    prefer_coaxial,
+    prefer_aligned,
     prefer_seated,
     settle_depth,
 )
@@ -164,7 +164,10 @@ def solve_step(
     placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
     c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
     R_frames = [np.eye(3), *(T[:3, :3] for T in problem.known.values())]
-    starts = coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames, cfg.grid)
+    # The placed parts' principal axes, as placed now (the known ones' and those solved before).
+    R_principal = [np.eye(3), *(poses[n][:3, :3] @ principal_axes(problem.part(n)) for n in placed)]
+    aligned = principal_alignments(principal_axes(part), R_principal)
+    starts = coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames, cfg.grid, aligned)
     task_placed = tuple(problem.part(n) for n in placed)
     candidates = []
     for d_start, T in starts:
@@ -198,7 +201,7 @@ def solve_step(
     if cfg.method != "agent" and placed and not rule.startswith(CLEAN_SEAT):
         found = (d_best, T, rule, n_cand, unc)
         T, rule, n_cand, unc = prefer_seated(scorer, found, candidates[1:], part, placed_parts, cam, cfg)
-        T, rule, n_cand, unc = prefer_coaxial(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg)
+        T, rule, n_cand, unc = prefer_aligned(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg, aligned)
     if cfg.method != "agent" and placed:
         # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
         # at the settled depth and settle again from there.

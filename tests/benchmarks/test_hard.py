@@ -114,9 +114,10 @@ def test_whole_manual_solve_reports_every_step(bench, tmp_path):
     assert len(rows) == report["manuals"][0]["parts"] - 1 and all(r["mode"] == "whole-manual" for r in rows)
 
 
-def test_the_grid_finds_a_part_at_no_quarter_turn(bench, tmp_path):
+def test_a_part_at_no_quarter_turn_is_found_square_to_the_placed_parts_or_on_the_grid(bench, tmp_path):
     """peg_board's 8 mm hole block (seed 0, 448 px): the quarter turns of the known frames leave it
-    139 deg off (ADD-S 0.28 d); the SO(3) grid's 288 orientations bring it within 0.1 d."""
+    139 deg off (ADD-S 0.28 d; the nearest of them 30 deg from it). Its principal axes laid along
+    the board's (the default starts) bring it within 0.1 d, as the SO(3) grid's 288 orientations do."""
     from dataclasses import replace
 
     from sketch2pose.solver.solve import SolverConfig
@@ -124,7 +125,7 @@ def test_the_grid_finds_a_part_at_no_quarter_turn(bench, tmp_path):
     m = bench.make_manual("peg_board", 0, 448, tmp_path)
     path = bench.step_problems(m)[0]
     assert json.loads(path.read_text())["steps"][0]["adds"] == "round_hole_8mm"
-    (quarter,) = bench.solve_rows(m, "step-wise", [path], SolverConfig())
+    (aligned,) = bench.solve_rows(m, "step-wise", [path], SolverConfig())
     (grid,) = bench.solve_rows(m, "step-wise", [path], replace(SolverConfig(), grid=288))
-    assert not quarter["adds_ok"] and quarter["rotation_deg"] > 90.0
+    assert aligned["adds_ok"] and aligned["rotation_deg"] < 20.0
     assert grid["adds_ok"] and grid["rotation_deg"] < 20.0

@@ -47,3 +47,17 @@ def test_surface_axes_of_a_box_are_its_edges():
     centroid, axes = surface_axes(box)
     assert np.allclose(centroid, [3.0, -7.0, 11.0])
     assert np.allclose(np.abs(axes @ R), np.eye(3)[[2, 1, 0]], atol=1e-9)  # ascending moments
+
+
+def test_principal_frame_is_right_handed_and_follows_the_mesh():
+    import trimesh
+    from scipy.spatial.transform import Rotation
+
+    from sketch2pose.geometry.mirrors import principal_frame
+
+    R = Rotation.from_rotvec([0.3, 1.1, -0.4]).as_matrix()
+    box = trimesh.creation.box((1.0, 2.0, 3.0))
+    box.vertices = box.vertices @ R.T
+    P = principal_frame(box)
+    assert np.isclose(np.linalg.det(P), 1.0) and np.allclose(P.T @ P, np.eye(3))
+    assert np.allclose(np.abs(P.T @ R), np.eye(3), atol=1e-9)  # smallest second moment first: the 1-unit side

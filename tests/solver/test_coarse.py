@@ -57,3 +57,29 @@ def test_the_grid_adds_orientations_a_round_part_tells_apart():
     assert len(axes) == 6 and np.allclose(np.sort(np.round(axes, 9), axis=0), np.sort(np.vstack([np.eye(3), -np.eye(3)]), axis=0))
     two_fold = Symmetry.from_dict({"kind": "nfold", "n": 2, "axis": [0, 0, 1], "origin": [0, 0, 0]}).transforms()[:, :3, :3]
     assert len(coarse_orientations([np.eye(3)], S=two_fold)) == 12
+
+
+def test_principal_alignments_hold_a_part_square_to_a_placed_one_whatever_its_files_frame():
+    """A box (1 x 2 x 3) placed at R_q, and the same box meshed in a random frame M and placed square
+    to it: one of the aligned orientations is its true one, while no quarter turn of either frame
+    comes near it; an aligned orientation a quarter turn already holds is not tried twice."""
+    import trimesh
+    from scipy.spatial.transform import Rotation
+
+    from sketch2pose.geometry.mirrors import principal_frame
+    from sketch2pose.geometry.poses import rotation_error_deg
+    from sketch2pose.solver.coarse import principal_alignments
+
+    box = trimesh.creation.box((1.0, 2.0, 3.0))
+    M = Rotation.from_rotvec([0.4, -0.9, 0.3]).as_matrix()
+    part = box.copy()
+    part.vertices = box.vertices @ M.T  # the file's frame: the box's axes are M's columns
+    R_q = Rotation.from_rotvec([0.2, 0.5, -0.7]).as_matrix()
+    R_true = R_q @ Rotation.from_rotvec([0, 0, np.pi / 2]).as_matrix() @ M.T  # a quarter turn in the placed box's axes
+    aligned = principal_alignments(principal_frame(part), [np.eye(3), R_q @ principal_frame(box)])
+    assert aligned.shape == (48, 3, 3)
+    assert min(rotation_error_deg(R, R_true) for R in aligned) < 1e-6
+    quarter = coarse_orientations([np.eye(3), R_q])
+    assert min(rotation_error_deg(R, R_true) for R in quarter) > 10.0
+    both = coarse_orientations([np.eye(3), R_q], aligned=principal_alignments(principal_frame(box), [R_q @ principal_frame(box)]))
+    assert len(both) == len(quarter)  # the placed box's own frame: its alignments are its quarter turns

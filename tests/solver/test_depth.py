@@ -39,3 +39,25 @@ def test_a_twin_replaces_the_pose_by_its_hidden_lines_or_where_they_tie_by_its_f
     assert pick(0.00, contact, 0.01, seat)[0] == "twin"  # tied, and only the twin seats
     assert pick(0.00, contact, 0.05, seat) == ("pose", "hidden lines")  # it seats, but draws worse
     assert pick(0.01, seat, 0.00, contact) == ("pose", "hidden lines")  # the pose seats: kept
+
+
+def test_nearest_alignment_turns_a_pose_some_degrees_off_square_to_the_placed_part():
+    from scipy.spatial.transform import Rotation
+
+    from sketch2pose.geometry.poses import rotation_error_deg
+    from sketch2pose.solver.depth import nearest_alignment
+
+    part = load_assembly("plate_peg").parts[0]  # the plate: no symmetry
+    aligned = Rotation.from_rotvec([[0.3, -0.2, 0.9], [1.2, 0.4, -0.3]]).as_matrix()
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(np.radians(10.0) * np.array([0.6, 0.8, 0.0])).as_matrix() @ aligned[1]
+    T[:3, 3] = [5.0, -2.0, 7.0]
+    T_a = nearest_alignment(T, part, aligned)
+    assert rotation_error_deg(T_a[:3, :3], aligned[1]) < 1e-6
+    c = T[:3, :3] @ part.centre + T[:3, 3]
+    assert np.allclose(T_a[:3, :3] @ part.centre + T_a[:3, 3], c)  # turned about its centre
+    far = T.copy()
+    far[:3, :3] = Rotation.from_rotvec(np.radians(40.0) * np.array([0.6, 0.8, 0.0])).as_matrix() @ aligned[1]
+    assert nearest_alignment(far, part, aligned) is None  # beyond ALIGNED_NEAR_DEG of both
+    T_a[:3, 3] += 1.0
+    assert nearest_alignment(T_a, part, aligned) is None  # already square
