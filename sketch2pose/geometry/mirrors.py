@@ -60,11 +60,34 @@ def surface_axes(mesh) -> tuple[np.ndarray, np.ndarray]:
     return c, np.linalg.eigh(M)[1].T
 
 
+FACE_AXIS_DEG = 10.0  # faces whose normals lie this close to a principal axis pull it onto them [deg]
+
+
 def principal_frame(mesh) -> np.ndarray:
     """R_part_principal (3, 3): the principal axes of the surface (`surface_axes`, smallest second
-    moment first) as columns, a right-handed frame. Parts of a product lie square to each other's
-    principal axes whatever frames their files use."""
-    R = surface_axes(mesh)[1].T.copy()
+    moment first) as columns, a right-handed frame, each pulled onto the area-weighted mean normal
+    of the faces within FACE_AXIS_DEG of it (the axes of a box with a boss off centre tilt a little
+    from its faces' normals; the faces are what parts lie square on), the axis with the most such
+    face area kept first and the others made square to it. Parts of a product lie square to each
+    other's principal axes whatever frames their files use."""
+    P = surface_axes(mesh)[1].T.copy()
+    n = np.asarray(mesh.face_normals, float)
+    w = np.asarray(mesh.area_faces, float)
+    pulled, support = P.copy(), np.zeros(3)
+    for i in range(3):
+        c = n @ P[:, i]
+        near = np.abs(c) >= np.cos(np.radians(FACE_AXIS_DEG))
+        m = (w[near] * np.sign(c[near]))[:, None] * n[near]
+        if near.any() and np.linalg.norm(m.sum(0)) > 0:
+            pulled[:, i] = m.sum(0) / np.linalg.norm(m.sum(0))
+            support[i] = w[near].sum()
+    order = np.argsort(-support, kind="stable")
+    a = pulled[:, order[0]]
+    b = pulled[:, order[1]] - (pulled[:, order[1]] @ a) * a
+    b /= np.linalg.norm(b)
+    R = np.empty((3, 3))
+    R[:, order[0]], R[:, order[1]] = a, b
+    R[:, order[2]] = np.cross(a, b) * (1.0 if (order[0], order[1]) in ((0, 1), (1, 2), (2, 0)) else -1.0)
     if np.linalg.det(R) < 0:
         R[:, 2] *= -1.0
     return R

@@ -10,11 +10,11 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.mirrors import Mirror, mirror_planes
 from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
-from sketch2pose.solver.coarse import distinct_rotations
+from sketch2pose.solver.coarse import distinct_rotations, principal_alignments, principal_axes
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats, touching
 from sketch2pose.solver.hover import axis_starts, coaxial_depths, hover_seat
-from sketch2pose.solver.refine import refine
+from sketch2pose.solver.refine import fit_translation, refine
 from sketch2pose.solver.scoring import Scorer
 
 log = logging.getLogger(__name__)
@@ -236,10 +236,12 @@ def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list,
 ALIGNED_NEAR_DEG = 15.0  # a principal alignment this close to the settled rotation is tried [deg]
 
 
-def nearest_alignment(T: np.ndarray, part, aligned: np.ndarray) -> np.ndarray | None:
+def nearest_alignment(
+    T: np.ndarray, part, aligned: np.ndarray, near_deg: float = ALIGNED_NEAR_DEG, least_deg: float = 0.5
+) -> np.ndarray | None:
     """T turned about the part's centre onto the nearest of the `aligned` orientations
     (`coarse.principal_alignments`: the part square to a placed part's principal axes), up to the
-    part's symmetry; None when none lies within ALIGNED_NEAR_DEG or T already holds one (0.5 deg)."""
+    part's symmetry; None when none lies within `near_deg` or T already holds one (`least_deg`) [deg]."""
     if aligned is None or not len(aligned):
         return None
     S = part.symmetry.transforms(36)[:, :3, :3]
@@ -247,7 +249,7 @@ def nearest_alignment(T: np.ndarray, part, aligned: np.ndarray) -> np.ndarray | 
     cos = (np.einsum("ij,aik,skj->as", T[:3, :3], aligned, S) - 1.0) / 2.0
     a = int(cos.max(axis=1).argmax())
     angle = float(np.degrees(np.arccos(np.clip(cos[a].max(), -1.0, 1.0))))
-    if angle > ALIGNED_NEAR_DEG or angle < 0.5:
+    if angle > near_deg or angle < least_deg:
         return None
     return pose_about_centre(part.centre, aligned[a], T[:3, :3] @ part.centre + T[:3, 3])
 
@@ -285,3 +287,54 @@ def prefer_aligned(
         if r_s.startswith(("coaxial", CLEAN_SEAT)) or d < d_best:
             return T_s, r_s + f"; turned square to {name} ({d - d_best:+.3f} px)", n_s, u_s
     return settled
+
+
+SQUARE_NEAR_DEG = 12.0  # a pose this close to square with the placed parts is tried square [deg]
+SQUARE_MARGIN_PX = 0.1  # and kept square while it draws at most this much worse [px]
+
+
+def squared(T: np.ndarray, part, R_principal: list[np.ndarray]) -> np.ndarray | None:
+    """T turned about the part's centre the least way to lie square to the placed parts: a part
+    with a symmetry axis turned so that its axis runs along the nearest of their principal axes
+    (its spin about the axis kept: a nut's phase is its own), another onto the nearest principal
+    alignment (`nearest_alignment`); None when none is within SQUARE_NEAR_DEG or T is already
+    square (0.2 deg)."""
+    if part.symmetry.kind == "none":
+        aligned = principal_alignments(principal_axes(part), R_principal)
+        return nearest_alignment(T, part, aligned, SQUARE_NEAR_DEG, 0.2)
+    a = T[:3, :3] @ np.asarray(part.symmetry.axis, float)
+    a /= np.linalg.norm(a)
+    dirs = np.concatenate([R.T for R in R_principal])  # every principal axis, one per row
+    cos = np.abs(dirs @ a)
+    d = dirs[int(cos.argmax())]
+    d = d if d @ a >= 0 else -d
+    angle = float(np.degrees(np.arccos(np.clip(d @ a, -1.0, 1.0))))
+    if angle > SQUARE_NEAR_DEG or angle < 0.2:
+        return None
+    axis = np.cross(a, d)
+    R = Rotation.from_rotvec(np.radians(angle) * axis / np.linalg.norm(axis)).as_matrix()
+    return pose_about_centre(part.centre, R @ T[:3, :3], T[:3, :3] @ part.centre + T[:3, 3])
+
+
+def prefer_square(
+    scorer: Scorer, settled: tuple, part, placed: list, cam: CameraSpec, cfg: SolverConfig, R_principal: list[np.ndarray]
+) -> tuple:
+    """Parts of a product lie square to each other: a pose a few degrees off square with the placed
+    parts (`squared`), its translation in the drawing plane fitted again at that rotation
+    (`refine.fit_translation`), replaces the settled pose where it draws at most SQUARE_MARGIN_PX
+    worse (a mostly hidden bolt whose visible head draws as well 7 deg tilted) and its depth then
+    fits the placed parts as well (`fit_rank`). `settled` and the result are (T, rule,
+    candidates, spread)."""
+    T_best = settled[0]
+    T_sq = squared(T_best, part, R_principal)
+    if T_sq is None:
+        return settled
+    d_best = scorer(T_best)
+    d, T_sq = fit_translation(scorer, T_sq, part, cam)
+    log.info("square to the placed parts: %.3f px (settled %.3f)", d, d_best)
+    if d > d_best + SQUARE_MARGIN_PX:
+        return settled
+    T_s, r_s, n_s, u_s = settle_depth(scorer, T_sq, part, placed, cam, cfg, hover=True)
+    if fit_rank(r_s) > fit_rank(settled[1]):  # square, but no longer seated or on its axis
+        return settled
+    return T_s, r_s + f"; turned square to the placed parts ({d - d_best:+.3f} px)", n_s, u_s

@@ -67,3 +67,20 @@ def nelder_mead(
         options={"maxfev": renders, "xatol": 0.01, "fatol": 1e-3, "initial_simplex": np.vstack([np.zeros(5), np.eye(5)])},
     )
     return float(res.fun), pose(res.x)
+
+
+def fit_translation(scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, renders: int = 12) -> tuple[float, np.ndarray]:
+    """(drawing distance [px], pose): T0's translation in the drawing plane fitted by Nelder-Mead
+    on the drawing distance (steps of half a pixel, at most `renders` drawings), its rotation kept."""
+    axes = np.stack([cam.screen_right, cam.screen_up]).astype(float)
+    s_t = 0.5 * cam.units_per_px
+
+    def pose(x: np.ndarray) -> np.ndarray:
+        T = T0.copy()
+        T[:3, 3] += (x * s_t) @ axes
+        return T
+
+    simplex = np.vstack([np.zeros(2), np.eye(2)])
+    options = {"maxfev": renders, "xatol": 0.05, "fatol": 1e-3, "initial_simplex": simplex}
+    res = minimize(lambda x: scorer(pose(x)), np.zeros(2), method="Nelder-Mead", options=options)
+    return float(res.fun), pose(res.x)

@@ -45,6 +45,7 @@ from sketch2pose.solver.depth import (
     mirror_twins,
     prefer_aligned,
     prefer_seated,
+    prefer_square,
     settle_depth,
 )
 from sketch2pose.solver.refine import finish, refine
@@ -208,6 +209,7 @@ def solve_step(
         _, T = refine(scorer, T, part, cam, cfg, 0.5)
         _, T = finish(scorer, T, part, cam, cfg)
         T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg, hover=True)
+        T, rule, n_cand, unc = prefer_square(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg, R_principal)
     elif cfg.method != "agent":
         _, T = finish(scorer, T, part, cam, cfg)
     twins = mirror_twins(T, part, np.asarray(cam.view_dir)) if placed else []

@@ -61,3 +61,21 @@ def test_principal_frame_is_right_handed_and_follows_the_mesh():
     P = principal_frame(box)
     assert np.isclose(np.linalg.det(P), 1.0) and np.allclose(P.T @ P, np.eye(3))
     assert np.allclose(np.abs(P.T @ R), np.eye(3), atol=1e-9)  # smallest second moment first: the 1-unit side
+
+
+def test_principal_frame_lies_along_the_faces_where_a_boss_tilts_the_moments():
+    """A 4 x 2 x 1 box with a boss off centre: the second moment's axes tilt from the faces' normals,
+    the frame does not (each axis pulled onto the normals of the faces near it)."""
+    import trimesh
+
+    from sketch2pose.geometry.mirrors import principal_frame, surface_axes
+
+    box = trimesh.creation.box((4.0, 2.0, 1.0))
+    boss = trimesh.creation.box((0.5, 0.5, 0.5))
+    boss.apply_translation([1.5, 0.7, 0.75])
+    body = trimesh.util.concatenate([box, boss])
+    tilt = np.degrees(np.arccos(np.abs(surface_axes(body)[1]).max(axis=1).min()))
+    assert tilt > 0.5  # the moments alone are off the faces
+    P = principal_frame(body)
+    assert np.allclose(np.abs(P), np.abs(P).round(), atol=1e-9)  # every axis along a face normal
+    assert np.isclose(np.linalg.det(P), 1.0)

@@ -61,3 +61,27 @@ def test_nearest_alignment_turns_a_pose_some_degrees_off_square_to_the_placed_pa
     assert nearest_alignment(far, part, aligned) is None  # beyond ALIGNED_NEAR_DEG of both
     T_a[:3, 3] += 1.0
     assert nearest_alignment(T_a, part, aligned) is None  # already square
+
+
+def test_squared_turns_an_axis_onto_the_placed_parts_axes_and_keeps_its_spin():
+    """A round peg tilted 5 deg off the world's z axis is turned back by those 5 deg about its
+    centre (its spin about its own axis kept); one already square is left as it is."""
+    from scipy.spatial.transform import Rotation
+
+    from sketch2pose.geometry.poses import rotation_error_deg
+    from sketch2pose.solver.depth import squared
+
+    peg = load_assembly("plate_peg").parts[1]
+    a_part = np.asarray(peg.symmetry.axis, float)
+    R0 = Rotation.align_vectors([[0.0, 0.0, 1.0]], [a_part])[0].as_matrix()  # its axis along z
+    spin = Rotation.from_rotvec(np.radians(17.0) * np.array([0.0, 0.0, 1.0])).as_matrix()
+    tilt = Rotation.from_rotvec(np.radians(5.0) * np.array([1.0, 0.0, 0.0])).as_matrix()
+    T = np.eye(4)
+    T[:3, :3] = tilt @ spin @ R0
+    T_sq = squared(T, peg, [np.eye(3)])
+    a = T_sq[:3, :3] @ a_part
+    assert np.allclose(np.abs(a), [0.0, 0.0, 1.0], atol=1e-9)
+    assert abs(rotation_error_deg(T_sq[:3, :3], T[:3, :3]) - 5.0) < 1e-6  # the least turn
+    c = T[:3, :3] @ peg.centre + T[:3, 3]
+    assert np.allclose(T_sq[:3, :3] @ peg.centre + T_sq[:3, 3], c)
+    assert squared(T_sq, peg, [np.eye(3)]) is None
