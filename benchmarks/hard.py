@@ -17,7 +17,9 @@ drawn at --size px. Then:
 - step-wise: one problem per step, every earlier part at its true pose;
 - whole-manual: one problem, the solver carrying its own poses from step to step.
 
-Success is ADD-S < 0.1 d and < 0.02 d (d: the part's diameter; geometry.poses.pose_errors).
+Seeds 0 and 1 by default: the solver's rules were worked out on the manuals of seed 0, so seed
+1's are the held-out check (a summary row per seed). Success is ADD-S < 0.1 d and < 0.02 d (d:
+the part's diameter; geometry.poses.pose_errors).
 Prints a table per mode and assembly (success, median errors, seconds per step and per
 manual), and each step's hidden share (the fraction of the added part's drawn line length
 that is hidden); writes the JSON (--out). --quick: one manual (bolted_channel, 8 parts),
@@ -254,7 +256,7 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
 
 
 def summarise(rows: list[dict]) -> dict:
-    """Per mode and assembly (and "all"): success at 0.1 d and 0.02 d (all, seated, hovering),
+    """Per mode and assembly, per seed where there are several, and over all: success at 0.1 d and 0.02 d (all, seated, hovering),
     median errors, median seconds per step, seconds per manual."""
 
     def med(rs: list[dict], key: str) -> float:
@@ -263,8 +265,9 @@ def summarise(rows: list[dict]) -> dict:
 
     out = {}
     for mode in [m for m in ("step-wise", "whole-manual") if any(r["mode"] == m for r in rows)]:
-        for group in [*sorted({r["assembly"] for r in rows}), "all"]:
-            rs = [r for r in rows if r["mode"] == mode and group in ("all", r["assembly"])]
+        seeds = sorted({r["seed"] for r in rows})
+        for group in [*sorted({r["assembly"] for r in rows}), *(f"seed {k}" for k in seeds if len(seeds) > 1), "all"]:
+            rs = [r for r in rows if r["mode"] == mode and group in ("all", r["assembly"], f"seed {r['seed']}")]
             if not rs:
                 continue
             seated, hovering = [r for r in rs if r["hover_mm"] == 0], [r for r in rs if r["hover_mm"] > 0]
@@ -347,7 +350,7 @@ def run(args: argparse.Namespace, work: Path) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--assemblies", nargs="+", default=None, help="hard assemblies (default: all of assets/hard/)")
-    ap.add_argument("--seeds", "--seed", nargs="+", type=int, default=None, help="manual seeds (default: 0)")
+    ap.add_argument("--seeds", "--seed", nargs="+", type=int, default=None, help="manual seeds (default: 0 1)")
     ap.add_argument("--size", type=int, default=None, help="drawing size [px] (default 448)")
     ap.add_argument("--grid", type=int, default=None, help="the solver's SO(3) grid of coarse orientations (SolverConfig.grid)")
     ap.add_argument("--modes", nargs="+", choices=("step", "whole"), default=None, help="default: step whole")
@@ -356,7 +359,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--keep", type=Path, help="keep the drawn manuals and problems in this folder")
     ap.add_argument("--out", type=Path, default=None, help="default: results/hard.json (--quick: results/hard_quick.json)")
     args = ap.parse_args(argv)
-    base = QUICK if args.quick else {"assemblies": hard_assemblies(), "seeds": [0], "size": 448, "modes": ["step", "whole"]}
+    base = QUICK if args.quick else {"assemblies": hard_assemblies(), "seeds": [0, 1], "size": 448, "modes": ["step", "whole"]}
     for key, value in base.items():
         if getattr(args, key) is None:
             setattr(args, key, value)
