@@ -87,9 +87,9 @@ def principal_frame(mesh) -> np.ndarray:
     b /= np.linalg.norm(b)
     R = np.empty((3, 3))
     R[:, order[0]], R[:, order[1]] = a, b
-    R[:, order[2]] = np.cross(a, b) * (1.0 if (order[0], order[1]) in ((0, 1), (1, 2), (2, 0)) else -1.0)
+    R[:, order[2]] = np.cross(a, b)
     if np.linalg.det(R) < 0:
-        R[:, 2] *= -1.0
+        R[:, order[2]] *= -1.0
     return R
 
 
