@@ -318,7 +318,9 @@ def print_summary(summary: dict, size: int) -> None:
 
 def run(args: argparse.Namespace, work: Path) -> dict:
     """Draw and solve every manual; the report (config, manuals, summary, rows)."""
-    cfg = SolverConfig() if args.grid is None else replace(SolverConfig(), grid=args.grid)
+    cfg = SolverConfig()
+    cfg = cfg if args.grid is None else replace(cfg, grid=args.grid)
+    cfg = cfg if args.mates is None else replace(cfg, mates=args.mates)
     rows, manuals = [], []
     for name in args.assemblies:
         for seed in args.seeds:
@@ -342,7 +344,7 @@ def run(args: argparse.Namespace, work: Path) -> dict:
                       f"hover {r['hover_mm']:4.1f} hidden {r['hidden_share']:.2f} {r['seconds']:5.1f} s", flush=True)  # fmt: skip
     config = {"assemblies": args.assemblies, "seeds": args.seeds, "size": args.size, "modes": args.modes}
     config["without"] = list(args.without)
-    config.update({"method": cfg.method, "refiner": cfg.refiner, "grid": cfg.grid, "threads": 1})
+    config.update({"method": cfg.method, "refiner": cfg.refiner, "grid": cfg.grid, "mates": cfg.mates, "threads": 1})
     config.update({"quick": args.quick, "targets": TARGETS})
     return {"config": config, "manuals": manuals, "summary": summarise(rows), "rows": rows}
 
@@ -353,6 +355,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seeds", "--seed", nargs="+", type=int, default=None, help="manual seeds (default: 0 1)")
     ap.add_argument("--size", type=int, default=None, help="drawing size [px] (default 448)")
     ap.add_argument("--grid", type=int, default=None, help="the solver's SO(3) grid of coarse orientations (SolverConfig.grid)")
+    ap.add_argument("--mates", type=int, default=None, help="the solver's mate starts (SolverConfig.mates; 0: none)")
     ap.add_argument("--modes", nargs="+", choices=("step", "whole"), default=None, help="default: step whole")
     ap.add_argument("--without", nargs="+", choices=STRESSORS, default=[], help="a control: leave these stressors out")
     ap.add_argument("--quick", action="store_true", help="one 8-part manual at 128 px, step-wise (the test's subset)")

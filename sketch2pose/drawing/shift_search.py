@@ -72,6 +72,13 @@ def _lowest(values: np.ndarray, radius: int, top: int) -> list[tuple[int, int]]:
     return picks
 
 
+def shift_step(shape: tuple[int, ...]) -> int:
+    """The shift search's block size for a sketch of this shape [px]: every other shift from
+    160 px up (its finds walked to the exact minimum; about 4x cheaper), every shift below, where
+    a part's lines are few and a block would blur them."""
+    return 2 if min(shape) >= 160 else 1
+
+
 class ShiftSearch:
     """The shifts of a moved part's lines that best match a goal sketch, for one goal and many
     drawings of the part (the goal's padded distance map made once).
@@ -127,32 +134,10 @@ class ShiftSearch:
         n_r, n_c = (hi_r - lo_r) // k + 1, (hi_c - lo_c) // k + 1
         # F[a, b] = sum_m DT_G(m + s), s = (lo_r + k a, lo_c + k b).
         approx = _correlate(g_pad, m, h + lo_r, w + lo_c, n_r, n_c, k, self.g_blocks)
-        # DT_M on the padded canvas (M at (h, w)), held as its box [a0:a1, b0:b1] only
-        dm, a0, b0 = np.zeros((1, 1)), 0, 0
-        if self.u_box is not None:
-            # DT_M is read only where u - s falls for the shifts searched: computed on that box
-            # (and M's own, so that every line of M is in it), not on the whole padded canvas.
-            u0, u1, v0, v1 = self.u_box
-            a0, a1 = min(h - hi_r + u0, h + int(mr.min())), max(h - lo_r + u1 + 1, h + int(mr.max()) + 1) + 2 * k
-            b0, b1 = min(w - hi_c + v0, w + int(mc.min())), max(w - lo_c + v1 + 1, w + int(mc.max()) + 1) + 2 * k
-            m_box = np.zeros((a1 - a0, b1 - b0), bool)
-            m_box[mr + h - a0, mc + w - b0] = True
-            dm = distance_to_lines(m_box)
+        dm, a0, b0, exact = self._exact(m, lo_r, hi_r, lo_c, hi_c)
+        if dm is not None:
             # Correlating gives sum_u DT_M(u + (h, w) - s) at index (hi - s); the flip maps it to s - lo.
             approx += _correlate(dm, self.u, h - hi_r - a0, w - hi_c - b0, n_r, n_c, k)[::-1, ::-1]
-
-        # d(s) by flat indices: g_pad is `far` wherever a shifted line leaves the image
-        g_flat, dm_flat = g_pad.ravel(), dm.ravel()
-        g_w, dm_w = g_pad.shape[1], dm.shape[1]
-        ur, uc = self.u_pixels
-        m_at, u_at = (mr + h) * g_w + mc + w, (ur + h - a0) * dm_w + uc + w - b0
-        count = len(m_at) + len(u_at)
-
-        def exact(dr: int, dc: int) -> float:
-            rev = dm_flat.take(u_at - (dr * dm_w + dc))
-            if self.u_placed_dt is not None:
-                rev = np.minimum(rev, self.u_placed_dt)
-            return float((g_flat.take(m_at + (dr * g_w + dc)).sum() + rev.sum()) / count)
 
         seen: dict[tuple[int, int], float] = {}  # d(s) of every shift evaluated
         ends: dict[tuple[int, int], float] = {}
@@ -194,6 +179,50 @@ class ShiftSearch:
                 offset.append(0.0 if rise <= 1e-12 else float(np.clip(0.5 * (a - b) / rise, -0.5, 0.5)))
             out.append((d, (i + offset[0], j + offset[1])))
         return out
+
+    def at(self, moved_lines: np.ndarray, shifts: list[tuple[int, int]]) -> list[float]:
+        """d(s) [px] at each whole-pixel shift s = (rows, cols) of `shifts` (a slide along a line,
+        say), exactly."""
+        m = np.asarray(moved_lines, bool)
+        if m.shape != self.shape or not m.any():
+            raise Sketch2PoseError(f"the moved lines must be a non-empty {self.shape} mask")
+        s = np.asarray(shifts, int).reshape(-1, 2)
+        h, w = self.shape
+        lo_r, hi_r = max(-h, int(s[:, 0].min())), min(h, int(s[:, 0].max()))
+        lo_c, hi_c = max(-w, int(s[:, 1].min())), min(w, int(s[:, 1].max()))
+        exact = self._exact(m, lo_r, hi_r, lo_c, hi_c)[3]
+        return [exact(int(np.clip(r, -h, h)), int(np.clip(c, -w, w))) for r, c in s]
+
+    def _exact(self, m: np.ndarray, lo_r: int, hi_r: int, lo_c: int, hi_c: int):
+        """(DT_M's box or None, its row and column offsets, d(s) for whole-pixel s in the range)."""
+        (h, w), k, g_pad = self.shape, self.k, self.g_pad
+        mr, mc = np.nonzero(m)
+        # DT_M on the padded canvas (M at (h, w)), held as its box [a0:a1, b0:b1] only
+        dm, a0, b0 = None, 0, 0
+        if self.u_box is not None:
+            # DT_M is read only where u - s falls for the shifts searched: computed on that box
+            # (and M's own, so that every line of M is in it), not on the whole padded canvas.
+            u0, u1, v0, v1 = self.u_box
+            a0, a1 = min(h - hi_r + u0, h + int(mr.min())), max(h - lo_r + u1 + 1, h + int(mr.max()) + 1) + 2 * k
+            b0, b1 = min(w - hi_c + v0, w + int(mc.min())), max(w - lo_c + v1 + 1, w + int(mc.max()) + 1) + 2 * k
+            m_box = np.zeros((a1 - a0, b1 - b0), bool)
+            m_box[mr + h - a0, mc + w - b0] = True
+            dm = distance_to_lines(m_box)
+        # d(s) by flat indices: g_pad is `far` wherever a shifted line leaves the image
+        g_flat = g_pad.ravel()
+        dm_flat = np.zeros(1) if dm is None else dm.ravel()
+        g_w, dm_w = g_pad.shape[1], (1 if dm is None else dm.shape[1])
+        ur, uc = self.u_pixels
+        m_at, u_at = (mr + h) * g_w + mc + w, (ur + h - a0) * dm_w + uc + w - b0
+        count = len(m_at) + len(u_at)
+
+        def exact(dr: int, dc: int) -> float:
+            rev = dm_flat.take(u_at - (dr * dm_w + dc))
+            if self.u_placed_dt is not None:
+                rev = np.minimum(rev, self.u_placed_dt)
+            return float((g_flat.take(m_at + (dr * g_w + dc)).sum() + rev.sum()) / count)
+
+        return dm, a0, b0, exact
 
 
 def shifted_moved_distance(

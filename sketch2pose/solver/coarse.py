@@ -10,7 +10,6 @@ from scipy.spatial.transform import Rotation
 
 from sketch2pose.drawing.distance import chamfer_distance
 from sketch2pose.drawing.resample import pixel_to_plane
-from sketch2pose.drawing.shift_search import ShiftSearch
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.mirrors import principal_frame
 from sketch2pose.geometry.poses import pose_about_centre, shifted
@@ -118,7 +117,7 @@ def coarse_starts(
     diagonal = float(np.hypot(*scorer.sketch.shape))
     scored = []
     S = part.symmetry.transforms(36)[:, :3, :3]
-    search = ShiftSearch(scorer.sketch_dt, scorer.residual, scorer.placed_dt, step=shift_step(scorer.sketch.shape))
+    search = scorer.shift_search
     for R in coarse_orientations(R_frames or [np.eye(3)], grid, S, aligned):
         T = pose_about_centre(part.centre, R, c)
         alone = scorer.draw_alone(T)
@@ -137,13 +136,6 @@ def coarse_starts(
         if len(kept) == n:
             break
     return [(d, T) for d, T, _ in kept]
-
-
-def shift_step(shape: tuple[int, ...]) -> int:
-    """The shift search's block size for a sketch of this shape [px]: every other shift from
-    160 px up (its finds walked to the exact minimum; about 4x cheaper), every shift below, where
-    a part's lines are few and a block would blur them."""
-    return 2 if min(shape) >= 160 else 1
 
 
 def shift_mask(mask: np.ndarray, rows: int, cols: int) -> np.ndarray:

@@ -51,6 +51,8 @@ class SolverConfig:
             0: not searched.
         coaxial: whether a part whose depth the drawing leaves open is put on the axis of a
             placed part it is drawn in line with (an exploded view, `solver.hover`).
+        mates: starts with one of the part's cylinders on a free bore or shaft of a placed part
+            (`solver.mates`), the best this many, each polished besides the coarse starts; 0: none.
         seed: seed of the sampling.
     """
 
@@ -71,6 +73,7 @@ class SolverConfig:
     seat_margin_px: float = 0.2
     max_hover: float = 0.5
     coaxial: bool = True
+    mates: int = 2
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -84,6 +87,8 @@ class SolverConfig:
             raise Sketch2PoseError(
                 f"SolverConfig.agent_lookahead must be >= 1 (1 = the policy alone), got {self.agent_lookahead}"
             )
+        if isinstance(self.mates, bool) or not isinstance(self.mates, int) or self.mates < 0:
+            raise Sketch2PoseError(f"SolverConfig.mates must be a whole number >= 0 (0: no mate starts), got {self.mates!r}")
         if self.polish < 1 or self.starts < 1:
             raise Sketch2PoseError(f"SolverConfig.starts and .polish must be >= 1, got {self.starts} and {self.polish}")
         if self.refine_renders < 4:

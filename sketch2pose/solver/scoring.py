@@ -8,7 +8,15 @@ from sketch2pose.drawing.centres import centre_lines
 from sketch2pose.drawing.distance import distance_to_lines, moved_part_distance
 from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
+from sketch2pose.drawing.shift_search import ShiftSearch, shift_step
 from sketch2pose.drawing.sketch import canonical_lines, despeckle, skeleton, split_dashed
+
+
+def unexplained_px(width: float) -> float:
+    """How far [px] a sketch's centre line must lie from every placed part's for no placed part to
+    explain it, for lines `width` px wide: 0.75 w, at least 1.5 px (a redrawn line moves by up to
+    a pixel)."""
+    return max(1.5, 0.75 * width)
 
 
 class Scorer:
@@ -40,17 +48,31 @@ class Scorer:
         self.names = names
         self.width = width
         self.sketch = sketch_lines
-        self.residual = sketch_lines & (placed_dt > 1.5 * width)
         self.sketch_dt = distance_to_lines(sketch_lines)
         self.index = [p.name for p in scene.parts].index(moved)
         centre = skeleton(sketch_lines)
+        # The lines no placed part explains, told apart on centre lines: a part's line a few
+        # pixels beside a placed one (a bearing's rim beside its bore's) is its own, where the
+        # lines' widths would merge the two.
+        placed_centre_dt = distance_to_lines(skeleton(placed_lines)) if placed else placed_dt
+        own = centre & (placed_centre_dt > unexplained_px(width))
+        self.residual = sketch_lines & (distance_to_lines(own) <= 0.5 * width)
         self.solid, self.dashed = split_dashed(centre)
         self.dt_solid, self.dt_dashed = distance_to_lines(self.solid), distance_to_lines(self.dashed)
         # Where the sketch's lines run to a fraction of a pixel, for edge tracking (the lines as
         # read when given: the canonical redrawing moves them by up to a pixel).
         self.centres = centre_lines(centre, centre if raw_lines is None else raw_lines, width)
         r, c = self.centres.pixels.T
-        self.unexplained = self.centres.subset(placed_dt[r, c] > 1.5 * width)
+        self.unexplained = self.centres.subset(placed_centre_dt[r, c] > unexplained_px(width))
+        self._search: ShiftSearch | None = None
+
+    @property
+    def shift_search(self) -> ShiftSearch:
+        """The step's `ShiftSearch` (the moved part's lines slid over the sketch), made once."""
+        if self._search is None:
+            step = shift_step(self.sketch.shape)
+            self._search = ShiftSearch(self.sketch_dt, self.residual, self.placed_dt, step=step)
+        return self._search
 
     def draw(self, T: np.ndarray):
         self.renders += 1

@@ -48,6 +48,7 @@ from sketch2pose.solver.depth import (
     prefer_square,
     settle_depth,
 )
+from sketch2pose.solver.mates import mate_starts
 from sketch2pose.solver.refine import finish, refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -169,6 +170,12 @@ def solve_step(
     R_principal = [np.eye(3), *(poses[n][:3, :3] @ principal_axes(problem.part(n)) for n in placed)]
     aligned = principal_alignments(principal_axes(part), R_principal)
     starts = coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames, cfg.grid, aligned)
+    placed_parts = [(problem.part(n), poses[n]) for n in placed]
+    mates = []
+    if cfg.mates and placed:
+        mates = mate_starts(scorer, scorer.shift_search, part, cam, placed_parts, cfg.max_hover * part.size, cfg.mates)
+        log.info("mate starts: %s", [round(d, 3) for d, _ in mates])
+    starts += mates
     task_placed = tuple(problem.part(n) for n in placed)
     candidates = []
     for d_start, T in starts:
@@ -191,13 +198,15 @@ def solve_step(
         # A short polish of the best few first: a start that is wrong end to end (a symmetric
         # silhouette) only shows once the in-plane fit is close.
         candidates.sort(key=lambda x: x[0])
-        head = [refine(scorer, T, part, cam, cfg, 0.25) for _, T in candidates[: cfg.polish]]
-        candidates = head + candidates[cfg.polish :]
+        # The mate starts get a polish of their own: they do not take the coarse starts' turns.
+        polish = cfg.polish + len(mates)
+        head = [refine(scorer, T, part, cam, cfg, 0.25) for _, T in candidates[:polish]]
+        log.debug("polished: %s -> %s", [round(d, 3) for d, _ in candidates[:polish]], [round(d, 3) for d, _ in head])
+        candidates = head + candidates[polish:]
     candidates.sort(key=lambda x: x[0])
     d_best, T = candidates[0]
     if cfg.method != "agent":
         d_best, T = refine(scorer, T, part, cam, cfg)
-    placed_parts = [(problem.part(n), poses[n]) for n in placed]
     T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg)
     if cfg.method != "agent" and placed and not rule.startswith(CLEAN_SEAT):
         found = (d_best, T, rule, n_cand, unc)
