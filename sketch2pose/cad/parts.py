@@ -123,11 +123,16 @@ class Part:
 _DECIMATED: weakref.WeakKeyDictionary[trimesh.Trimesh, dict[int, trimesh.Trimesh]] = weakref.WeakKeyDictionary()
 
 
+def _export_hint(path: Path) -> str:
+    """What to do with a CAD file of a kind not read (IGES loses its unit, BREP has none)."""
+    return "; export the part from CAD as STEP (.step)" if path.suffix.lower() in (".iges", ".igs", ".brep", ".brp") else ""
+
+
 def _read_mesh(path: Path) -> trimesh.Trimesh:
     if not path.is_file():
         raise MeshError(f"mesh file not found: {path}; expected an existing {'/'.join(PART_FORMATS)} file")
     if path.suffix.lower() not in MESH_FORMATS:
-        raise MeshError(choices_message("part file format", path.suffix, PART_FORMATS) + f" (file {path})")
+        raise MeshError(choices_message("part file format", path.suffix, PART_FORMATS) + f" (file {path}){_export_hint(path)}")
     size = path.stat().st_size
     if size == 0:
         raise MeshError(f"mesh file {path} is empty (0 bytes); expected triangles")
@@ -267,7 +272,7 @@ def cad_parts(path: str | Path, units: str, tolerance: float | None = None) -> l
     parts in their own frames and where the file places them."""
     path = Path(path)
     if path.suffix.lower() not in CAD_FORMATS:
-        raise MeshError(choices_message("CAD file format", path.suffix, CAD_FORMATS) + f" (file {path})")
+        raise MeshError(choices_message("CAD file format", path.suffix, CAD_FORMATS) + f" (file {path}){_export_hint(path)}")
     cad = _read_cad_cached(path, check_units(units), tolerance)
     return [(cad_part(s, units, s.name, None, path), s.T_file_solid) for s in cad.solids]
 

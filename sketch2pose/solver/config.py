@@ -120,6 +120,7 @@ class StepResult:
     camera: CameraSpec | None = None  # the step's camera (fitted when the file left keys out)
     camera_given: list[str] = field(default_factory=list)  # camera keys the problem file gave
     camera_fitted: list[str] = field(default_factory=list)  # keys fitted to the step's sketch
+    camera_read: list[str] = field(default_factory=list)  # keys read off the step's sketch (its image_size)
     camera_fit: dict = field(default_factory=dict)  # roll_deg [deg], residual_px [px], renders, seconds [s]
     sketch_box: tuple[int, int, int, int] | None = None  # crop of the page the sketch shows [page px]
     sketch_scale: float = 1.0  # sketch px per page px (< 1: a large crop read down)

@@ -67,6 +67,7 @@ def fit_step_camera(problem: Problem, k: int, poses: dict, sketch: Sketch, sr: S
 
     unknown = problem.camera_unknown
     sr.camera_given = [c for c in CAMERA_KEYS if c not in unknown]
+    sr.camera_read = [c for c in ("image_size",) if c in unknown]
     sr.sketch_box, sr.sketch_scale = sketch.box, sketch.scale
     guess = problem.step_camera(sketch)
     if not unknown:

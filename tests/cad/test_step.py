@@ -161,3 +161,31 @@ def test_cli_import_and_bad_cad_keys(tmp_path, capsys):
     assert main(["import", str(CAD_EXPORTS / "face.step"), "--out", str(tmp_path / "face.yaml")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "holds no solid" in err
+
+
+def test_bad_step_parts_end_solve_and_import_with_one_line_and_status_2(tmp_path, capsys):
+    """Through the command line, as a user meets them: a STEP part with no length unit, a file
+    that is not STEP, an empty one and one with no solid each end `solve` and `import` with one
+    line naming the file and what is wrong, exit status 2, and nothing written."""
+    text = PEG_STEP.read_text()
+    bad = {
+        "no_unit.step": (text.replace(MM_UNIT, "#259 = ( NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) );"), "no length unit"),
+        "notes.step": ("these are my notes, not a STEP file\n", "not a STEP file"),
+        "empty.step": ("", "empty"),
+        "face.step": ((CAD_EXPORTS / "face.step").read_text(), "holds no solid"),
+    }
+    data = json.loads((FREECAD / "problems" / "goal_00.json").read_text())
+    data["parts"][0]["mesh"] = str(FREECAD / "parts" / "plate.stl")
+    data["steps"][0]["sketch"] = str(FREECAD / "sketches" / "goal_00.png")
+    for name, (body, words) in bad.items():
+        path = tmp_path / name
+        path.write_text(body)
+        data["parts"][1]["mesh"] = str(path)
+        problem = tmp_path / f"{path.stem}.json"
+        problem.write_text(json.dumps(data))
+        out = tmp_path / f"{path.stem}_result.json"
+        for argv in (["solve", str(problem), "--out", str(out)], ["import", str(path), "--out", str(tmp_path / "a.yaml")]):
+            assert main(argv) == 2, (name, argv[0])
+            err = capsys.readouterr().err.strip()
+            assert err.count("\n") == 0 and words in err and name in err, (name, argv[0], err)
+        assert not out.exists() and not (tmp_path / "a.yaml").exists()

@@ -46,7 +46,7 @@ def test_a_page_without_camera_scale_is_solved(tmp_path):
     assert step.status == "ok"
     assert abs(step.camera.units_per_px / TRUE_UPP - 1) < 0.01
     assert step.camera_given == ["view_dir", "screen_right", "screen_up"]
-    assert step.camera_fitted == ["units_per_px", "center_world", "roll_deg"]
+    assert step.camera_fitted == ["units_per_px", "center_world", "roll_deg"] and step.camera_read == ["image_size"]
     part = problem.part("peg")
     e = pose_errors(result.poses["peg"], truth["peg"], part.mesh.vertices, symmetry=part.symmetry, units_per_px=TRUE_UPP)
     assert e.adds < 0.1 * e.diameter and e.rotation_deg < 3.0 and e.translation_in_plane < 1.5
