@@ -2,7 +2,7 @@
 8-9 parts each, NIST task-board meshes and procedural parts, every mesh in a random frame),
 solved step-wise and as a whole.
 
-    python benchmarks/hard.py [--assemblies NAME ...] [--seeds 0 1 ...] [--size 448]
+    python benchmarks/hard.py [--assemblies NAME ...] [--seeds 0 1 2 3 ...] [--size 448]
                               [--modes step whole] [--without turn hover tilt frames] [--quick]
                               [--keep DIR] [--out results/hard.json]
 
@@ -17,8 +17,9 @@ drawn at --size px. Then:
 - step-wise: one problem per step, every earlier part at its true pose;
 - whole-manual: one problem, the solver carrying its own poses from step to step.
 
-Seeds 0 and 1 by default: the solver's rules were worked out on the manuals of seed 0, so seed
-1's are the held-out check (a summary row per seed). Success is ADD-S < 0.1 d and < 0.02 d (d:
+Seeds 0 to 3 by default: the solver's rules were worked out on the manuals of seeds 0 and 1
+(TUNED_SEEDS), so seeds 2 and 3 are the held-out check (a summary row per seed and one for the
+held-out seeds). Success is ADD-S < 0.1 d and < 0.02 d (d:
 the part's diameter; geometry.poses.pose_errors).
 Prints a table per mode and assembly (success, median errors, seconds per step and per
 manual), and each step's hidden share (the fraction of the added part's drawn line length
@@ -66,6 +67,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TURN_DEG = (15.0, 40.0)  # whole-assembly turn [deg]
 TILT_DEG = (5.0, 20.0)  # view tilt from the isometric [deg]
 MIN_TURN_DEG = 10.0  # least angle of a part to a quarter turn of the world's axes [deg]
+TUNED_SEEDS = (0, 1)  # the seeds whose manuals the solver's rules were worked out on
 QUICK = {"assemblies": ["bolted_channel"], "seeds": [0], "size": 128, "modes": ["step"]}
 TARGETS = {"step_adds_01": 0.95, "step_adds_002": 0.80, "whole_adds_01": 0.90, "manual_seconds_448": 240.0}
 
@@ -266,8 +268,12 @@ def summarise(rows: list[dict]) -> dict:
     out = {}
     for mode in [m for m in ("step-wise", "whole-manual") if any(r["mode"] == m for r in rows)]:
         seeds = sorted({r["seed"] for r in rows})
-        for group in [*sorted({r["assembly"] for r in rows}), *(f"seed {k}" for k in seeds if len(seeds) > 1), "all"]:
+        held = [k for k in seeds if k not in TUNED_SEEDS]
+        groups = [*sorted({r["assembly"] for r in rows}), *(f"seed {k}" for k in seeds if len(seeds) > 1)]
+        groups += ["held out"] if held and len(seeds) > 1 else []
+        for group in [*groups, "all"]:
             rs = [r for r in rows if r["mode"] == mode and group in ("all", r["assembly"], f"seed {r['seed']}")]
+            rs = rs if group != "held out" else [r for r in rows if r["mode"] == mode and r["seed"] in held]
             if not rs:
                 continue
             seated, hovering = [r for r in rs if r["hover_mm"] == 0], [r for r in rs if r["hover_mm"] > 0]
@@ -352,7 +358,7 @@ def run(args: argparse.Namespace, work: Path) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--assemblies", nargs="+", default=None, help="hard assemblies (default: all of assets/hard/)")
-    ap.add_argument("--seeds", "--seed", nargs="+", type=int, default=None, help="manual seeds (default: 0 1)")
+    ap.add_argument("--seeds", "--seed", nargs="+", type=int, default=None, help="manual seeds (default: 0 1 2 3)")
     ap.add_argument("--size", type=int, default=None, help="drawing size [px] (default 448)")
     ap.add_argument("--grid", type=int, default=None, help="the solver's SO(3) grid of coarse orientations (SolverConfig.grid)")
     ap.add_argument("--mates", type=int, default=None, help="the solver's mate starts (SolverConfig.mates; 0: none)")
@@ -362,7 +368,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--keep", type=Path, help="keep the drawn manuals and problems in this folder")
     ap.add_argument("--out", type=Path, default=None, help="default: results/hard.json (--quick: results/hard_quick.json)")
     args = ap.parse_args(argv)
-    base = QUICK if args.quick else {"assemblies": hard_assemblies(), "seeds": [0, 1], "size": 448, "modes": ["step", "whole"]}
+    full = {"assemblies": hard_assemblies(), "seeds": [0, 1, 2, 3], "size": 448, "modes": ["step", "whole"]}
+    base = QUICK if args.quick else full
     for key, value in base.items():
         if getattr(args, key) is None:
             setattr(args, key, value)

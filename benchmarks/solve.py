@@ -126,7 +126,7 @@ def run_method(method: str, todo: list, args) -> list[dict]:
         problem = load_problem(path)
         truth = load_poses(truth_path)
         cfg = SolverConfig(method=method, agent_lookahead=args.lookahead, refiner=args.refiner)
-        cfg = replace(cfg, finish_renders=args.finish_renders)
+        cfg = replace(cfg, finish_renders=args.finish_renders, mates=args.mates)
         Scorer.observer = trace = Trace()
         try:
             result = solve(problem, cfg, progress=False)
@@ -294,6 +294,7 @@ def main() -> None:
     ap.add_argument("--assemblies", nargs="+", default=["seen", "unseen", "multi"])
     ap.add_argument("--refiner", default=SolverConfig.refiner, help="edges (default) or nelder-mead")
     ap.add_argument("--finish-renders", type=int, default=SolverConfig.finish_renders, help="drawings of the last polish")
+    ap.add_argument("--mates", type=int, default=SolverConfig.mates, help="mate starts per step (0: none)")
     ap.add_argument("--lookahead", type=int, default=SolverConfig.agent_lookahead, help="candidates per agent step")
     ap.add_argument("--turn", type=float, default=0.0, help="turn each bundled assembly by this [deg] (see above)")
     ap.add_argument("--baseline", metavar="REV", help="also run this benchmark at git revision REV and print ratios")
@@ -331,6 +332,7 @@ def main() -> None:
                 )
     config = {"methods": args.methods, "assemblies": args.assemblies, "refiner": args.refiner, "turn_deg": args.turn}
     config["finish_renders"] = args.finish_renders
+    config["mates"] = args.mates
     config.update({"agent_lookahead": args.lookahead, "threads": 1, "load_average_at_start": load_start})
     config["load_average_at_end"] = os.getloadavg()[0]
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -22,15 +22,17 @@ from __future__ import annotations
 import json
 import logging
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
 import numpy as np
 from tqdm import tqdm
 
-from sketch2pose.drawing.render import LineRenderer
+from sketch2pose.drawing.distance import chamfer_distance
+from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
-from sketch2pose.drawing.sketch import Sketch
+from sketch2pose.drawing.sketch import Sketch, canonical_lines
 from sketch2pose.envs.tasks import Task
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.camera import CameraSpec
@@ -89,6 +91,62 @@ def fit_step_camera(problem: Problem, k: int, poses: dict, sketch: Sketch, sr: S
     return cam
 
 
+REFIT_SCALE = 0.005  # a refitted scale this far from the last one's solves the step again
+REFIT_ROUNDS = 6  # most fits after the first
+
+
+def refit_step(
+    problem: Problem, k: int, poses: dict, scene: Scene, agent, cfg: SolverConfig, sr: StepResult, sketch: Sketch, notes: list
+) -> Scene:
+    """Where step k's scale was fitted, fit it again to the drawing of all the step's parts (the
+    added one at its solved pose): the first fit saw the placed parts alone, and a small base
+    part (a peg under the plate it goes into) fixes the scale loosely. While the scale moves by
+    over REFIT_SCALE (at most REFIT_ROUNDS times), the step is solved again with the new camera
+    and taken if all its parts then draw closer to the sketch (`chamfer_distance` of their
+    lines, in the sketch's canonical form). Returns the scene, aimed with the step's camera."""
+    from sketch2pose.drawing.camera_fit import fit_camera
+
+    if "units_per_px" not in problem.camera_unknown or sr.pose is None:
+        return scene
+    name = problem.steps[k].adds
+    placed = {n: T for n, T in poses.items() if n != name}
+    upp0, best = sr.camera.units_per_px, all_parts_distance(scene, {**placed, name: sr.pose}, sketch)
+    d0 = best
+    for _ in range(REFIT_ROUNDS):
+        fit = fit_camera(problem.parts, {**placed, name: sr.pose}, problem.step_camera(sketch), sketch.lines)
+        if abs(fit.camera.units_per_px / sr.camera.units_per_px - 1.0) <= REFIT_SCALE:
+            break
+        again = replace(sr, camera=fit.camera)
+        again.camera_fit = {"roll_deg": fit.roll_deg, "residual_px": fit.residual_px, "renders": fit.renders}
+        again.camera_fit["seconds"] = fit.seconds
+        scene = step_scene(scene, problem, fit.camera)
+        solve_step(problem, k, poses, scene, agent, cfg, again, sketch, fit.camera)
+        d = all_parts_distance(scene, {**placed, name: again.pose}, sketch)
+        log.info("refit: units_per_px %.5g -> %.5g, parts %.3f -> %.3f px", sr.camera.units_per_px, fit.camera.units_per_px, best, d)
+        if d >= best:
+            sr.renders += again.renders
+            break
+        again.renders += sr.renders
+        sr.__dict__.update(again.__dict__)
+        best = d
+    if sr.camera.units_per_px != upp0:
+        notes.append(
+            f"step {k}: the camera fitted again with {name} placed (units_per_px {upp0:.5g} -> "
+            f"{sr.camera.units_per_px:.5g}) and the step solved there: its parts draw {d0:.2f} -> {best:.2f} px from the sketch"
+        )
+    return step_scene(scene, problem, sr.camera)
+
+
+def all_parts_distance(scene: Scene, poses: dict, sketch: Sketch) -> float:
+    """`chamfer_distance` [px] of the lines of the parts at `poses` to the sketch's, both in the
+    sketch's canonical form (lines redrawn at one width)."""
+    names = list(poses)
+    scene.set_poses(poses)
+    scene.set_visible(names)
+    width = LineStyle.for_image(sketch.lines.shape[0]).visible_width_px
+    return chamfer_distance(canonical_lines(LineRenderer(scene).draw(parts=names).lines, width)[0], sketch.lines)
+
+
 def step_scene(scene: Scene | None, problem: Problem, cam: CameraSpec) -> Scene:
     """A scene drawing with `cam`: `scene` re-aimed when it has cam's view_dir and size, else a new one."""
     if scene is not None:
@@ -125,6 +183,7 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
                     result.camera = cam  # the first step's: every step's is in its StepResult
                 scene = step_scene(scene, problem, cam)
                 solve_step(problem, k, poses, scene, agent, cfg, sr, sketch, cam)
+                scene = refit_step(problem, k, poses, scene, agent, cfg, sr, sketch, result.notes)
                 poses[step.adds] = sr.pose
                 result.poses[step.adds] = sr.pose
             except Sketch2PoseError as exc:

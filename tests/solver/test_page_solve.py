@@ -78,3 +78,25 @@ def test_render_fits_the_camera_of_a_page_as_the_solver_does(tmp_path, capsys):
     from sketch2pose.drawing.distance import chamfer_distance
 
     assert chamfer_distance(drawn, sketch.lines) < 1.0  # [px]
+
+
+def test_a_small_base_part_is_fitted_again_with_the_added_part(tmp_path):
+    """The same page with the peg as the base and the plate added: the peg alone fixes the scale
+    loosely (the first fit is 11 % off, the plate then 13 deg off), so the camera is fitted again
+    with the plate placed and the step solved again there: the plate within ADD-S 0.1 d and 2
+    deg, the scale within 3 %."""
+    path, truth = _page_problem(tmp_path)
+    data = json.loads(path.read_text())
+    plate, peg = data["parts"]
+    T_plate = np.asarray(plate.pop("pose"))
+    peg["pose"] = np.asarray(truth["peg"]).tolist()
+    data["parts"], data["steps"][0]["adds"] = [peg, plate], "plate"
+    path.write_text(json.dumps(data))
+    problem = load_problem(path)
+    result = solve(problem, SolverConfig(method="refine"), progress=False)
+    (step,) = result.steps
+    assert abs(step.camera.units_per_px / TRUE_UPP - 1) < 0.03
+    assert any("fitted again with plate placed" in n for n in result.notes)
+    part = problem.part("plate")
+    e = pose_errors(result.poses["plate"], T_plate, part.mesh.vertices, symmetry=part.symmetry, units_per_px=TRUE_UPP)
+    assert e.adds < 0.1 * e.diameter and e.rotation_deg < 2.0
