@@ -122,7 +122,8 @@ def refit_step(
         scene = step_scene(scene, problem, fit.camera)
         solve_step(problem, k, poses, scene, agent, cfg, again, sketch, fit.camera)
         d = all_parts_distance(scene, {**placed, name: again.pose}, sketch)
-        log.info("refit: units_per_px %.5g -> %.5g, parts %.3f -> %.3f px", sr.camera.units_per_px, fit.camera.units_per_px, best, d)
+        upp = (sr.camera.units_per_px, fit.camera.units_per_px)
+        log.info("refit: units_per_px %.5g -> %.5g, parts %.3f -> %.3f px", *upp, best, d)
         if d >= best:
             sr.renders += again.renders
             break
