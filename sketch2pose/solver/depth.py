@@ -13,7 +13,7 @@ from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, sh
 from sketch2pose.solver.coarse import distinct_rotations, principal_alignments, principal_axes
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats, touching
-from sketch2pose.solver.hover import axis_starts, coaxial_depths, hover_seat
+from sketch2pose.solver.hover import axis_line, axis_starts, coaxial_depths, hover_seat, part_axis
 from sketch2pose.solver.refine import fit_translation, refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -63,7 +63,7 @@ def settle_depth(
     lines choose among several, ties going to the depth nearest the placed parts; with no contact
     in reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
     candidates and the spread of the depths the evidence could not tell apart [units].
-    With `hover`, a part with a symmetry axis whose depth the drawing leaves open and that has no
+    With `hover`, a part with an axis (`hover.part_axis`) whose depth the drawing leaves open and that has no
     clean seat along v is put where its axis lies on a placed part's (`solver.hover.coaxial_depths`),
     else, if it seats nowhere, searched for a seat it hovers off along its axis (`hover_seat`):
     an exploded view; either taken where its hidden lines agree with it as well as with the best
@@ -109,7 +109,7 @@ def settle_depth(
     else:
         tie, best = np.ones(1, bool), 0
     spread = float(ts_a[tie].max() - ts_a[tie].min())
-    open_depth = hover and not clean and spread > UNDETERMINED_DEPTH * part.size and part.symmetry.kind != "none"
+    open_depth = hover and not clean and spread > UNDETERMINED_DEPTH * part.size and part_axis(part) is not None
     if open_depth and cfg.coaxial:
         # The drawing leaves the depth open: an exploded view draws a part on the axis of the part
         # it goes onto, where it does not penetrate anything.
@@ -127,7 +127,7 @@ def settle_depth(
     if open_depth and not found and cfg.max_hover > 0:
         # The drawing leaves the depth open and the part fits nowhere along the view: an exploded
         # view may draw it off its seat along its axis.
-        h = hover_seat(part, T, placed, v, T[:3, :3] @ np.asarray(part.symmetry.axis, float), reach,
+        h = hover_seat(part, T, placed, v, axis_line(part, T)[1], reach,
                        cfg.max_hover * part.size, max(clearance, 0.02 * part.size), clearance, cfg.depth_samples,
                        cfg.seed)  # fmt: skip
         if h is not None:
@@ -185,13 +185,19 @@ def choose_twin(options: list[tuple], margin: float) -> tuple:
 UNPOLISHED_MARGIN_PX = 1.0
 
 
+BETTER_PX = 0.05  # an alternative drawing this much better than the best-drawn pose replaces it [px]
+
+
 def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list, cam: CameraSpec, cfg: SolverConfig):
     """Among poses the drawing hardly tells apart (a leg the right way up or upside down, where
     only a small tenon differs), the one that seats in a placed part is what the assembly means:
     the best-drawn pose only touching (or seating with overlap left) is replaced by another
     candidate of a different orientation within `seat_margin_px` that, polished, still draws
-    within the margin and seats better (cleanly; or at all where the best one only touches)."""
+    within the margin and seats better (cleanly; or at all where the best one only touches). One
+    that draws better by over BETTER_PX becomes the best on the way (its polish found what the
+    best one's missed: a hole block upside down, 0.49 against 0.15 px)."""
     d_best, T_best = best[0], best[1]
+    found = best[1:]  # what is returned: the best pose, or an alternative that draws clearly better
     tried: list[np.ndarray] = [T_best[:3, :3]]
     # The best pose turned end over end about its own axes (through its centre) draws nearly the
     # same outline: those flips are candidates too, polished like the others.
@@ -228,9 +234,14 @@ def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list,
         log.info("seat alternative: %.3f px, %s", d, rule)
         if rule.startswith(CLEAN_SEAT) or (rule.startswith("seat") and not best[2].startswith("seat")):
             how = "seated with overlap" if best[2].startswith("seat") else "only touched"
-            note = f"; seated orientation chosen over the best-drawn one (+{d - d_best:.3f} px), which {how}"
+            note = f"; seated orientation chosen over the best-drawn one ({d - d_best:+.3f} px), which {how}"
             return T_s, rule + note, n_cand, unc
-    return best[1:]
+        if d < d_best - BETTER_PX:
+            # Turned end over end, the pose draws clearly better: the polish of the best had
+            # stopped on a look-alike. It is the pose from now on (a later one may still seat).
+            found = (T_s, rule + f"; turned orientation chosen: draws {d_best:.3f} -> {d:.3f} px", n_cand, unc)
+            d_best = d
+    return found
 
 
 ALIGNED_NEAR_DEG = 15.0  # a principal alignment this close to the settled rotation is tried [deg]
@@ -260,7 +271,7 @@ def prefer_aligned(
     """A part whose depth the drawing leaves open and that seats nowhere cleanly may be drawn some
     degrees off in tilt toward the viewer (mostly hidden, or seen near edge-on): so far off it cannot
     seat. Tried from there, each polished: the settled pose turned square to the nearest principal
-    alignment with a placed part (`nearest_alignment`), and, with `coaxial` and a symmetry axis,
+    alignment with a placed part (`nearest_alignment`), and, with `coaxial` and an axis (`part_axis`),
     turned and moved onto a nearby placed part's axis (`hover.axis_starts`: a shaft inside a
     housing, 30 deg off). One is taken where it draws better than the settled pose, or within
     `seat_margin_px` of it and then seats cleanly or lies on that axis by the depth rule
@@ -273,7 +284,7 @@ def prefer_aligned(
     T_a = nearest_alignment(T_best, part, aligned)
     if T_a is not None:
         starts.append(("the principal axes of the placed parts", T_a))
-    if cfg.coaxial and part.symmetry.kind != "none":
+    if cfg.coaxial and part_axis(part) is not None:
         starts += [(f"the axis of {name}", T) for name, T in axis_starts(part, T_best, placed, v, 0.1 * part.size)]
     if not starts:
         return settled

@@ -23,6 +23,7 @@ from scipy.spatial.transform import Rotation
 
 from sketch2pose.geometry.poses import shifted
 from sketch2pose.solver.contact import depth_candidates, seats
+from sketch2pose.solver.mates import part_cylinders
 
 SCAN_SAMPLES = 150  # surface samples per part while scanning s; the seat found is confirmed at full count
 SCAN_TOLERANCE = 0.01  # the scan's overlap profile on a grid of half this many part sizes (the solver's: 0.002)
@@ -61,26 +62,53 @@ class Coaxial:
     partner: str
 
 
+def part_axis(part) -> tuple[np.ndarray, np.ndarray] | None:
+    """The part's axis in its own frame, (a point [units], the unit direction): its declared
+    symmetry axis, else the axis of its largest cylinder (a collar's bore, a cover's hole:
+    `geometry.cylinders`; a set screw spoils the symmetry, not the axis it goes on by), else None."""
+    if part.symmetry.kind != "none":
+        a = np.asarray(part.symmetry.axis, float)
+        return np.asarray(part.symmetry.origin, float), a / np.linalg.norm(a)
+    cylinders = part_cylinders(part)
+    return (cylinders[0].point, cylinders[0].axis) if cylinders else None
+
+
 def axis_line(part, T_world_part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The part's symmetry axis in the world: (a point [units], the unit direction)."""
-    a = T_world_part[:3, :3] @ np.asarray(part.symmetry.axis, float)
-    o = T_world_part[:3, :3] @ np.asarray(part.symmetry.origin, float) + T_world_part[:3, 3]
-    return o, a / np.linalg.norm(a)
+    """The part's axis (`part_axis`, which it must have) in the world: (a point [units], the unit direction)."""
+    o, a = part_axis(part)
+    return T_world_part[:3, :3] @ o + T_world_part[:3, 3], T_world_part[:3, :3] @ a
+
+
+def placed_axes(placed: list) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(name, point, unit direction) in the world of the placed parts' axes: each one's declared
+    symmetry axis and the axes of its cylinders (a pin of a base without a symmetry), one per line
+    (within 2 deg and a hundredth of the part's size: a bolt's shank and head are one axis)."""
+    out: list[tuple[str, np.ndarray, np.ndarray]] = []
+    for q, T_q in placed:
+        lines = [axis_line(q, T_q)] if q.symmetry.kind != "none" else []
+        lines += [(c.point, c.axis) for c in (c.moved(T_q) for c in part_cylinders(q))]
+        for o, a in lines:
+            same = False
+            for _, o2, a2 in out:
+                w = o - o2
+                if abs(a @ a2) > np.cos(np.radians(2.0)) and np.linalg.norm(w - (w @ a2) * a2) < 0.01 * q.size:
+                    same = True
+                    break
+            if not same:
+                out.append((q.name, o, a))
+    return out
 
 
 def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: float) -> list[Coaxial]:
     """The depths t along v at which the part's axis lies on a placed part's axis, nearest miss
-    first: for each placed part with a symmetry axis parallel to the part's (within
+    first: for each placed part's axis (`placed_axes`) parallel to the part's (within
     COAXIAL_ANGLE_DEG), with P = I - a a^T projecting square to its axis a and w the offset of
     the two axes' points, t = -(P v . P w) / |P v|^2 minimises the miss |P (w + t v)|, kept
     where the miss is at most `tolerance` [units]. None where the axes run along v (then depth
     moves neither)."""
     o_m, a_m = axis_line(part, T)
     out = []
-    for q, T_q in placed:
-        if q.symmetry.kind == "none":
-            continue
-        o_q, a_q = axis_line(q, T_q)
+    for name, o_q, a_q in placed_axes(placed):
         if abs(a_m @ a_q) < np.cos(np.radians(COAXIAL_ANGLE_DEG)):
             continue
         P = np.eye(3) - np.outer(a_q, a_q)
@@ -90,8 +118,11 @@ def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: 
         t = -float(Pv @ Pw) / float(Pv @ Pv)
         miss = float(np.linalg.norm(Pw + t * Pv))
         if miss <= tolerance:
-            out.append(Coaxial(t, miss, q.name))
-    return sorted(out, key=lambda c: c.miss)
+            out.append(Coaxial(t, miss, name))
+    best: dict[str, Coaxial] = {}
+    for c in sorted(out, key=lambda c: c.miss):
+        best.setdefault(c.partner, c)  # a partner's axes on other lines (its pins) give one depth each; its nearest
+    return list(best.values())
 
 
 AXIS_START_DEG = 45.0  # a placed part's axis this far from the part's is tried as its own [deg]
@@ -104,11 +135,9 @@ def axis_starts(part, T: np.ndarray, placed: list, v: np.ndarray, reach: float) 
     part's axis point: starts for a mostly hidden part whose drawing leaves its tilt toward the
     viewer loose. (partner name, pose); coaxial partners give one."""
     o_m, a_m = axis_line(part, T)
+    o_p = part_axis(part)[0]
     out: list[tuple[str, np.ndarray]] = []
-    for q, T_q in placed:
-        if q.symmetry.kind == "none":
-            continue
-        o_q, a_q = axis_line(q, T_q)
+    for name, o_q, a_q in placed_axes(placed):
         a_q = a_q if a_q @ a_m >= 0 else -a_q
         cos = float(np.clip(a_q @ a_m, -1.0, 1.0))
         # Seen along v: the offset of the axis point from the partner's axis line, in the drawing plane.
@@ -127,8 +156,8 @@ def axis_starts(part, T: np.ndarray, placed: list, v: np.ndarray, reach: float) 
         o_new = o_q + ((o_m - o_q) @ a_q) * a_q
         T_new = np.eye(4)
         T_new[:3, :3] = R_new
-        T_new[:3, 3] = o_new - R_new @ np.asarray(part.symmetry.origin, float)
-        out.append((q.name, T_new))
+        T_new[:3, 3] = o_new - R_new @ o_p
+        out.append((name, T_new))
     return out
 
 

@@ -4,7 +4,7 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.cad.hard import HARD_DIR
 from sketch2pose.cad.library import load_assembly, load_assembly_file
 from sketch2pose.geometry.camera import ISO_VIEW_DIR
-from sketch2pose.solver.hover import axis_line, axis_starts, coaxial_depths, hover_seat
+from sketch2pose.solver.hover import axis_line, axis_starts, coaxial_depths, hover_seat, part_axis
 
 
 def _peg_out_of_its_hole(out: float, depth: float):
@@ -84,3 +84,20 @@ def test_a_nut_drawn_tilted_off_its_bolt_has_a_start_on_the_bolts_axis():
     assert np.linalg.norm(np.cross(o_s - o_b, a_b)) < 1e-6  # on the bolt's axis line
     tilted[:3, 3] += 5.0 * side  # seen 5 mm off the bolt: beyond a reach of 3.5 mm
     assert axis_starts(nut, tilted, bolts, v, 0.1 * nut.size) == []
+
+
+def test_a_part_without_a_symmetry_has_the_axis_of_its_bore():
+    """The collar's set screw leaves it no symmetry; its bore still gives it an axis, the shaft's
+    it goes on: moved 15 mm along the view, one depth puts it back on that axis."""
+    asm = load_assembly_file(HARD_DIR / "gear_housing" / "assembly.yaml")
+    collar = next(p for p in asm.parts if p.name == "collar")
+    assert collar.symmetry.kind == "none" and part_axis(collar) is not None
+    shaft = next(p for p in asm.parts if p.name == "shaft")
+    _, a_collar = axis_line(collar, asm.assembled["collar"])
+    _, a_shaft = axis_line(shaft, asm.assembled["shaft"])
+    assert abs(abs(a_collar @ a_shaft) - 1.0) < 1e-3
+    v = np.asarray(ISO_VIEW_DIR, float)
+    T = asm.assembled["collar"].copy()
+    T[:3, 3] += 15.0 * v
+    found = coaxial_depths(collar, T, [(shaft, asm.assembled["shaft"])], v, tolerance=0.5)
+    assert [c.partner for c in found] == ["shaft"] and abs(found[0].t + 15.0) < 0.3  # the bore sits 0.26 mm off the shaft
