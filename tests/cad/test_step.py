@@ -44,22 +44,26 @@ def _step_problem(tmp_path, k):
     return path
 
 
-@pytest.mark.parametrize("k", range(5))
-def test_step_parts_draw_like_techdraw_at_least_as_well_as_their_stl(tmp_path, k):
-    stl = load_problem(FREECAD / "problems" / f"goal_{k:02d}.json")
-    step = load_problem(_step_problem(tmp_path, k))
-    poses = {**stl.known, **load_poses(FREECAD / "problems" / f"goal_{k:02d}.truth.json")}
-    full = cv2.imread(str(FREECAD / "sketches" / f"goal_{k:02d}.png"), cv2.IMREAD_GRAYSCALE) < 128
-    visible = cv2.imread(str(FREECAD / "sketches" / f"goal_{k:02d}.visible.png"), cv2.IMREAD_GRAYSCALE) < 128
-    scores = {}
-    for name, problem in (("stl", stl), ("step", step)):
-        assert all(p.source.suffix == f".{name}" for p in problem.parts)
-        with Scene(list(problem.parts), problem.camera) as scene:
-            d = LineRenderer(scene).draw(poses)
-        scores[name] = (skeleton_chamfer(d.lines, full), skeleton_chamfer(d.visible, visible))
-    assert scores["step"][0] <= 0.35 and scores["step"][1] <= 0.20
-    # The same exact edges as the STL's within the raster's noise (0.18-0.25 px full, 0.06-0.09 visible).
-    assert scores["step"][0] <= scores["stl"][0] + 0.02 and scores["step"][1] <= scores["stl"][1] + 0.02
+def test_step_parts_draw_like_techdraw_at_least_as_well_as_their_stl(tmp_path):
+    """The sample's five drawings by FreeCAD's TechDraw against ours of the same solids read from
+    STEP and from STL (skeleton chamfer, full and visible-only): STEP at least as close on
+    average, and within the raster's noise on each drawing (0.17-0.25 px full, 0.05-0.09 visible)."""
+    scores = {"stl": [], "step": []}
+    for k in range(5):
+        stl = load_problem(FREECAD / "problems" / f"goal_{k:02d}.json")
+        step = load_problem(_step_problem(tmp_path, k))
+        poses = {**stl.known, **load_poses(FREECAD / "problems" / f"goal_{k:02d}.truth.json")}
+        full = cv2.imread(str(FREECAD / "sketches" / f"goal_{k:02d}.png"), cv2.IMREAD_GRAYSCALE) < 128
+        visible = cv2.imread(str(FREECAD / "sketches" / f"goal_{k:02d}.visible.png"), cv2.IMREAD_GRAYSCALE) < 128
+        for name, problem in (("stl", stl), ("step", step)):
+            assert all(p.source.suffix == f".{name}" for p in problem.parts)
+            with Scene(list(problem.parts), problem.camera) as scene:
+                d = LineRenderer(scene).draw(poses)
+            scores[name].append((skeleton_chamfer(d.lines, full), skeleton_chamfer(d.visible, visible)))
+    stl, step = np.asarray(scores["stl"]), np.asarray(scores["step"])
+    assert (step[:, 0] <= 0.35).all() and (step[:, 1] <= 0.20).all()
+    assert (step <= stl + 0.02).all()
+    assert (step.mean(axis=0) <= stl.mean(axis=0) + 0.002).all(), (step.mean(axis=0), stl.mean(axis=0))
 
 
 def test_step_edges_are_the_solids_sharp_edges_where_the_mesh_test_misses_one():
