@@ -129,6 +129,19 @@ def _merge(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray) -> tupl
     return unique, merged[ok], normals[faces[ok]], ok
 
 
+def check_references(text: str, path: Path) -> None:
+    """Refuse a STEP file whose entities refer to entities it does not define (a file cut short
+    or edited by hand): OpenCASCADE reads past them and returns part of a solid."""
+    body = re.sub(r"'(?:[^']|'')*'", "''", text)  # names and descriptions may hold a '#'
+    defined = {int(n) for n in re.findall(r"^\s*#(\d+)\s*=", body, re.M)}
+    missing = {int(n) for n in re.findall(r"#(\d+)", body)} - defined
+    if missing:
+        raise MeshError(
+            f"STEP file {path} is damaged: it refers to {len(missing)} entities it does not define "
+            f"(#{min(missing)} first); export the part again"
+        )
+
+
 def read_cad(path: str | Path, to_units: float, tolerance: float | None = None) -> CadFile:
     """Read a STEP file's solids.
 
@@ -148,6 +161,7 @@ def read_cad(path: str | Path, to_units: float, tolerance: float | None = None) 
     text = data.decode("latin-1")
     if not re.search(r"MANIFOLD_SOLID_BREP|BREP_WITH_VOIDS|FACETED_BREP", text, re.I):
         raise MeshError(f"STEP file {path} holds no solid (only curves or surfaces); export the part as a solid body")
+    check_references(text, path)
     unit, unit_m = step_length_unit(text, path)
     if tolerance is None:
         tol, relative = RELATIVE_TOLERANCE, True

@@ -169,14 +169,16 @@ def test_cli_import_and_bad_cad_keys(tmp_path, capsys):
 
 def test_bad_step_parts_end_solve_and_import_with_one_line_and_status_2(tmp_path, capsys):
     """Through the command line, as a user meets them: a STEP part with no length unit, a file
-    that is not STEP, an empty one and one with no solid each end `solve` and `import` with one
-    line naming the file and what is wrong, exit status 2, and nothing written."""
+    that is not STEP, an empty one, one with no solid and one cut short each end `solve` and
+    `import` with one line naming the file and what is wrong, exit status 2, and nothing written."""
     text = PEG_STEP.read_text()
     bad = {
         "no_unit.step": (text.replace(MM_UNIT, "#259 = ( NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) );"), "no length unit"),
         "notes.step": ("these are my notes, not a STEP file\n", "not a STEP file"),
         "empty.step": ("", "empty"),
         "face.step": ((CAD_EXPORTS / "face.step").read_text(), "holds no solid"),
+        # cut short in the middle: OpenCASCADE would read part of a solid from what is left
+        "cut.step": ("\n".join(text.splitlines()[:150] + text.splitlines()[289:]), "damaged"),
     }
     data = json.loads((FREECAD / "problems" / "goal_00.json").read_text())
     data["parts"][0]["mesh"] = str(FREECAD / "parts" / "plate.stl")
