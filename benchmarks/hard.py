@@ -227,11 +227,18 @@ def step_problems(manual: Manual) -> list[Path]:
     return out
 
 
+def identical(assembly: Assembly, name: str) -> list[str]:
+    """The parts of the assembly made from the same mesh file with the same symmetry as `name` (itself included)."""
+    part = next(p for p in assembly.parts if p.name == name)
+    return [p.name for p in assembly.parts if p.source == part.source and p.symmetry == part.symmetry]
+
+
 def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) -> list[dict]:
     """Solve each problem; one row per step with its errors against the truth."""
     truth = load_poses(manual.paths["truth"])
     cam = manual.camera
     rows = []
+    claimed: set[str] = set()  # whole manual: the truths that identical parts solved before took
     for path in paths:
         t0 = time.perf_counter()
         problem = load_problem(path)
@@ -253,6 +260,20 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
                 row.update(e.as_dict())
                 row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)
                 row["adds_ok_002"] = bool(e.adds < 0.02 * e.diameter)
+                row["pose"] = np.asarray(s.pose).tolist()
+                # Identical parts (one mesh, one symmetry) are interchangeable in the product: two
+                # nuts swapped between two bolts make the same assembly. The part counts against
+                # the nearest truth of its kind that no part placed before holds (step-wise: the
+                # earlier parts at their truths; whole manual: the truths they were matched to).
+                order = manual.assembly.steps
+                held = claimed if mode == "whole-manual" else set(order[: order.index(s.part)])
+                free = [n for n in identical(manual.assembly, s.part) if n not in held]
+                alt = {n: pose_errors(s.pose, truth[n], part.mesh.vertices, symmetry=part.symmetry).adds for n in free}
+                match = min(alt, key=alt.get) if alt else s.part
+                row["matched"] = match
+                row["adds_ok_any"] = bool(alt.get(match, e.adds) < 0.1 * e.diameter)
+                if mode == "whole-manual":
+                    claimed.add(match)
             rows.append(row)
     return rows
 
@@ -283,6 +304,8 @@ def summarise(rows: list[dict]) -> dict:
                 "manuals": len(manuals),
                 "success_adds": float(np.mean([r["adds_ok"] for r in rs])),
                 "success_adds_002": float(np.mean([r["adds_ok_002"] for r in rs])),
+                # ...with identical parts interchangeable (solve_rows)
+                "success_adds_any": float(np.mean([r.get("adds_ok_any", r["adds_ok"]) for r in rs])),
                 "success_seated": float(np.mean([r["adds_ok"] for r in seated])) if seated else float("nan"),
                 "success_hovering": float(np.mean([r["adds_ok"] for r in hovering])) if hovering else float("nan"),
                 "failed_steps": sum(r["status"] != "ok" for r in rs),
@@ -301,15 +324,17 @@ def summarise(rows: list[dict]) -> dict:
 
 
 def print_summary(summary: dict, size: int) -> None:
-    print(f"\nhard benchmark at {size} px (success: ADD-S < 0.1 d / < 0.02 d; errors in mm, medians)")
+    print(f"\nhard benchmark at {size} px (success: ADD-S < 0.1 d / < 0.02 d / < 0.1 d with identical parts interchangeable;")
+    print("errors in mm, medians)")
     head = (
         "mode | assembly".ljust(30)
-        + " parts  <.1d  <.02d  seated  hover  failed  rot[deg]  plane  along  s/step  s/manual  hidden  flagged  silent"
+        + " parts  <.1d  <.02d  any  seated  hover  failed  rot[deg]  plane  along  s/step  s/manual  hidden  flagged  silent"
     )
     print(head)
     for k, v in summary.items():
         print(
-            f"{k:30s} {v['parts']:5d}  {v['success_adds']:4.2f}  {v['success_adds_002']:5.2f}  {v['success_seated']:6.2f}"
+            f"{k:30s} {v['parts']:5d}  {v['success_adds']:4.2f}  {v['success_adds_002']:5.2f}  {v['success_adds_any']:4.2f}"
+            f"  {v['success_seated']:6.2f}"
             f"  {v['success_hovering']:5.2f}  {v['failed_steps']:6d}  {v['median_rotation_deg']:8.2f}"
             f"  {v['median_in_plane']:5.2f}"
             f"  {v['median_along_view']:5.2f}  {v['median_seconds_per_step']:6.1f}  {v['seconds_per_manual']:8.1f}"

@@ -129,3 +129,11 @@ def test_a_part_at_no_quarter_turn_is_found_square_to_the_placed_parts_or_on_the
     (grid,) = bench.solve_rows(m, "step-wise", [path], replace(SolverConfig(), grid=288))
     assert aligned["adds_ok"] and aligned["rotation_deg"] < 20.0
     assert grid["adds_ok"] and grid["rotation_deg"] < 20.0
+
+
+def test_identical_parts_are_those_of_one_mesh_and_symmetry(bench):
+    """Nuts on bolts are interchangeable in the product; the base and the bolts are not nuts."""
+    a = load_assembly_file(HARD_DIR / "bolted_channel" / "assembly.yaml")
+    assert bench.identical(a, "nut2") == ["nut1", "nut2", "nut3"]
+    assert bench.identical(a, "bolt1") == ["bolt1", "bolt2", "bolt3"]
+    assert bench.identical(a, "plate") == ["plate"]
