@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import weakref
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -19,16 +20,19 @@ from sketch2pose.solver.scoring import Scorer
 
 log = logging.getLogger(__name__)
 
-_MIRRORS: dict[int, list[Mirror]] = {}
+# Per mesh object (weak keys: they go with the mesh; an id() could be a freed mesh's, reused by
+# another part's in a batch or benchmark), per symmetry, centre and tolerance.
+_MIRRORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def mirror_symmetries(part, tolerance: float = 0.005) -> list[Mirror]:
     """The part's mirror planes (`geometry.mirrors.mirror_planes` on its physics mesh), found
-    once per mesh."""
-    key = id(part.mesh)
-    if key not in _MIRRORS:
-        _MIRRORS[key] = mirror_planes(part.physics_mesh(5000), part.symmetry, part.centre, tolerance)
-    return _MIRRORS[key]
+    once per mesh, symmetry and centre."""
+    found = _MIRRORS.setdefault(part.mesh, {})
+    key = (part.symmetry, tuple(np.round(np.asarray(part.centre, float), 9)), tolerance)
+    if key not in found:
+        found[key] = mirror_planes(part.physics_mesh(5000), part.symmetry, part.centre, tolerance)
+    return found[key]
 
 
 def mirror_twins(T: np.ndarray, part, view_dir: np.ndarray) -> list[np.ndarray]:
