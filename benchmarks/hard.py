@@ -51,6 +51,7 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
 import yaml
+from scipy.optimize import linear_sum_assignment
 from scipy.spatial.transform import Rotation
 
 from sketch2pose.cad.hard import HARD_DIR, quarter_turn_distance_deg
@@ -238,7 +239,6 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
     truth = load_poses(manual.paths["truth"])
     cam = manual.camera
     rows = []
-    claimed: set[str] = set()  # whole manual: the truths that identical parts solved before took
     for path in paths:
         t0 = time.perf_counter()
         problem = load_problem(path)
@@ -261,21 +261,43 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
                 row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)
                 row["adds_ok_002"] = bool(e.adds < 0.02 * e.diameter)
                 row["pose"] = np.asarray(s.pose).tolist()
-                # Identical parts (one mesh, one symmetry) are interchangeable in the product: two
-                # nuts swapped between two bolts make the same assembly. The part counts against
-                # the nearest truth of its kind that no part placed before holds (step-wise: the
-                # earlier parts at their truths; whole manual: the truths they were matched to).
-                order = manual.assembly.steps
-                held = claimed if mode == "whole-manual" else set(order[: order.index(s.part)])
-                free = [n for n in identical(manual.assembly, s.part) if n not in held]
-                alt = {n: pose_errors(s.pose, truth[n], part.mesh.vertices, symmetry=part.symmetry).adds for n in free}
-                match = min(alt, key=alt.get) if alt else s.part
-                row["matched"] = match
-                row["adds_ok_any"] = bool(alt.get(match, e.adds) < 0.1 * e.diameter)
-                if mode == "whole-manual":
-                    claimed.add(match)
             rows.append(row)
+        interchangeable(manual, problem, truth, rows[len(rows) - len(result.steps) :], mode)
     return rows
+
+
+def interchangeable(manual: Manual, problem, truth: dict, rows: list[dict], mode: str) -> None:
+    """Set each row's `adds_ok_any`: success with identical parts (one mesh, one symmetry)
+    interchangeable, as they are in the product (two nuts swapped between two bolts make the same
+    assembly). Step-wise, the part may take the truth of any part of its kind not placed before
+    it (those are at their truths); a whole manual's parts of a kind take their kind's truths by
+    the assignment that places the most within ADD-S 0.1 d (ties: the least ADD-S), which the
+    parts' own names are one of."""
+    order = manual.assembly.steps
+    by_part = {r["part"]: r for r in rows if "pose" in r}
+    for r in rows:
+        r["adds_ok_any"] = r["adds_ok"]
+    groups = {tuple(identical(manual.assembly, name)) for name in by_part}
+    for group in groups:
+        solved = [n for n in group if n in by_part]
+        if len(group) < 2 or not solved:
+            continue
+        part = problem.part(solved[0])
+        cost = np.zeros((len(solved), len(group)))
+        for i, n in enumerate(solved):
+            held = set(order[: order.index(n)]) if mode == "step-wise" else set()
+            for j, m in enumerate(group):
+                adds = pose_errors(np.asarray(by_part[n]["pose"]), truth[m], part.mesh.vertices, symmetry=part.symmetry).adds
+                ok = adds < 0.1 * by_part[n]["diameter"]
+                cost[i, j] = np.inf if m in held else (0.0 if ok else 1.0) + 1e-9 * adds
+        if mode == "step-wise":  # each step its own problem: its part alone picks among the free truths
+            for i, n in enumerate(solved):
+                by_part[n]["adds_ok_any"] = bool(cost[i].min() < 1.0)
+            continue
+        rows_i, cols_j = linear_sum_assignment(cost)
+        for i, j in zip(rows_i, cols_j, strict=True):
+            by_part[solved[i]]["adds_ok_any"] = bool(cost[i, j] < 1.0)
+            by_part[solved[i]]["matched"] = group[j]
 
 
 def summarise(rows: list[dict]) -> dict:
