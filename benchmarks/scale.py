@@ -8,7 +8,9 @@ in this process (one worker: no Ray), then on an embedded Ray cluster of `--work
 results must be identical (every process at one thread: BLAS, OpenMP and Mesa's llvmpipe, as
 each Ray worker runs). The same for evaluation episodes (`sketch2pose.experiments.protocol
 .episodes`, Fig. 8's first setting). Prints wall times, throughput ratios (with and without
-Ray's start-up, which is reported apart) and the load average; writes the JSON (--out).
+Ray's start-up, which is reported apart), the load average and the machine's ceiling (a fixed
+CPU-bound task alone and in --workers processes at once: on shared cores two processes do not
+run twice as fast as one); writes the JSON (--out).
 """
 
 from __future__ import annotations
@@ -65,6 +67,33 @@ def _poses(out: Path) -> dict:
     return {Path(p).parent.parent.name: json.loads(Path(p).read_text())["parts"] for p in found}
 
 
+def _spin(n: int) -> float:
+    """A fixed CPU-bound task (pure Python and small NumPy products); its wall time [s]."""
+    import numpy as np
+
+    t0 = time.perf_counter()
+    s = 0
+    for i in range(n):
+        s += i * i % 7
+    a = np.random.default_rng(0).random((200, 200))
+    for _ in range(n // 100_000):
+        a = np.sin(a) @ np.eye(200)
+    return time.perf_counter() - t0
+
+
+def cpu_ceiling(workers: int, n: int = 12_000_000) -> dict:
+    """What `workers` processes at once get from this machine: the same task run alone, then in
+    `workers` processes at once; ceiling = workers x alone / together, the most any pool of that
+    many workers could gain here now (2.0 on two free cores; less where the cores are shared)."""
+    import multiprocessing as mp
+
+    alone = _spin(n)
+    with mp.get_context("spawn").Pool(workers) as pool:
+        pool.map(_spin, [100_000] * workers)  # started and warm: the processes' own start-up is not timed
+        together = max(pool.map(_spin, [n] * workers, chunksize=1))
+    return {"alone_s": alone, "together_s": together, "ceiling": workers * alone / together}
+
+
 def bench_solve(n: int, workers: int, tmp: Path) -> dict:
     pattern = make_problems(tmp / "problems", n)
     cfg = SolverConfig()
@@ -109,13 +138,16 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "results" / "scale.json"))
     args = ap.parse_args()
     load0 = os.getloadavg()
+    ceiling = cpu_ceiling(args.workers)
     with tempfile.TemporaryDirectory() as tmp:
         solve_res = bench_solve(args.problems, args.workers, Path(tmp))
     eval_res = bench_evaluate(args.episodes, args.workers) if args.episodes else None
     res = {"cpus": os.cpu_count(), "workers": args.workers, "load_before": load0, "load_after": os.getloadavg(),
-           "solve": solve_res, "evaluate": eval_res}  # fmt: skip
+           "cpu_ceiling": ceiling, "solve": solve_res, "evaluate": eval_res}  # fmt: skip
     s = solve_res
     print(f"{os.cpu_count()} CPUs, load average before {load0[0]:.2f}, after {res['load_after'][0]:.2f}")
+    print(f"the machine's ceiling for {args.workers} workers now: {ceiling['ceiling']:.2f}x (a fixed task alone "
+          f"{ceiling['alone_s']:.2f} s, {args.workers} at once {ceiling['together_s']:.2f} s)")  # fmt: skip
     print("| job | serial [s] | Ray [s] | Ray start-up [s] | throughput x | x without start-up | same results |")
     print("|---|---|---|---|---|---|---|")
     r = s["runs"]
