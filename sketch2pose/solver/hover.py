@@ -104,8 +104,8 @@ def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: 
     first: for each placed part's axis (`placed_axes`) parallel to the part's (within
     COAXIAL_ANGLE_DEG), with P = I - a a^T projecting square to its axis a and w the offset of
     the two axes' points, t = -(P v . P w) / |P v|^2 minimises the miss |P (w + t v)|, kept
-    where the miss is at most `tolerance` [units]. None where the axes run along v (then depth
-    moves neither)."""
+    where the miss is at most `tolerance` [units], one per partner (its nearest axis: a base's pins
+    lie on several lines). None where the axes run along v (then depth moves neither)."""
     o_m, a_m = axis_line(part, T)
     out = []
     for name, o_q, a_q in placed_axes(placed):

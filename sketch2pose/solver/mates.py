@@ -96,8 +96,9 @@ def mate_poses(part, placed: list, max_hover: float) -> list[Mate]:
     the other kind and a like radius: the axes made one (both ways round), each turn of `spins`
     about it. `max_hover` [units]: how far off the seat an exploded view may draw it."""
     out = []
+    free = free_cylinders(placed)
     for i, c_m in enumerate(part_cylinders(part)):
-        for j, (name, c_q) in enumerate(free_cylinders(placed)):
+        for j, (name, c_q) in enumerate(free):
             if c_q.hole == c_m.hole or not radii_match(c_q.radius, c_m.radius):
                 continue
             reach = 0.5 * (c_q.length + c_m.length) + max_hover
