@@ -254,7 +254,7 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
             row["adds_ok"] = row["adds_ok_002"] = False
             if s.pose is not None:
                 part = problem.part(s.part)
-                e = pose_errors(s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry,
+                e = pose_errors(s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh,
                                 view_dir=np.asarray(cam.view_dir), screen_right=np.asarray(cam.screen_right),
                                 screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px)  # fmt: skip
                 row.update(e.as_dict())
@@ -287,7 +287,9 @@ def interchangeable(manual: Manual, problem, truth: dict, rows: list[dict], mode
         for i, n in enumerate(solved):
             held = set(order[: order.index(n)]) if mode == "step-wise" else set()
             for j, m in enumerate(group):
-                adds = pose_errors(np.asarray(by_part[n]["pose"]), truth[m], part.mesh.vertices, symmetry=part.symmetry).adds
+                adds = pose_errors(
+                    np.asarray(by_part[n]["pose"]), truth[m], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh
+                ).adds
                 ok = adds < 0.1 * by_part[n]["diameter"]
                 cost[i, j] = np.inf if m in held else (0.0 if ok else 1.0) + 1e-9 * adds
         if mode == "step-wise":  # each step its own problem: its part alone picks among the free truths
@@ -326,6 +328,10 @@ def summarise(rows: list[dict]) -> dict:
                 "manuals": len(manuals),
                 "success_adds": float(np.mean([r["adds_ok"] for r in rs])),
                 "success_adds_002": float(np.mean([r["adds_ok_002"] for r in rs])),
+                # ...with ADD-S to the truth's nearest vertex, not its surface (pose_errors)
+                "success_adds_002_vertices": float(
+                    np.mean([r.get("adds_vertices", np.inf) < 0.02 * r.get("diameter", 0.0) for r in rs])
+                ),
                 # ...with identical parts interchangeable (solve_rows)
                 "success_adds_any": float(np.mean([r.get("adds_ok_any", r["adds_ok"]) for r in rs])),
                 "success_seated": float(np.mean([r["adds_ok"] for r in seated])) if seated else float("nan"),
@@ -346,16 +352,18 @@ def summarise(rows: list[dict]) -> dict:
 
 
 def print_summary(summary: dict, size: int) -> None:
-    print(f"\nhard benchmark at {size} px (success: ADD-S < 0.1 d / < 0.02 d / < 0.1 d with identical parts interchangeable;")
-    print("errors in mm, medians)")
+    print(f"\nhard benchmark at {size} px (success: ADD-S < 0.1 d / < 0.02 d / < 0.02 d to the nearest vertex, not the surface /")
+    print("< 0.1 d with identical parts interchangeable; errors in mm, medians)")
     head = (
         "mode | assembly".ljust(30)
-        + " parts  <.1d  <.02d  any  seated  hover  failed  rot[deg]  plane  along  s/step  s/manual  hidden  flagged  silent"
+        + " parts  <.1d  <.02d  (vert)  any  seated  hover  failed  rot[deg]  plane  along  s/step  s/manual"
+        + "  hidden  flagged  silent"
     )
     print(head)
     for k, v in summary.items():
         print(
-            f"{k:30s} {v['parts']:5d}  {v['success_adds']:4.2f}  {v['success_adds_002']:5.2f}  {v['success_adds_any']:4.2f}"
+            f"{k:30s} {v['parts']:5d}  {v['success_adds']:4.2f}  {v['success_adds_002']:5.2f}"
+            f"  {v['success_adds_002_vertices']:6.2f}  {v['success_adds_any']:4.2f}"
             f"  {v['success_seated']:6.2f}"
             f"  {v['success_hovering']:5.2f}  {v['failed_steps']:6d}  {v['median_rotation_deg']:8.2f}"
             f"  {v['median_in_plane']:5.2f}"

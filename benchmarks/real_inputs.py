@@ -249,7 +249,9 @@ def solve_one(src: Source, setting: str, dpi: int, path: Path, side: int, angles
                 row["sketch_box"] = getattr(s, "sketch_box", None)
             if s.pose is not None:
                 part = problem.part(adds)
-                e = pose_errors(s.pose, src.truth[adds], part.mesh.vertices, symmetry=part.symmetry, units_per_px=true_upp)
+                e = pose_errors(
+                    s.pose, src.truth[adds], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh, units_per_px=true_upp
+                )
                 row.update(e.as_dict())
                 row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)
                 row["adds_ok_002"] = bool(e.adds < 0.02 * e.diameter)

@@ -141,7 +141,7 @@ def run_method(method: str, todo: list, args) -> list[dict]:
             row["depth_rule"] = s.depth_rule
             if s.pose is not None:
                 part = problem.part(s.part)
-                e = pose_errors(s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry,
+                e = pose_errors(s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh,
                                 units_per_px=problem.camera.units_per_px)  # fmt: skip
                 row.update(e.as_dict())
                 row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)

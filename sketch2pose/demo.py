@@ -41,8 +41,9 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
         if s.pose is not None:
             part = problem.part(s.part)
             e = pose_errors(
-                s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry, view_dir=np.asarray(cam.view_dir),
-                screen_right=np.asarray(cam.screen_right), screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
+                s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh,
+                view_dir=np.asarray(cam.view_dir), screen_right=np.asarray(cam.screen_right),
+                screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
             )  # fmt: skip
             row.update({"rotation_deg": e.rotation_deg, "plane": e.translation_in_plane, "along_view": e.translation_along_view})
             row.update({"mspd_px": e.mspd_px, "adds": e.adds, "adds_ok": bool(e.adds < 0.1 * e.diameter)})
@@ -71,7 +72,9 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
                 if r.T_assembly_part is not None and row["part"] in truth:
                     # Where the arm left the part, against the truth: the solve's error plus the arm's.
                     part = problem.part(row["part"])
-                    e = pose_errors(r.T_assembly_part, truth[row["part"]], part.mesh.vertices, symmetry=part.symmetry)
+                    e = pose_errors(
+                        r.T_assembly_part, truth[row["part"]], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh
+                    )
                     row["placed_vs_truth_mm"] = e.translation
                     row["placed_vs_truth_deg"] = e.rotation_deg
     print("[4/4] summary")

@@ -83,8 +83,9 @@ def print_errors(problem, found: dict, truth: dict, cameras: dict | None = None)
         cam = (cameras or {}).get(name, problem.camera)
         part = problem.part(name)
         e = pose_errors(
-            T, truth[name], part.mesh.vertices, symmetry=part.symmetry, view_dir=np.asarray(cam.view_dir),
-            screen_right=np.asarray(cam.screen_right), screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
+            T, truth[name], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh,
+            view_dir=np.asarray(cam.view_dir), screen_right=np.asarray(cam.screen_right),
+            screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
         )  # fmt: skip
         row = {"part": name, **e.as_dict(), "adds_ok": e.adds < 0.1 * e.diameter}
         rows.append(row)

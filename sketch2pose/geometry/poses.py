@@ -8,15 +8,20 @@ All functions are pure.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from sketch2pose.errors import ProblemError
-from sketch2pose.geometry.symmetry import Symmetry
+from sketch2pose.geometry.symmetry import SurfaceDistance, Symmetry
 from sketch2pose.schema import MAX_COORDINATE
+
+if TYPE_CHECKING:
+    import trimesh
 
 _EYE3 = np.eye(3)
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
@@ -137,7 +142,10 @@ class PoseErrors:
         mssd: maximum symmetry-aware surface distance (BOP) [part units].
         mspd_px: maximum symmetry-aware projection distance (BOP) [px].
         add: average distance of model points, min over symmetries [part units].
-        adds: average closest-point distance (ADD-S) [part units].
+        adds: average closest-point distance (ADD-S) to the truth's surface where the mesh is
+            given, else to its nearest model point [part units].
+        adds_vertices: average distance to the truth's nearest model point [part units]: the
+            point-set ADD-S, which on a CAD mesh also counts the spacing of its vertices.
         diameter: the part's diameter (max vertex distance) [part units].
     """
 
@@ -149,6 +157,7 @@ class PoseErrors:
     mspd_px: float
     add: float
     adds: float
+    adds_vertices: float
     diameter: float
 
     def as_dict(self) -> dict:
@@ -204,13 +213,21 @@ def pose_errors(
     screen_up: np.ndarray | None = None,
     units_per_px: float = 1.0,
     max_points: int = 2000,
+    surface: trimesh.Trimesh | None = None,
 ) -> PoseErrors:
     """All pose errors of T_est against T_gt for a part with model points `points` (N,3).
 
     With symmetry transforms S_k: MSSD = min_k max_x |T_est x - T_gt S_k x|;
     MSPD = min_k max_x |pi(T_est x) - pi(T_gt S_k x)| / units_per_px (orthographic pi onto
     screen_right, screen_up); ADD = min_k mean_x |T_est x - T_gt S_k x|;
-    ADD-S = mean_x min_y |T_est x - T_gt y|; rotation = min_k angle(R_est, R_gt R_Sk).
+    ADD-S = mean_x min_{y in M} |T_est x - T_gt y| with M the part's surface (`surface`, its
+    trimesh mesh) or, without it, the model points; rotation = min_k angle(R_est, R_gt R_Sk).
+
+    Why the surface: a CAD mesh has vertices only where its faces bend, and rarely the same on
+    faces that a symmetry swaps (a block's two faces, one cut into 2 triangles, the other into
+    100). Against the nearest vertex, a block turned end over end in its own space scored 0.045
+    d, a collar turned on its axis 0.06 d; against the surface, the pose error alone (<= 0.003
+    d). The surface distance is never above the vertex one (every vertex lies on the surface).
     """
     if view_dir is None:
         view_dir = np.ones(3) / np.sqrt(3.0)
@@ -231,7 +248,11 @@ def pose_errors(
     P = np.stack([screen_right, screen_up])
     proj = np.linalg.norm((p_gt - p_est[None]) @ P.T, axis=-1) / units_per_px
     mspd = float(proj.max(axis=1).min())
-    adds = float(cKDTree(p_gt[0]).query(p_est)[0].mean())
+    adds_vertices = float(cKDTree(p_gt[0]).query(p_est)[0].mean())
+    adds = adds_vertices
+    if surface is not None:
+        # The estimate's points in the truth's frame, against the mesh in its own frame.
+        adds = float(_surface(surface)(transform_points(np.linalg.inv(T_gt) @ T_est, pts)).mean())
     rot = min(rotation_error_deg(T_est[:3, :3], Tg[:3, :3]) for Tg in T_gt_sym)
     centre = (pts.min(0) + pts.max(0)) / 2.0
     # The centre's error also minimises over symmetry: a symmetric part's centre may sit off-axis.
@@ -247,5 +268,17 @@ def pose_errors(
         mspd_px=mspd,
         add=add,
         adds=adds,
+        adds_vertices=adds_vertices,
         diameter=part_diameter(np.asarray(points, float)),
     )
+
+
+def _surface(mesh: trimesh.Trimesh) -> SurfaceDistance:
+    """The surface-distance index of a mesh, built once per mesh object."""
+    if mesh not in _SURFACES:
+        _SURFACES[mesh] = SurfaceDistance(mesh)
+    return _SURFACES[mesh]
+
+
+# Surface-distance indexes per mesh object (weak keys: they go with the mesh).
+_SURFACES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

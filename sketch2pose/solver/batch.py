@@ -87,7 +87,9 @@ def _errors(problem, result, truth_path: Path) -> list[dict]:
         if name in truth:
             part = problem.part(name)
             cam = result.camera or problem.camera
-            e = pose_errors(T, truth[name], part.mesh.vertices, symmetry=part.symmetry, view_dir=np.asarray(cam.view_dir))
+            e = pose_errors(
+                T, truth[name], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh, view_dir=np.asarray(cam.view_dir)
+            )
             rows.append(
                 {"part": name, "rotation_deg": e.rotation_deg, "adds": e.adds, "adds_ok": bool(e.adds < 0.1 * e.diameter)}
             )

@@ -106,3 +106,29 @@ def test_part_diameter_of_a_finely_turned_ring():
     t = np.linspace(0, 2 * np.pi, 50_000, endpoint=False)
     ring = np.concatenate([np.stack([np.cos(t), np.sin(t), np.full_like(t, z)], 1) for z in (0.0, 1.0)])
     assert part_diameter(ring) == pytest.approx(np.sqrt(5.0), rel=1e-3)
+
+
+def _block_cut_unevenly():
+    """A 20 x 20 x 5 block whose top face is cut into many triangles and its bottom into two,
+    as CAD exporters do: turned end over end it fills the same space, its vertices do not."""
+    import trimesh
+
+    box = trimesh.creation.box((20.0, 20.0, 5.0))
+    for _ in range(3):
+        top = np.flatnonzero(box.triangles_center[:, 2] > 2.4)
+        box = box.subdivide(face_index=top)
+    return box
+
+
+def test_adds_to_the_surface_ignores_how_the_faces_are_cut():
+    box = _block_cut_unevenly()
+    T = pose_from_euler([5, 0, 2], [10, 20, 30])
+    flipped = T @ pose_from_euler([0, 0, 0], [180, 0, 0])  # end over end about x, through the centre
+    e = pose_errors(flipped, T, box.vertices, surface=box)
+    assert e.adds < 1e-9 < 0.5 < e.adds_vertices  # the top's inner vertices face the bottom's corners
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        T_est = T @ pose_from_euler(rng.normal(size=3), rng.normal(size=3) * 5)
+        e = pose_errors(T_est, T, box.vertices, surface=box)
+        assert 0 < e.adds <= e.adds_vertices + 1e-12  # every vertex lies on the surface
+    assert pose_errors(T_est, T, box.vertices).adds == e.adds_vertices
