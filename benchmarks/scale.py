@@ -8,7 +8,7 @@ in this process (one worker: no Ray), then on an embedded Ray cluster of `--work
 results must be identical (every process at one thread: BLAS, OpenMP and Mesa's llvmpipe, as
 each Ray worker runs). The same for evaluation episodes (`sketch2pose.experiments.protocol
 .episodes`, Fig. 8's first setting). Prints wall times, throughput ratios (with and without
-Ray's start-up, which is reported apart), the load average and the machine's ceiling (a fixed
+Ray's start-up and shut-down, which are reported apart), the load average and the machine's ceiling (a fixed
 CPU-bound task alone and in --workers processes at once: on shared cores two processes do not
 run twice as fast as one); writes the JSON (--out).
 """
@@ -102,12 +102,14 @@ def bench_solve(n: int, workers: int, tmp: Path) -> dict:
         t0 = time.perf_counter()
         rows, info = solve_many(pattern, tmp / label.replace(" ", "_"), cfg, pool)
         wall = time.perf_counter() - t0
-        runs[label] = {"wall_s": wall, "startup_s": info["startup_s"], "ok": sum(r["status"] == "ok" for r in rows),
+        runs[label] = {"wall_s": wall, "startup_s": info["startup_s"], "shutdown_s": info["shutdown_s"],
+                       "ok": sum(r["status"] == "ok" for r in rows),
                        "steps": sum(r["steps"] for r in rows), "problem_s": sum(r["seconds"] for r in rows)}  # fmt: skip
     serial, ray = runs["serial"], runs[f"ray x{workers}"]
     same = _poses(tmp / "serial") == _poses(tmp / f"ray_x{workers}")
     return {"problems": n, "runs": runs, "same_results": same, "speedup": serial["wall_s"] / ray["wall_s"],
-            "speedup_without_startup": serial["wall_s"] / (ray["wall_s"] - ray["startup_s"])}  # fmt: skip
+            "speedup_without_startup": serial["wall_s"] / (ray["wall_s"] - ray["startup_s"]),
+            "speedup_without_overhead": serial["wall_s"] / (ray["wall_s"] - ray["startup_s"] - ray["shutdown_s"])}  # fmt: skip
 
 
 def bench_evaluate(episodes_n: int, workers: int) -> dict:
@@ -121,13 +123,15 @@ def bench_evaluate(episodes_n: int, workers: int) -> dict:
     one = episodes(model, cfg, episodes_n)
     serial = time.perf_counter() - t0
     t0 = time.perf_counter()
-    with Pool(workers, warm=EVAL_WARM) as pool:
-        startup = pool.startup_s
+    pool = Pool(workers, warm=EVAL_WARM)
+    with pool:
         many = episodes(model, cfg, episodes_n, pool=pool)
     ray = time.perf_counter() - t0
-    return {"episodes": episodes_n, "serial_s": serial, "ray_s": ray, "startup_s": startup,
+    startup, shutdown = pool.startup_s, pool.shutdown_s
+    return {"episodes": episodes_n, "serial_s": serial, "ray_s": ray, "startup_s": startup, "shutdown_s": shutdown,
             "same_results": [asdict(a) for a in one] == [asdict(b) for b in many],
-            "speedup": serial / ray, "speedup_without_startup": serial / (ray - startup)}  # fmt: skip
+            "speedup": serial / ray, "speedup_without_startup": serial / (ray - startup),
+            "speedup_without_overhead": serial / (ray - startup - shutdown)}  # fmt: skip
 
 
 def main() -> None:
@@ -148,17 +152,21 @@ def main() -> None:
     print(f"{os.cpu_count()} CPUs, load average before {load0[0]:.2f}, after {res['load_after'][0]:.2f}")
     print(f"the machine's ceiling for {args.workers} workers now: {ceiling['ceiling']:.2f}x (a fixed task alone "
           f"{ceiling['alone_s']:.2f} s, {args.workers} at once {ceiling['together_s']:.2f} s)")  # fmt: skip
-    print("| job | serial [s] | Ray [s] | Ray start-up [s] | throughput x | x without start-up | same results |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| job | serial [s] | Ray [s] | Ray start-up [s] | shut-down [s] | throughput x | x without start-up and shut-down"
+        " | same results |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     r = s["runs"]
     ray_key = f"ray x{args.workers}"
     print(f"| solve {s['problems']} problems ({r['serial']['steps']} steps) | {r['serial']['wall_s']:.1f} | "
-          f"{r[ray_key]['wall_s']:.1f} | {r[ray_key]['startup_s']:.1f} | {s['speedup']:.2f} | "
-          f"{s['speedup_without_startup']:.2f} | {s['same_results']} |")  # fmt: skip
+          f"{r[ray_key]['wall_s']:.1f} | {r[ray_key]['startup_s']:.1f} | {r[ray_key]['shutdown_s']:.1f} | {s['speedup']:.2f} | "
+          f"{s['speedup_without_overhead']:.2f} | {s['same_results']} |")  # fmt: skip
     if eval_res:
         e = eval_res
         print(f"| evaluate {e['episodes']} episodes | {e['serial_s']:.1f} | {e['ray_s']:.1f} | {e['startup_s']:.1f} | "
-              f"{e['speedup']:.2f} | {e['speedup_without_startup']:.2f} | {e['same_results']} |")  # fmt: skip
+              f"{e['shutdown_s']:.1f} | {e['speedup']:.2f} | {e['speedup_without_overhead']:.2f} | "
+              f"{e['same_results']} |")  # fmt: skip
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=1, default=float))

@@ -52,6 +52,8 @@ class Pool:
             MuJoCo, SciPy, OpenCV: seconds per process), counted in the start-up.
         startup_s: seconds Ray took to start or connect, and the workers to import `warm`
             (0 when nothing was started) [s].
+        shutdown_s: seconds an embedded cluster took to shut down at the exit (0 for none or a
+            cluster this pool did not start) [s].
     """
 
     workers: int = 1
@@ -59,6 +61,7 @@ class Pool:
     retries: int = 3
     warm: tuple[str, ...] = ()
     startup_s: float = field(default=0.0, init=False)
+    shutdown_s: float = field(default=0.0, init=False)
     _ray: Any = field(default=None, init=False, repr=False)
     _owned: bool = field(default=False, init=False, repr=False)
 
@@ -111,7 +114,9 @@ class Pool:
     def __exit__(self, *exc: object) -> None:
         if self._ray is not None:
             if self._owned:
+                t0 = time.perf_counter()
                 self._ray.shutdown()
+                self.shutdown_s = time.perf_counter() - t0
             self._ray = None
 
     def share(self, obj: object) -> object:

@@ -210,7 +210,8 @@ def solve_batch(items: list[BatchItem], cfg: SolverConfig, pool: Pool, progress:
             rows[i] = result
             bar.update(1)
     info = {"problems": len(items), "solved_now": len(todo), "skipped": len(items) - len(todo)}
-    info.update(wall_s=time.perf_counter() - t0, startup_s=pool.startup_s, workers=pool.workers, address=pool.address)
+    info.update(wall_s=time.perf_counter() - t0, startup_s=pool.startup_s, shutdown_s=pool.shutdown_s)
+    info.update(workers=pool.workers, address=pool.address)
     return [rows[i] for i in range(len(items))], info
 
 
@@ -219,7 +220,8 @@ def summary_markdown(rows: list[dict], info: dict) -> str:
     lines = [
         f"{info['problems']} problems: {sum(r['status'] == 'ok' for r in rows)} ok; solved now {info['solved_now']}, "
         f"skipped (done before) {info['skipped']}; {info['wall_s']:.1f} s wall ({info['workers']} workers"
-        + (f" on {info['address']}" if info["address"] else "") + f", Ray start-up {info['startup_s']:.1f} s)",
+        + (f" on {info['address']}" if info["address"] else "")
+        + f", Ray start-up {info['startup_s']:.1f} s, shut-down {info.get('shutdown_s', 0.0):.1f} s)",
         "",
         "| problem | status | parts | seconds | drawings | max rotation error [deg] | ADD-S < 0.1 d | reason |",
         "|---|---|---|---|---|---|---|---|",
