@@ -301,7 +301,6 @@ class LineRenderer:
         hidden: bool | None = None,
         masks: bool = False,
         owners: bool = False,
-        dashed: bool = True,
     ) -> Drawing:
         """Draw the scene.
 
@@ -309,7 +308,6 @@ class LineRenderer:
             poses: poses to set first (name -> 4x4 T_world_part), others stay where they are.
             parts: draw only these parts (default: all).
             hidden: override the style's hidden-line switch.
-            dashed: hidden lines in the style's dashes (False: unbroken, at the hidden width).
             masks: also return per-part masks (one more MuJoCo pass).
             owners: also return which part drew each line pixel (no extra render).
         """
@@ -358,7 +356,7 @@ class LineRenderer:
         if draw_hidden:
             phase = phase0[seg_id] + t * dphase[seg_id]
             period = style.dash_on_px + style.dash_off_px
-            on = np.mod(phase, period) < style.dash_on_px if dashed else True
+            on = np.mod(phase, period) < style.dash_on_px
             hid = inside & ~vis & on
             hidden_px = stamp((h, w), col[hid], row[hid], style.hidden_width_px) & ~visible
         else:

@@ -22,14 +22,6 @@ def unexplained_px(width: float) -> float:
 class Scorer:
     """Full-size drawings of the step's parts and their distance to the step's sketch.
 
-    The distance draws hidden lines unbroken: where a dash starts depends on the program that
-    drew the sketch and, in our renderer, on which end of an edge its chain starts from, so a
-    part turned by its own symmetry (the rail's T-nut by half a turn) drew the same lines 0.27
-    px away from its sketch, and the last polish chased the dashes (0.066 mm off along the view
-    where the T-nut's pose before it was 0.028). Unbroken, the sketch's dashes are all near our
-    lines wherever ours start, and our pixels in the sketch's gaps cost the same near the true
-    pose. The line types, solid or dashed, are compared apart (`line_type_mismatch`).
-
     `Scorer.observer`, when set (a benchmark's accuracy-against-drawings curves), is called as
     observer(scorer, distance, T) after every distance computed, in the order the solver asks.
     """
@@ -49,7 +41,7 @@ class Scorer:
         width = LineStyle.for_image(sketch_lines.shape[0]).visible_width_px
         placed_lines = np.zeros_like(sketch_lines)
         if placed:
-            placed_lines = canonical_lines(self.renderer.draw(parts=placed, dashed=False).lines, width)[0]
+            placed_lines = canonical_lines(self.renderer.draw(parts=placed).lines, width)[0]
         placed_dt = distance_to_lines(placed_lines)
         self.placed_dt = placed_dt if placed else None
         scene.set_visible(names)
@@ -83,20 +75,19 @@ class Scorer:
         return self._search
 
     def draw(self, T: np.ndarray):
-        """The step's parts with the moved one at T, hidden lines unbroken (the distance's form)."""
         self.renders += 1
-        return self.renderer.draw({self.moved: T}, parts=self.names, owners=True, dashed=False)
+        return self.renderer.draw({self.moved: T}, parts=self.names, owners=True)
 
     def draw_alone(self, T: np.ndarray) -> np.ndarray:
         """The moved part's canonical lines at T, drawn without the placed parts."""
         self.renders += 1
-        return canonical_lines(self.renderer.draw({self.moved: T}, parts=[self.moved], dashed=False).lines, self.width)[0]
+        return canonical_lines(self.renderer.draw({self.moved: T}, parts=[self.moved]).lines, self.width)[0]
 
     def canonical(self, d) -> tuple[np.ndarray, np.ndarray]:
         """(all lines, the moved part's lines) of a drawing in the sketch's canonical form
         (centre lines redrawn at one width, as `load_sketch` does): like is compared with like,
-        where the raw render's 1-px hidden and 2-px visible lines leave a bias that grows with
-        line density (a small gear's teeth)."""
+        so the true pose scores 0 on our own drawings, where the raw render's 1-px hidden and 2-px
+        visible lines leave a bias that grows with line density (a small gear's teeth)."""
         lines = canonical_lines(d.lines, self.width)[0]
         moved = canonical_lines(d.lines & (d.owners == self.index), self.width)[0] & lines
         return lines, moved
@@ -121,8 +112,7 @@ class Scorer:
         width, as `load_sketch` does): redrawn, a dash one pixel from a solid line joins it, and
         a raw render compared with the redrawn sketch put the gear-and-shaft's true depth behind
         a wrong one (0.018 against 0.003)."""
-        self.renders += 1
-        d = self.renderer.draw({self.moved: T}, parts=self.names)
+        d = self.draw(T)
         redrawn = canonical_lines(despeckle(d.lines), self.width)[0]
         solid, dashed = split_dashed(skeleton(redrawn))
         dt_solid, dt_dashed = distance_to_lines(solid), distance_to_lines(dashed)

@@ -107,10 +107,6 @@ def test_hidden_lines_are_dashed():
     # dashes leave out about off / (on + off) of the hidden length
     ratio = d.hidden.sum() / solid.hidden.sum()
     assert 0.45 < ratio < 0.8
-    with Scene(list(a.parts), a.camera(224)) as scene:
-        unbroken = LineRenderer(scene, style).draw(a.assembled, dashed=False)
-    np.testing.assert_array_equal(unbroken.hidden, solid.hidden)  # the style's widths, no dashes
-    np.testing.assert_array_equal(unbroken.visible, d.visible)
 
 
 def test_nist_mesh_draws(tmp_path):

@@ -173,7 +173,7 @@ def test_coarse_start_finds_a_shaft_hidden_in_its_bore(tmp_path):
         scorer = Scorer(scene, list(poses), "shaft", problem.load_sketch(k).lines)
         pts = np.concatenate([problem.part(n).mesh.vertices @ T[:3, :3].T + T[:3, 3] for n, T in poses.items()])
         (_, T), *_ = coarse_starts(scorer, problem.part("shaft"), problem.camera, pts.mean(0), 3)
-        assert scorer(truth["shaft"]) < 0.2  # canonical lines: the true pose draws the sketch, less the dashes' gaps
+        assert scorer(truth["shaft"]) < 0.05  # canonical lines: the true pose draws the sketch
     part = problem.part("shaft")
     e = pose_errors(T, truth["shaft"], part.mesh.vertices, symmetry=part.symmetry, units_per_px=problem.camera.units_per_px)
     assert e.rotation_deg < 1.0 and e.translation_in_plane < 3.0
