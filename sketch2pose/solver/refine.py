@@ -45,6 +45,24 @@ def finish(scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, cfg: SolverCon
     return nelder_mead(scorer, T0, part, cam, cfg.finish_renders, step)
 
 
+# The largest order of a symmetry whose turns `best_equivalent` draws (a hex nut's 6, a gear's none).
+MAX_EQUIVALENTS = 8
+
+
+def best_equivalent(scorer: Scorer, T: np.ndarray, part) -> np.ndarray:
+    """Of the poses the part's n-fold symmetry makes one solid in one place (T S_k), the one
+    that draws nearest the sketch (n - 1 drawings; up to MAX_EQUIVALENTS, else T).
+
+    Why: they draw the same lines, but a hidden line's dashes start where its edge chain starts,
+    which the turn moves: the rail's T-nut half a turn from its truth drew 0.27 px from its own
+    sketch (the truth 0.00), and the finish chased the dashes instead of the pose."""
+    sym = part.symmetry
+    if sym.kind != "nfold" or sym.n > MAX_EQUIVALENTS:
+        return T
+    options = [T @ S for S in sym.transforms()]
+    return min(options, key=scorer)
+
+
 def nelder_mead(
     scorer: Scorer, T0: np.ndarray, part, cam: CameraSpec, renders: int, step: tuple[float, float] | None = None
 ) -> tuple[float, np.ndarray]:

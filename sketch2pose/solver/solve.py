@@ -51,7 +51,7 @@ from sketch2pose.solver.depth import (
     settle_depth,
 )
 from sketch2pose.solver.mates import mate_starts
-from sketch2pose.solver.refine import finish, refine
+from sketch2pose.solver.refine import best_equivalent, finish, refine
 from sketch2pose.solver.scoring import Scorer
 
 __all__ = ["DEFAULT_MODEL", "METHODS", "SolveResult", "SolverConfig", "StepResult", "solve", "write_result"]
@@ -277,11 +277,11 @@ def solve_step(
         # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
         # at the settled depth and settle again from there.
         _, T = refine(scorer, T, part, cam, cfg, 0.5)
-        _, T = finish(scorer, T, part, cam, cfg)
+        _, T = finish(scorer, best_equivalent(scorer, T, part), part, cam, cfg)
         T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg, hover=True)
         T, rule, n_cand, unc = prefer_square(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg, R_principal)
     elif cfg.method != "agent":
-        _, T = finish(scorer, T, part, cam, cfg)
+        _, T = finish(scorer, best_equivalent(scorer, T, part), part, cam, cfg)
     twins = mirror_twins(T, part, np.asarray(cam.view_dir)) if placed else []
     if twins:
         # A mirror twin draws the same wireframe; its hidden lines (at its own settled depth) decide.

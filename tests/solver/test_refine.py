@@ -1,11 +1,14 @@
+from dataclasses import replace
+
 import numpy as np
 
 from sketch2pose.cad.library import load_assembly
 from sketch2pose.drawing.manual import write_manual
 from sketch2pose.drawing.scene import Scene
-from sketch2pose.problem import load_problem
+from sketch2pose.geometry.symmetry import Symmetry
+from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.solver.config import SolverConfig
-from sketch2pose.solver.refine import fit_translation, refine
+from sketch2pose.solver.refine import best_equivalent, fit_translation, refine
 from sketch2pose.solver.scoring import Scorer
 
 
@@ -44,3 +47,22 @@ def test_refine_draws_no_worse_than_its_start(tmp_path):
         d0 = scorer(off)
         d, _ = refine(scorer, off, problem.part("peg"), problem.camera, SolverConfig(), 0.5)
     assert d <= d0
+
+
+def test_best_equivalent_takes_the_turn_whose_dashes_match_the_sketch(tmp_path):
+    """The T-nut half a turn from its truth is the same solid in the same place, but its hidden
+    edges' dashes start at their other ends: 0.27 px from its sketch against the truth's 0.00.
+    Of the two, the one that draws the sketch is taken; a part without an n-fold symmetry stays."""
+    paths = write_manual(load_assembly("rail_tnut"), tmp_path)
+    problem, truth = load_problem(paths["problem"]), load_poses(paths["truth"])
+    part, T_true = problem.part("tnut"), truth["tnut"]
+    T_turned = T_true @ part.symmetry.transforms()[1]
+    sketch = problem.load_sketch(0)
+    with Scene(list(problem.parts), problem.camera, problem.units) as scene:
+        scene.set_poses(problem.known)
+        scorer = Scorer(scene, list(problem.known), "tnut", sketch.lines, sketch.raw)
+        assert scorer(T_turned) > 0.2 and scorer(T_true) < 0.01
+        np.testing.assert_allclose(best_equivalent(scorer, T_turned, part), T_true, atol=1e-9)
+        renders = scorer.renders
+        plain = replace(part, symmetry=Symmetry())
+        assert best_equivalent(scorer, T_turned, plain) is T_turned and scorer.renders == renders
