@@ -368,7 +368,7 @@ def main() -> None:
     summary = summarise(rows)
     print_summary(summary)
     config = {"dpis": dpis, "settings": settings, "pdf_dpi": args.pdf_dpi, "seed": args.seed, "quick": args.quick}
-    config.update({"problems": [s.name for s in srcs], "solver": "agent+refine (SolverConfig defaults)", "threads": 1})
+    config.update({"problems": [s.name for s in srcs], "solver": f"{SolverConfig.method} (SolverConfig defaults)", "threads": 1})
     config.update({"load_average_at_start": load_start, "load_average_at_end": os.getloadavg()[0]})
     args.out.parent.mkdir(parents=True, exist_ok=True)
     report = {"config": config, "layouts": layouts, "summary": summary, "rows": rows}
