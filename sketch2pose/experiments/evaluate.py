@@ -304,13 +304,9 @@ def freecad(run: Run) -> dict | None:
             for s in result.steps:
                 part = problem.part(s.part)
                 e = pose_errors(
-                    s.pose,
-                    truth[s.part],
-                    part.mesh.vertices,
-                    symmetry=part.symmetry,
-                    surface=part.mesh,
+                    s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh,
                     units_per_px=problem.camera.units_per_px,
-                )
+                )  # fmt: skip
                 rows.append(
                     {
                         "problem": f.stem,

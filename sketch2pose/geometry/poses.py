@@ -224,10 +224,10 @@ def pose_errors(
     trimesh mesh) or, without it, the model points; rotation = min_k angle(R_est, R_gt R_Sk).
 
     Why the surface: a CAD mesh has vertices only where its faces bend, and rarely the same on
-    faces that a symmetry swaps (a block's two faces, one cut into 2 triangles, the other into
-    100). Against the nearest vertex, a block turned end over end in its own space scored 0.045
-    d, a collar turned on its axis 0.06 d; against the surface, the pose error alone (<= 0.003
-    d). The surface distance is never above the vertex one (every vertex lies on the surface).
+    faces that a symmetry swaps (a NIST hole block's two flat faces: 148 vertices on one, 316 on
+    the other). Against the nearest vertex, the block turned end over end in its own space scored
+    0.045 d, a collar turned on its bore 0.06 d; against the surface, 0.001-0.010 d, the pose
+    error. The surface distance is never above the vertex one (every vertex lies on the surface).
     """
     if view_dir is None:
         view_dir = np.ones(3) / np.sqrt(3.0)

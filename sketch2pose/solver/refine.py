@@ -51,7 +51,7 @@ MAX_EQUIVALENTS = 8
 
 def best_equivalent(scorer: Scorer, T: np.ndarray, part) -> np.ndarray:
     """Of the poses the part's n-fold symmetry makes one solid in one place (T S_k), the one
-    that draws nearest the sketch (n - 1 drawings; up to MAX_EQUIVALENTS, else T).
+    that draws nearest the sketch (n drawings; for n up to MAX_EQUIVALENTS, else T as it is).
 
     Why: they draw the same lines, but a hidden line's dashes start where its edge chain starts,
     which the turn moves: the rail's T-nut half a turn from its truth drew 0.27 px from its own
