@@ -138,7 +138,9 @@ def settle_depth(
             T_h = shifted(T, h.t * v)
             if scorer.line_type_mismatch(T_h) <= scores.min() + 0.01:
                 rule = f"hovering {abs(h.s):.1f} {part.units} (or more) off a clean seat along its axis (an exploded view)"
-                return T_h, rule, 1, 0.0
+                # The smallest hover that seats is a convention, not what the drawing shows: the
+                # depths its hidden lines could not tell apart stay the step's doubt.
+                return T_h, rule, 1, spread
     t_best = float(ts[best])
     if clearance > 0 and rule.startswith(("contact", "seat")):
         # Found with the clearance (so that a pose a little off still fits), placed without it:

@@ -307,7 +307,7 @@ def undetermined(spread: float, size: float, units: str) -> str:
         return ""
     return (
         f"depth along the view: poses {spread:.1f} {units} apart explain the drawing alike "
-        "(the one nearest the placed parts taken)"
+        "(the depth rule's pick taken)"
     )
 
 

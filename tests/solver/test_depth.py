@@ -85,3 +85,37 @@ def test_squared_turns_an_axis_onto_the_placed_parts_axes_and_keeps_its_spin():
     c = T[:3, :3] @ peg.centre + T[:3, 3]
     assert np.allclose(T_sq[:3, :3] @ peg.centre + T_sq[:3, 3], c)
     assert squared(T_sq, peg, [np.eye(3)]) is None
+
+
+def test_a_part_put_off_its_seat_by_the_exploded_view_rule_is_flagged(tmp_path):
+    """The peg drawn 20 mm out of its hole, with no placed axis to line it up on (coaxial off):
+    the smallest hover that seats it (5.5 mm) is a convention, 44 mm off the truth along the
+    view; the depths the hidden lines tie on are the step's doubt, so the step is flagged."""
+    from dataclasses import replace
+
+    from sketch2pose.drawing.manual import write_manual
+    from sketch2pose.problem import load_poses, load_problem
+    from sketch2pose.solver.config import SolverConfig
+    from sketch2pose.solver.depth import settle_depth
+    from sketch2pose.solver.scoring import Scorer
+    from sketch2pose.solver.solve import undetermined
+
+    asm = load_assembly("plate_peg")
+    peg = asm.parts[1]
+    T = asm.assembled[peg.name].copy()
+    T[:3, 3] += 20.0 * (T[:3, :3] @ np.asarray(peg.symmetry.axis, float))
+    paths = write_manual(replace(asm, assembled={**asm.assembled, peg.name: T}), tmp_path)
+    problem, truth = load_problem(paths["problem"]), load_poses(paths["truth"])
+    v = np.asarray(problem.camera.view_dir, float)
+    sketch = problem.load_sketch(0)
+    part = problem.part(peg.name)
+    with Scene(list(problem.parts), problem.camera, problem.units) as scene:
+        scene.set_poses(problem.known)
+        scorer = Scorer(scene, list(problem.known), peg.name, sketch.lines, sketch.raw)
+        start = truth[peg.name].copy()
+        start[:3, 3] += 7.0 * v
+        placed = [(problem.part(n), problem.known[n]) for n in problem.known]
+        cfg = SolverConfig(coaxial=False)
+        _, rule, _, doubt = settle_depth(scorer, start, part, placed, problem.camera, cfg, hover=True)
+    assert rule.startswith("hovering")
+    assert "depth along the view" in undetermined(doubt, part.size, problem.units)
