@@ -305,10 +305,7 @@ def undetermined(spread: float, size: float, units: str) -> str:
     nothing to rest on, is the problem's to give and is not counted)."""
     if not np.isfinite(spread) or spread <= UNDETERMINED_DEPTH * size:
         return ""
-    return (
-        f"depth along the view: poses {spread:.1f} {units} apart explain the drawing alike "
-        "(the depth rule's pick taken)"
-    )
+    return f"depth along the view: poses {spread:.1f} {units} apart explain the drawing alike (the depth rule's pick taken)"
 
 
 def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True) -> Path:
