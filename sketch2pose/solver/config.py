@@ -14,6 +14,7 @@ from sketch2pose.geometry.poses import pose_to_dict
 
 METHODS = ("agent+refine", "agent", "refine")
 REFINERS = ("edges", "nelder-mead")
+RUNGS = ("wide", "agent")  # the ladder's rungs after the first search, in the order climbed (solver.ladder)
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,11 @@ class SolverConfig:
             placed part it is drawn in line with (an exploded view, `solver.hover`).
         mates: starts with one of the part's cylinders on a free bore or shaft of a placed part
             (`solver.mates`), the best this many, each polished besides the coarse starts; 0: none.
+        ladder: the rungs climbed after the first search when its final drawing does not explain
+            the sketch (RUNGS: "wide" starts spread over SO(3) free of the
+            placed parts' frames and mates, "agent" the thesis's agent with refinement from them);
+            (): none.
+        wide_grid: rotations over SO(3) of the "wide" and "agent" rungs (`solver.coarse.uniform_rotations`).
         seed: seed of the sampling.
     """
 
@@ -74,6 +80,8 @@ class SolverConfig:
     max_hover: float = 0.5
     coaxial: bool = True
     mates: int = 2
+    ladder: tuple[str, ...] = ("wide", "agent")
+    wide_grid: int = 288
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -95,6 +103,13 @@ class SolverConfig:
             raise Sketch2PoseError(
                 f"SolverConfig.refine_renders must be >= 4 (a quarter goes to each short polish), got {self.refine_renders}"
             )
+        ladder = (self.ladder,) if isinstance(self.ladder, str) else tuple(self.ladder)
+        object.__setattr__(self, "ladder", ladder)
+        for rung in ladder:
+            if rung not in RUNGS:
+                raise Sketch2PoseError(choices_message("ladder rung", rung, RUNGS))
+        if self.wide_grid < 1:
+            raise Sketch2PoseError(f"SolverConfig.wide_grid must be >= 1, got {self.wide_grid}")
         for name in ("twin_margin", "seat_margin_px", "clearance_px", "max_hover"):
             if getattr(self, name) < 0:
                 raise Sketch2PoseError(f"SolverConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -106,7 +121,7 @@ class StepResult:
 
     index: int
     part: str
-    status: str = "ok"
+    status: str = "ok"  # "ok" (its drawing explains the sketch), "doubtful" (it does not), "failed"
     error: str | None = None
     agent_steps: int = 0
     renders: int = 0
@@ -116,6 +131,9 @@ class StepResult:
     depth_candidates: int = 0
     depth_uncertainty: float = 0.0
     undetermined: str = ""  # why the drawing does not fix the pose ("": it does)
+    evidence: object = None  # solver.evidence.Evidence of the final drawing
+    rung: str = ""  # the ladder's rung whose pose was taken
+    rungs: list[dict] = field(default_factory=list)  # each rung climbed: name, drawings, seconds, explained
     pose: np.ndarray | None = None
     camera: CameraSpec | None = None  # the step's camera (fitted when the file left keys out)
     camera_given: list[str] = field(default_factory=list)  # camera keys the problem file gave
@@ -136,7 +154,8 @@ class SolveResult:
     def to_json(self, units: str) -> dict:
         steps = []
         for s in self.steps:
-            d = {k: v for k, v in asdict(s).items() if k not in ("pose", "camera")}
+            d = {k: v for k, v in asdict(s).items() if k not in ("pose", "camera", "evidence")}
+            d["evidence"] = s.evidence.to_json() if s.evidence is not None else None
             d["camera"] = s.camera.to_dict() if s.camera is not None else None
             if s.camera is not None and s.sketch_scale != 1.0:
                 # The same scale in px of the page as read (the crop's own pixels).

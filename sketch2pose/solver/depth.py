@@ -127,7 +127,8 @@ def settle_depth(
             T_c = shifted(T, c.t * v)
             if scorer.line_type_mismatch(T_c) <= scores.min() + 0.01:
                 rule = f"coaxial with {c.partner} (axes {c.miss:.2f} {part.units} apart: an exploded view)"
-                return T_c, rule, 1, 0.0
+                # A convention, as the hover below: the depths the hidden lines tied stay the step's doubt.
+                return T_c, rule, 1, spread
     if open_depth and not found and cfg.max_hover > 0:
         # The drawing leaves the depth open and the part fits nowhere along the view: an exploded
         # view may draw it off its seat along its axis.

@@ -10,6 +10,7 @@ from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.drawing.shift_search import ShiftSearch, shift_step
 from sketch2pose.drawing.sketch import canonical_lines, despeckle, skeleton, split_dashed
+from sketch2pose.solver.evidence import Evidence, evidence, line_width, noise_floor
 
 
 def unexplained_px(width: float) -> float:
@@ -51,6 +52,11 @@ class Scorer:
         self.sketch_dt = distance_to_lines(sketch_lines)
         self.index = [p.name for p in scene.parts].index(moved)
         centre = skeleton(sketch_lines)
+        self.sketch_centre = centre
+        style = LineStyle.for_image(sketch_lines.shape[0])
+        # The sketch's own line width (as read, before redrawing): a thick-lined scan widens the band.
+        measured = line_width(raw_lines) if raw_lines is not None else float(width)
+        self.floor = noise_floor(centre, skeleton(placed_lines) if placed else None, measured, style.dash_off_px)
         # The lines no placed part explains, told apart on centre lines: a part's line a few
         # pixels beside a placed one (a bearing's rim beside its bore's) is its own, where the
         # lines' widths would merge the two.
@@ -101,6 +107,12 @@ class Scorer:
 
     def __call__(self, T: np.ndarray) -> float:
         return self.score(self.draw(T), T)
+
+    def evidence(self, T: np.ndarray) -> Evidence:
+        """`solver.evidence.evidence` of the drawing at T: the step's parts against the sketch,
+        both ways, within the sketch's noise floor."""
+        lines, moved = self.canonical(self.draw(T))
+        return evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor)
 
     def line_type_mismatch(self, T: np.ndarray) -> float:
         """Disagreement of line types between the drawing at T and the sketch, both split into

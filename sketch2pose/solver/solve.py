@@ -1,20 +1,13 @@
-"""Algorithm 1 (thesis section 3.4): solve an assembly manual from its drawings.
+"""Algorithm 1 (thesis section 3.4): solve an assembly manual from its drawings, step by step.
 
-For each step in order, with the parts placed so far fixed (one whole):
-  1. coarse start: the quarter-turn orientations in world axes and in the known parts' frames,
-     each drawn alone and slid over the sketch to where its lines fit best (every pixel shift at
-     once), the best `starts` that look different kept;
-  2. agent: the trained policy moves the part from each start in a 64 px view box around it
-     until its drawing matches the step's sketch (the environment's stop test: drawings only);
-  3. refinement: Nelder-Mead on the full-size drawing distance over the drawing-plane translation
-     and the rotation (depth is not seen there);
-  4. depth: seats along view_dir (the part fits into a placed part: a dip of the overlap
-     profile), else contact positions (no penetration, touching a placed part), both from
-     `sketch2pose.solver.contact`, the hidden lines of the sketch choosing among them; with no contact
-     in reach, the hidden lines alone along a depth grid;
-  5. seat before shape: a pose that does not seat cleanly gives way to a near-equal drawing
-     (another candidate, the pose turned end over end or tilted toward the viewer) that does.
-The stop tests and choices use the drawings only, never ground truth.
+For each step in order, with the parts placed so far fixed (one whole): the step's camera (the
+problem's, or fitted to the drawing of the placed parts where the file leaves keys out), the
+added part's pose up the escalation ladder (`solver.ladder`: the configured search of
+`solver.step`, then wider ones while the final drawing does not explain the sketch by the
+evidence test of `solver.evidence`), and, where the scale was fitted, the camera fitted again
+with the part placed. A step is `ok` when its drawing explains the sketch, `doubtful` when no
+rung's does, `failed` with the reason when it cannot be solved (the steps before it are kept).
+The choices use the drawings only, never ground truth.
 """
 
 from __future__ import annotations
@@ -33,26 +26,11 @@ from sketch2pose.drawing.distance import chamfer_distance
 from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.drawing.sketch import Sketch, canonical_lines
-from sketch2pose.envs.tasks import Task
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.camera import CameraSpec
-from sketch2pose.geometry.poses import shifted
 from sketch2pose.problem import Problem
-from sketch2pose.solver.coarse import coarse_starts, principal_alignments, principal_axes
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
-from sketch2pose.solver.depth import (
-    CLEAN_SEAT,
-    UNDETERMINED_DEPTH,
-    choose_twin,
-    mirror_twins,
-    prefer_aligned,
-    prefer_seated,
-    prefer_square,
-    settle_depth,
-)
-from sketch2pose.solver.mates import mate_starts
-from sketch2pose.solver.refine import best_equivalent, finish, refine
-from sketch2pose.solver.scoring import Scorer
+from sketch2pose.solver.ladder import Agents, climb
 
 __all__ = ["DEFAULT_MODEL", "METHODS", "SolveResult", "SolverConfig", "StepResult", "solve", "write_result"]
 log = logging.getLogger(__name__)
@@ -96,7 +74,15 @@ REFIT_ROUNDS = 6  # most fits after the first
 
 
 def refit_step(
-    problem: Problem, k: int, poses: dict, scene: Scene, agent, cfg: SolverConfig, sr: StepResult, sketch: Sketch, notes: list
+    problem: Problem,
+    k: int,
+    poses: dict,
+    scene: Scene,
+    agents: Agents,
+    cfg: SolverConfig,
+    sr: StepResult,
+    sketch: Sketch,
+    notes: list,
 ) -> Scene:
     """Where step k's scale was fitted, fit it again to the drawing of all the step's parts (the
     added one at its solved pose): the first fit saw the placed parts alone, and a small base
@@ -120,7 +106,7 @@ def refit_step(
         again.camera_fit = {"roll_deg": fit.roll_deg, "residual_px": fit.residual_px, "renders": fit.renders}
         again.camera_fit["seconds"] = fit.seconds
         scene = step_scene(scene, problem, fit.camera)
-        solve_step(problem, k, poses, scene, agent, cfg, again, sketch, fit.camera)
+        climb(problem, k, poses, scene, agents, cfg, again, sketch, fit.camera)
         d = all_parts_distance(scene, {**placed, name: again.pose}, sketch)
         upp = (sr.camera.units_per_px, fit.camera.units_per_px)
         log.info("refit: units_per_px %.5g -> %.5g, parts %.3f -> %.3f px", *upp, best, d)
@@ -165,12 +151,7 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     result = SolveResult(poses={})
     full = not problem.camera_unknown
     result.camera = problem.camera if full else None
-    agent = None
-    if cfg.method != "refine":
-        # Imported here: the agent needs torch and SB3 (seconds to import), the optimiser does not.
-        from sketch2pose.solver.agent_runner import AgentRunner
-
-        agent = AgentRunner(cfg.model, cfg.agent_lookahead, cfg.seed)
+    agents = Agents(cfg)  # loaded when a rung first needs the agent
     # A full camera is one for every step; a fitted one is each step's own (step_scene).
     scene = Scene(list(problem.parts), problem.camera, problem.units) if full else None
     try:
@@ -183,8 +164,8 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
                 if result.camera is None:
                     result.camera = cam  # the first step's: every step's is in its StepResult
                 scene = step_scene(scene, problem, cam)
-                solve_step(problem, k, poses, scene, agent, cfg, sr, sketch, cam)
-                scene = refit_step(problem, k, poses, scene, agent, cfg, sr, sketch, result.notes)
+                climb(problem, k, poses, scene, agents, cfg, sr, sketch, cam)
+                scene = refit_step(problem, k, poses, scene, agents, cfg, sr, sketch, result.notes)
                 poses[step.adds] = sr.pose
                 result.poses[step.adds] = sr.pose
             except Sketch2PoseError as exc:
@@ -196,116 +177,16 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
             result.steps.append(sr)
             if sr.undetermined:
                 result.notes.append(f"step {k} ({step.adds}) is not determined by its drawing: {sr.undetermined}")
+            if sr.status == "doubtful":
+                result.notes.append(
+                    f"step {k} ({step.adds}) is doubtful: its drawing does not explain the sketch ({sr.evidence.why}); "
+                    f"rungs tried: {', '.join(r['rung'] for r in sr.rungs)}; the best-explained pose is kept"
+                )
     finally:
         if scene is not None:
             scene.close()
-        if agent is not None:
-            agent.close()
+        agents.close()
     return result
-
-
-def solve_step(
-    problem: Problem,
-    k: int,
-    poses: dict,
-    scene: Scene,
-    agent,
-    cfg: SolverConfig,
-    sr: StepResult,
-    sketch: Sketch | None = None,
-    cam: CameraSpec | None = None,
-) -> None:
-    """Solve step k into `sr`; `scene` draws with `cam` (default: the problem's camera) and
-    `sketch` is the step's (default: read)."""
-    step = problem.steps[k]
-    part = problem.part(step.adds)
-    placed = [n for n in poses if n != step.adds]
-    sketch = sketch if sketch is not None else problem.load_sketch(k)
-    scene.set_poses({n: poses[n] for n in placed})
-    scorer = Scorer(scene, placed, step.adds, sketch.lines, sketch.raw)
-    cam = cam if cam is not None else problem.camera
-    placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
-    c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
-    R_frames = [np.eye(3), *(T[:3, :3] for T in problem.known.values())]
-    # The placed parts' principal axes, as placed now (the known ones' and those solved before).
-    R_principal = [np.eye(3), *(poses[n][:3, :3] @ principal_axes(problem.part(n)) for n in placed)]
-    aligned = principal_alignments(principal_axes(part), R_principal)
-    starts = coarse_starts(scorer, part, cam, c_depth, cfg.starts, R_frames, cfg.grid, aligned)
-    placed_parts = [(problem.part(n), poses[n]) for n in placed]
-    mates = []
-    if cfg.mates and placed:
-        mates = mate_starts(scorer, scorer.shift_search, part, cam, placed_parts, cfg.max_hover * part.size, cfg.mates)
-        log.info("mate starts: %s", [round(d, 3) for d, _ in mates])
-    starts += mates
-    task_placed = tuple(problem.part(n) for n in placed)
-    candidates = []
-    for d_start, T in starts:
-        if agent is not None:
-            task = Task(f"solve/{k}", task_placed, {n: poses[n] for n in placed}, part, T, problem.units)
-            T_agent, n = agent.run(task, sketch.centre_lines, cam, T, cfg.agent_steps)
-            # Depth is not the agent's to choose (the drawing hardly shows it): keep the start's.
-            v = np.asarray(cam.view_dir)
-            c_start, c_agent = T[:3, :3] @ part.centre + T[:3, 3], T_agent[:3, :3] @ part.centre + T_agent[:3, 3]
-            T_agent = shifted(T_agent, ((c_start - c_agent) @ v) * v)
-            sr.agent_steps += n
-            scorer.agent_drawings += n * cfg.agent_lookahead  # one 64 px drawing per candidate per step
-            candidates.append((scorer(T_agent), T_agent))
-            if cfg.method == "agent":
-                continue
-        # With refinement the start itself stays a candidate too: the drawing distance, not the
-        # agent, has the last word (drawn in full where it competes with the agent's poses).
-        candidates.append((scorer(T) if agent is not None else d_start, T))
-    if cfg.method != "agent":
-        # A short polish of the best few first: a start that is wrong end to end (a symmetric
-        # silhouette) only shows once the in-plane fit is close.
-        candidates.sort(key=lambda x: x[0])
-        # The mate starts get a polish of their own: they do not take the coarse starts' turns.
-        polish = cfg.polish + len(mates)
-        head = [refine(scorer, T, part, cam, cfg, 0.25) for _, T in candidates[:polish]]
-        log.debug("polished: %s -> %s", [round(d, 3) for d, _ in candidates[:polish]], [round(d, 3) for d, _ in head])
-        candidates = head + candidates[polish:]
-    candidates.sort(key=lambda x: x[0])
-    d_best, T = candidates[0]
-    if cfg.method != "agent":
-        d_best, T = refine(scorer, T, part, cam, cfg)
-    T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg)
-    if cfg.method != "agent" and placed and not rule.startswith(CLEAN_SEAT):
-        found = (d_best, T, rule, n_cand, unc)
-        T, rule, n_cand, unc = prefer_seated(scorer, found, candidates[1:], part, placed_parts, cam, cfg)
-        T, rule, n_cand, unc = prefer_aligned(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg, aligned)
-    if cfg.method != "agent" and placed:
-        # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
-        # at the settled depth and settle again from there.
-        _, T = refine(scorer, T, part, cam, cfg, 0.5)
-        _, T = finish(scorer, best_equivalent(scorer, T, part), part, cam, cfg)
-        T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg, hover=True)
-        T, rule, n_cand, unc = prefer_square(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg, R_principal)
-    elif cfg.method != "agent":
-        _, T = finish(scorer, best_equivalent(scorer, T, part), part, cam, cfg)
-    twins = mirror_twins(T, part, np.asarray(cam.view_dir)) if placed else []
-    if twins:
-        # A mirror twin draws the same wireframe; its hidden lines (at its own settled depth) decide.
-        options = [(scorer.line_type_mismatch(T), T, rule, n_cand, unc, False)]
-        for Tw in twins:
-            # A twin hovering off a seat cannot outrank the pose's own seat: searched only where it has none.
-            Tw, r_w, n_w, u_w = settle_depth(scorer, Tw, part, placed_parts, cam, cfg, hover=not rule.startswith("seat"))
-            options.append((scorer.line_type_mismatch(Tw), Tw, r_w, n_w, u_w, True))
-        log.info("mirror twins: %s", [(round(o[0], 4), o[2][:30]) for o in options])
-        _, T, rule, n_cand, unc, was_twin, why = choose_twin(options, cfg.twin_margin)
-        rule += f"; mirror twin {'chosen' if was_twin else 'rejected'} by {why} ({len(twins)} twin(s))"
-    sr.distance_px = scorer(T)
-    sr.renders, sr.pose = scorer.renders, T
-    sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
-    sr.undetermined = undetermined(unc, part.size, part.units)
-
-
-def undetermined(spread: float, size: float, units: str) -> str:
-    """Why a step's pose is a guess ("" when it is not): the depths the hidden lines could not
-    tell apart span more than UNDETERMINED_DEPTH of the part's size (the first part's depth, with
-    nothing to rest on, is the problem's to give and is not counted)."""
-    if not np.isfinite(spread) or spread <= UNDETERMINED_DEPTH * size:
-        return ""
-    return f"depth along the view: poses {spread:.1f} {units} apart explain the drawing alike (the depth rule's pick taken)"
 
 
 def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True) -> Path:

@@ -98,7 +98,7 @@ def test_a_part_put_off_its_seat_by_the_exploded_view_rule_is_flagged(tmp_path):
     from sketch2pose.solver.config import SolverConfig
     from sketch2pose.solver.depth import settle_depth
     from sketch2pose.solver.scoring import Scorer
-    from sketch2pose.solver.solve import undetermined
+    from sketch2pose.solver.step import undetermined
 
     asm = load_assembly("plate_peg")
     peg = asm.parts[1]

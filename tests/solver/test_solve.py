@@ -216,7 +216,7 @@ def test_hidden_lines_seat_the_turned_shaft_in_its_gear(tmp_path):
 
 
 def test_a_step_is_flagged_when_depths_far_apart_explain_its_drawing():
-    from sketch2pose.solver.solve import UNDETERMINED_DEPTH, undetermined
+    from sketch2pose.solver.step import UNDETERMINED_DEPTH, undetermined
 
     assert undetermined(0.0, 40.0, "mm") == ""
     assert undetermined(float("inf"), 40.0, "mm") == ""  # the first part: nothing to rest on

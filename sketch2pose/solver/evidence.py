@@ -1,0 +1,186 @@
+"""Acceptance by evidence: does a step's final drawing explain its sketch within the sketch's noise?
+
+A step's pose is accepted (`ok`) only when its drawing explains the sketch both ways, per region:
+  - the moved part's drawn lines that the sketch lacks (`missing`), and
+  - the sketch's lines near the moved part that no part's drawing explains (`unexplained`),
+each measured on centre lines (one pixel wide, so that line width does not count) against a
+tolerance band, and each compared with the sketch's own noise floor: how well the placed parts,
+whose poses are known, explain their own lines in this sketch (`NoiseFloor`). Another program's
+drawing (TechDraw's tessellation, its dash phase, a scan) leaves the placed parts' lines a little
+off too: what they show is what "explained" can mean for this sketch.
+
+The one margin function is `explains(value, floor, margin)`; the thresholds are declared once here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import cv2
+import numpy as np
+
+from sketch2pose.drawing.distance import distance_to_lines
+from sketch2pose.drawing.sketch import skeleton
+
+MISSING_MARGIN = 0.06  # share of the part's lines that may be off the sketch beyond the floor's
+UNEXPLAINED_MARGIN = 0.06  # share (of the part's drawn length) of nearby sketch lines left unexplained beyond the floor's
+FLOOR_CAP = 0.25  # a floor above this: the placed parts do not explain their own lines (camera, crop)
+REGION_MIN = 0.04  # a region of unexplained lines this long [share of the part's drawn length] is marked
+REGION_MAX = 0.12  # a single region this long [share of the part's drawn length] fails the step
+NEAR = 0.25  # the sketch is read within the part's drawn box grown by this share of its size (at least 8 px)
+
+
+def explains(value: float, floor: float, margin: float) -> bool:
+    """Whether a measured share of unexplained lines is within the sketch's own noise:
+
+        value <= floor + margin,
+
+    with `floor` the share the placed parts (poses known) leave unexplained of their own lines
+    in the same sketch (0 where nothing is placed) and `margin` the share a right pose may add
+    (another program's edges end, join and dash differently from ours)."""
+    return bool(value <= floor + margin)
+
+
+def tolerance_px(line_width_px: float, dash_off_px: float) -> float:
+    """How far [px] a centre-line pixel may lie from the other drawing's centre lines and count
+    as explained: half the sketch's line width plus a pixel (a redrawn line moves by up to one),
+    and at least half a dash gap plus a pixel (dashes start where each program's edge chain
+    does), never under 2 px."""
+    return max(2.0, 0.5 * line_width_px + 1.0, 0.5 * dash_off_px + 1.0)
+
+
+def line_width(raw: np.ndarray) -> float:
+    """The sketch's mean line width [px]: its line area over its centre-line length."""
+    raw = np.asarray(raw, bool)
+    n = int(skeleton(raw).sum())
+    return float(raw.sum() / n) if n else 0.0
+
+
+@dataclass(frozen=True)
+class NoiseFloor:
+    """How well the placed parts (poses known) explain their own lines in this sketch.
+
+    Attributes:
+        tolerance_px: the band within which a centre-line pixel counts as explained [px].
+        line_width_px: the sketch's mean line width [px].
+        placed_missing: share of the placed parts' centre-line pixels farther than the band from
+            the sketch's (0 where nothing is placed).
+        placed_mean_px: their mean distance to the sketch's centre lines [px] (0 where nothing is placed).
+        placed_px: their centre-line pixels counted.
+    """
+
+    tolerance_px: float
+    line_width_px: float
+    placed_missing: float = 0.0
+    placed_mean_px: float = 0.0
+    placed_px: int = 0
+
+    @property
+    def share(self) -> float:
+        """The floor `explains` compares with: the placed parts' missing share."""
+        return self.placed_missing
+
+
+@dataclass(frozen=True)
+class Region:
+    """A connected stretch of lines one drawing has and the other lacks; box [px] (x0, y0, x1, y1)."""
+
+    kind: str  # "unexplained" (sketch lines no part explains) or "missing" (drawn lines the sketch lacks)
+    box: tuple[int, int, int, int]
+    length_px: int
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """What the final drawing of a step says about its sketch (shares of the part's drawn length).
+
+    Attributes:
+        missing: share of the moved part's drawn centre-line pixels farther than the band from
+            the sketch's lines.
+        unexplained: sketch centre-line pixels near the part that no part's drawing comes within
+            the band of, over the part's drawn centre-line pixels.
+        part_px: the moved part's drawn centre-line pixels.
+        floor: the sketch's noise floor.
+        regions: the stretches of lines marked (unexplained and missing), longest first.
+        explained: `explains` both ways, no region longer than REGION_MAX, the floor under FLOOR_CAP.
+        why: what failed ("" when explained).
+    """
+
+    missing: float
+    unexplained: float
+    part_px: int
+    floor: NoiseFloor
+    regions: tuple[Region, ...] = field(default_factory=tuple)
+    explained: bool = True
+    why: str = ""
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["regions"] = [asdict(r) for r in self.regions]
+        return d
+
+
+def noise_floor(sketch_centre: np.ndarray, placed_centre: np.ndarray | None, width_px: float, dash_off_px: float) -> NoiseFloor:
+    """The sketch's `NoiseFloor` from the placed parts' centre lines (None: nothing placed)."""
+    tol = tolerance_px(width_px, dash_off_px)
+    if placed_centre is None or not placed_centre.any():
+        return NoiseFloor(tol, width_px)
+    d = distance_to_lines(sketch_centre)[placed_centre]
+    return NoiseFloor(tol, width_px, float((d > tol).mean()), float(np.minimum(d, 4 * tol).mean()), len(d))
+
+
+def near_box(lines: np.ndarray, grow: float = NEAR) -> tuple[int, int, int, int] | None:
+    """(x0, y0, x1, y1) [px] of the lines' box grown by `grow` of its size (at least 8 px), or None."""
+    rows, cols = np.nonzero(lines)
+    if len(rows) == 0:
+        return None
+    h, w = lines.shape
+    m = max(8, int(grow * max(np.ptp(rows), np.ptp(cols))))
+    return max(0, cols.min() - m), max(0, rows.min() - m), min(w, cols.max() + m + 1), min(h, rows.max() + m + 1)
+
+
+def regions(mask: np.ndarray, kind: str, join_px: float, min_px: int) -> list[Region]:
+    """Connected stretches of `mask` (pixels joined across gaps of up to `join_px`), each at least `min_px` long."""
+    k = max(1, round(join_px))
+    grown = cv2.dilate(mask.astype(np.uint8), np.ones((2 * k + 1, 2 * k + 1), np.uint8))
+    n, labels = cv2.connectedComponents(grown, connectivity=8)
+    out = []
+    lab = labels[mask]
+    counts = np.bincount(lab, minlength=n)
+    rows, cols = np.nonzero(mask)
+    for i in np.flatnonzero(counts >= max(min_px, 1)):
+        if i == 0:
+            continue
+        sel = lab == i
+        r, c = rows[sel], cols[sel]
+        out.append(Region(kind, (int(c.min()), int(r.min()), int(c.max()) + 1, int(r.max()) + 1), int(counts[i])))
+    return sorted(out, key=lambda g: -g.length_px)
+
+
+def evidence(sketch_centre: np.ndarray, drawn_centre: np.ndarray, moved_centre: np.ndarray, floor: NoiseFloor) -> Evidence:
+    """The `Evidence` of a drawing (all parts' centre lines, and the moved part's) against the
+    sketch's centre lines, all (H, W) bool of one shape."""
+    tol = floor.tolerance_px
+    n = int(moved_centre.sum())
+    if n == 0:
+        return Evidence(1.0, 1.0, 0, floor, (), False, "the part draws no line in the sketch's frame")
+    off = moved_centre & (distance_to_lines(sketch_centre) > tol)
+    box = near_box(moved_centre)
+    near = np.zeros_like(sketch_centre)
+    x0, y0, x1, y1 = box
+    near[y0:y1, x0:x1] = True
+    lack = sketch_centre & near & (distance_to_lines(drawn_centre) > tol)
+    missing, unexplained = float(off.sum() / n), float(lack.sum() / n)
+    found = regions(lack, "unexplained", 2 * tol, int(REGION_MIN * n)) + regions(off, "missing", 2 * tol, int(REGION_MIN * n))
+    found.sort(key=lambda g: -g.length_px)
+    why = []
+    if floor.share > FLOOR_CAP:
+        why.append(f"the placed parts leave {100 * floor.share:.0f} % of their own lines unexplained (camera or crop off?)")
+    if not explains(missing, floor.share, MISSING_MARGIN):
+        why.append(f"{100 * missing:.0f} % of the part's lines are not in the sketch (floor {100 * floor.share:.0f} %)")
+    if not explains(unexplained, floor.share, UNEXPLAINED_MARGIN):
+        why.append(f"sketch lines near the part {100 * unexplained:.0f} % of its length are unexplained")
+    if found and found[0].length_px > REGION_MAX * n:
+        g = found[0]
+        why.append(f"a stretch of {g.kind} lines {g.length_px} px long at {list(g.box)}")
+    return Evidence(missing, unexplained, n, floor, tuple(found), not why, "; ".join(why))
