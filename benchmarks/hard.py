@@ -73,6 +73,12 @@ QUICK = {"assemblies": ["bolted_channel"], "seeds": [0], "size": 128, "modes": [
 TARGETS = {"step_adds_01": 0.95, "step_adds_002": 0.80, "whole_adds_01": 0.90, "manual_seconds_448": 240.0}
 
 
+def flagged(row: dict) -> bool:
+    """Whether the solver flagged a step: doubtful (its drawing does not explain the sketch),
+    failed, or not determined by its drawing."""
+    return row["status"] != "ok" or bool(row.get("undetermined"))
+
+
 def hard_assemblies() -> list[str]:
     """Names of the hard assemblies (folders of assets/hard/ with an assembly.yaml)."""
     return sorted(f.parent.name for f in HARD_DIR.glob("*/assembly.yaml"))
@@ -249,6 +255,7 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
             row.update({"step": manual.assembly.steps.index(s.part), "hover_mm": manual.hover_mm[s.part]})
             row.update({"hidden_share": manual.hidden_share[s.part], "seconds": s.seconds, "error": s.error})
             row["undetermined"] = s.undetermined
+            row.update({"rung": s.rung, "rungs": s.rungs, "evidence": s.evidence.to_json() if s.evidence else None})
             row.update({"distance_px": s.distance_px, "depth_rule": s.depth_rule})
             row["problem_seconds"] = wall / len(result.steps)
             row["adds_ok"] = row["adds_ok_002"] = False
@@ -336,7 +343,8 @@ def summarise(rows: list[dict]) -> dict:
                 "success_adds_any": float(np.mean([r.get("adds_ok_any", r["adds_ok"]) for r in rs])),
                 "success_seated": float(np.mean([r["adds_ok"] for r in seated])) if seated else float("nan"),
                 "success_hovering": float(np.mean([r["adds_ok"] for r in hovering])) if hovering else float("nan"),
-                "failed_steps": sum(r["status"] != "ok" for r in rs),
+                "failed_steps": sum(r["status"] == "failed" for r in rs),
+                "doubtful_steps": sum(r["status"] == "doubtful" for r in rs),
                 "median_rotation_deg": med(rs, "rotation_deg"),
                 "median_in_plane": med(rs, "translation_in_plane"),
                 "median_along_view": med(rs, "translation_along_view"),
@@ -345,8 +353,9 @@ def summarise(rows: list[dict]) -> dict:
                 "median_hidden_share": med(rs, "hidden_share"),
                 # The solver's own doubt: steps it flagged as not determined by the drawing, and
                 # the misses (ADD-S >= 0.1 d) it did not flag (silent guesses).
-                "flagged": int(sum(bool(r.get("undetermined")) for r in rs)),
-                "silent_misses": int(sum(not r["adds_ok"] and not r.get("undetermined") for r in rs)),
+                "flagged": int(sum(flagged(r) for r in rs)),
+                "silent_misses": int(sum(not r["adds_ok"] and not flagged(r) for r in rs)),
+                "flagged_right": int(sum(r["adds_ok"] and flagged(r) for r in rs)),
             }
     return out
 

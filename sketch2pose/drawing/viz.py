@@ -21,6 +21,26 @@ def overlay(reference: np.ndarray, found: np.ndarray) -> np.ndarray:
     return out
 
 
+REGION_COLOURS = {"unexplained": (240, 0, 200), "missing": (255, 140, 0)}  # magenta, orange
+
+
+def mark_regions(image: np.ndarray, boxes: Sequence[tuple[str, tuple[int, int, int, int]]], pad: int = 3) -> np.ndarray:
+    """A copy of an RGB overlay with each (kind, (x0, y0, x1, y1)) box [px] framed, 2 px wide:
+    "unexplained" (sketch lines no part explains) magenta, "missing" (drawn lines the sketch
+    lacks) orange."""
+    out = np.array(image, np.uint8, copy=True)
+    h, w = out.shape[:2]
+    for kind, (x0, y0, x1, y1) in boxes:
+        colour = REGION_COLOURS.get(kind, (240, 0, 200))
+        x0, y0 = max(0, x0 - pad), max(0, y0 - pad)
+        x1, y1 = min(w, x1 + pad), min(h, y1 + pad)
+        for a, b in ((y0, min(y0 + 2, y1)), (max(y1 - 2, y0), y1)):
+            out[a:b, x0:x1] = colour
+        for a, b in ((x0, min(x0 + 2, x1)), (max(x1 - 2, x0), x1)):
+            out[y0:y1, a:b] = colour
+    return out
+
+
 def contact_sheet(images: Sequence[np.ndarray], columns: int = 4) -> np.ndarray:
     """Tile equal-sized grey or RGB images into one RGB image (white fill)."""
     tiles = [np.repeat(im[..., None], 3, 2) if im.ndim == 2 else im for im in images]

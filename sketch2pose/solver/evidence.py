@@ -23,8 +23,9 @@ from sketch2pose.drawing.distance import distance_to_lines
 from sketch2pose.drawing.sketch import skeleton
 
 MISSING_MARGIN = 0.06  # share of the part's lines that may be off the sketch beyond the floor's
+MEAN_MARGIN_PX = 0.45  # how much farther [px] the part's lines may lie from the sketch's on average than the placed parts' do
 UNEXPLAINED_MARGIN = 0.06  # share (of the part's drawn length) of nearby sketch lines left unexplained beyond the floor's
-FLOOR_CAP = 0.25  # a floor above this: the placed parts do not explain their own lines (camera, crop)
+FLOOR_CAP = 0.4  # a floor above this: the placed parts do not explain their own lines (camera, crop)
 REGION_MIN = 0.04  # a region of unexplained lines this long [share of the part's drawn length] is marked
 REGION_MAX = 0.12  # a single region this long [share of the part's drawn length] fails the step
 NEAR = 0.25  # the sketch is read within the part's drawn box grown by this share of its size (at least 8 px)
@@ -99,6 +100,8 @@ class Evidence:
             the sketch's lines.
         unexplained: sketch centre-line pixels near the part that no part's drawing comes within
             the band of, over the part's drawn centre-line pixels.
+        mean_px: mean distance [px] of the part's drawn centre lines to the sketch's (each
+            distance capped at 4 bands: a line far off counts as far, not as its distance).
         part_px: the moved part's drawn centre-line pixels.
         floor: the sketch's noise floor.
         regions: the stretches of lines marked (unexplained and missing), longest first.
@@ -108,6 +111,7 @@ class Evidence:
 
     missing: float
     unexplained: float
+    mean_px: float
     part_px: int
     floor: NoiseFloor
     regions: tuple[Region, ...] = field(default_factory=tuple)
@@ -163,8 +167,10 @@ def evidence(sketch_centre: np.ndarray, drawn_centre: np.ndarray, moved_centre: 
     tol = floor.tolerance_px
     n = int(moved_centre.sum())
     if n == 0:
-        return Evidence(1.0, 1.0, 0, floor, (), False, "the part draws no line in the sketch's frame")
-    off = moved_centre & (distance_to_lines(sketch_centre) > tol)
+        return Evidence(1.0, 1.0, float("inf"), 0, floor, (), False, "the part draws no line in the sketch's frame")
+    d_sketch = distance_to_lines(sketch_centre)
+    off = moved_centre & (d_sketch > tol)
+    mean_px = float(np.minimum(d_sketch[moved_centre], 4 * tol).mean())
     box = near_box(moved_centre)
     near = np.zeros_like(sketch_centre)
     x0, y0, x1, y1 = box
@@ -178,9 +184,12 @@ def evidence(sketch_centre: np.ndarray, drawn_centre: np.ndarray, moved_centre: 
         why.append(f"the placed parts leave {100 * floor.share:.0f} % of their own lines unexplained (camera or crop off?)")
     if not explains(missing, floor.share, MISSING_MARGIN):
         why.append(f"{100 * missing:.0f} % of the part's lines are not in the sketch (floor {100 * floor.share:.0f} %)")
+    if not explains(mean_px, floor.placed_mean_px, MEAN_MARGIN_PX):
+        floor_px = floor.placed_mean_px
+        why.append(f"the part's lines lie {mean_px:.2f} px from the sketch's on average (the placed parts' {floor_px:.2f})")
     if not explains(unexplained, floor.share, UNEXPLAINED_MARGIN):
         why.append(f"sketch lines near the part {100 * unexplained:.0f} % of its length are unexplained")
     if found and found[0].length_px > REGION_MAX * n:
         g = found[0]
         why.append(f"a stretch of {g.kind} lines {g.length_px} px long at {list(g.box)}")
-    return Evidence(missing, unexplained, n, floor, tuple(found), not why, "; ".join(why))
+    return Evidence(missing, unexplained, mean_px, n, floor, tuple(found), not why, "; ".join(why))

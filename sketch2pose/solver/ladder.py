@@ -7,7 +7,8 @@ follow in order, each a `Rung` that turns the configuration into a wider one:
     shift search), free of the priors that narrow the first search (no mate starts: a part drawn
     tilted off its mate's axis is not started on it);
   - "agent": the thesis's agent, then refinement, from the coarse and wide starts.
-The first rung whose drawing explains the sketch is taken; where none does, the best-explained
+The first rung whose drawing explains the sketch is taken; none is climbed where the placed
+parts do not explain their own lines (the camera is off, not the part's search); where none does, the best-explained
 pose is kept and the step is `doubtful`. Every rung climbed is recorded (drawings, seconds,
 whether it explained the sketch) in `StepResult.rungs`.
 """
@@ -22,9 +23,14 @@ from pathlib import Path
 
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.solver.config import RUNGS, SolverConfig, StepResult
+from sketch2pose.solver.evidence import FLOOR_CAP
 from sketch2pose.solver.step import solve_step
 
 log = logging.getLogger(__name__)
+TRAIN_AGENT = (
+    "train the shipped recipe with `sketch2pose train agent_stage1` then "
+    "`sketch2pose train agent_stage2 --ship assets/models/ppo_lstm`, or solve with --method refine"
+)
 
 
 @dataclass(frozen=True)
@@ -89,11 +95,14 @@ def better(a: StepResult, b: StepResult) -> bool:
     return key_a < key_b
 
 
-def climb(problem, k: int, poses: dict, scene, agents: Agents, cfg: SolverConfig, sr: StepResult, sketch, cam) -> None:
-    """Solve step k into `sr` up the ladder (see the module docstring); `sr.status` becomes
-    "doubtful" where no rung explains the sketch, and `sr.rung` names the rung taken."""
+def climb(
+    problem, k: int, poses: dict, scene, agents: Agents, cfg: SolverConfig, sr: StepResult, sketch, cam, wider: bool = True
+) -> None:
+    """Solve step k into `sr` up the ladder (see the module docstring; `wider` False: the first
+    rung alone); `sr.status` becomes "doubtful" where no rung explains the sketch, and `sr.rung`
+    names the rung taken."""
     rungs: list[tuple[str, SolverConfig]] = [(cfg.method, cfg)]
-    for name in cfg.ladder:
+    for name in cfg.ladder if wider else ():
         rung = LADDER[name]
         if rung.method is not None and rung.method == cfg.method:
             continue  # the first search was this rung's already
@@ -104,10 +113,7 @@ def climb(problem, k: int, poses: dict, scene, agents: Agents, cfg: SolverConfig
         if c.method != "refine":
             agent = agents.get()
             if agent is None and i == 0:
-                raise Sketch2PoseError(
-                    f"{agents.missing}; train the shipped recipe with `sketch2pose train agent_stage1` then "
-                    "`sketch2pose train agent_stage2 --ship assets/models/ppo_lstm`, or solve with --method refine"
-                )
+                raise Sketch2PoseError(f"{agents.missing}; {TRAIN_AGENT}")
             if agent is None:
                 records.append({"rung": name, "skipped": agents.missing})
                 continue
@@ -133,6 +139,10 @@ def climb(problem, k: int, poses: dict, scene, agents: Agents, cfg: SolverConfig
         if best is None or better(trial, best):
             best, best_name = trial, name
         if ev.explained:
+            break
+        if ev.floor.share > FLOOR_CAP:
+            # The placed parts do not explain their own lines: the camera (or crop) is off, and a
+            # wider search for the part cannot mend that (a refitted camera may).
             break
     sr.__dict__.update(best.__dict__)
     sr.renders, sr.agent_steps, sr.rung, sr.rungs = renders, agent_steps, best_name, records

@@ -30,7 +30,7 @@ from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.problem import Problem
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
-from sketch2pose.solver.ladder import Agents, climb
+from sketch2pose.solver.ladder import TRAIN_AGENT, Agents, climb
 
 __all__ = ["DEFAULT_MODEL", "METHODS", "SolveResult", "SolverConfig", "StepResult", "solve", "write_result"]
 log = logging.getLogger(__name__)
@@ -106,7 +106,7 @@ def refit_step(
         again.camera_fit = {"roll_deg": fit.roll_deg, "residual_px": fit.residual_px, "renders": fit.renders}
         again.camera_fit["seconds"] = fit.seconds
         scene = step_scene(scene, problem, fit.camera)
-        climb(problem, k, poses, scene, agents, cfg, again, sketch, fit.camera)
+        climb(problem, k, poses, scene, agents, cfg, again, sketch, fit.camera, wider=False)
         d = all_parts_distance(scene, {**placed, name: again.pose}, sketch)
         upp = (sr.camera.units_per_px, fit.camera.units_per_px)
         log.info("refit: units_per_px %.5g -> %.5g, parts %.3f -> %.3f px", *upp, best, d)
@@ -152,6 +152,8 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     full = not problem.camera_unknown
     result.camera = problem.camera if full else None
     agents = Agents(cfg)  # loaded when a rung first needs the agent
+    if cfg.method != "refine" and agents.get() is None:
+        raise Sketch2PoseError(f"{agents.missing}; {TRAIN_AGENT}")
     # A full camera is one for every step; a fitted one is each step's own (step_scene).
     scene = Scene(list(problem.parts), problem.camera, problem.units) if full else None
     try:
@@ -164,8 +166,15 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
                 if result.camera is None:
                     result.camera = cam  # the first step's: every step's is in its StepResult
                 scene = step_scene(scene, problem, cam)
-                climb(problem, k, poses, scene, agents, cfg, sr, sketch, cam)
+                # Where the scale is fitted, the ladder waits for the refit: a wrong scale leaves
+                # every rung unexplained, and a wider search only finds a pose that fits it.
+                refits = "units_per_px" in problem.camera_unknown
+                climb(problem, k, poses, scene, agents, cfg, sr, sketch, cam, wider=not refits)
                 scene = refit_step(problem, k, poses, scene, agents, cfg, sr, sketch, result.notes)
+                if refits and sr.status == "doubtful" and cfg.ladder:
+                    first = sr.rungs
+                    climb(problem, k, poses, scene, agents, cfg, sr, sketch, sr.camera)
+                    sr.rungs = first + sr.rungs[1:]
                 poses[step.adds] = sr.pose
                 result.poses[step.adds] = sr.pose
             except Sketch2PoseError as exc:
@@ -190,12 +199,14 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
 
 
 def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True) -> Path:
-    """RESULT.json and, beside it, RESULT_overlay_step_NN.png (sketch blue, found red, both black)."""
+    """RESULT.json and, beside it, RESULT_overlay_step_NN.png (sketch blue, found red, both black;
+    a doubtful step's unexplained regions framed: magenta sketch lines no part explains, orange
+    drawn lines the sketch lacks)."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result.to_json(problem.units), indent=1, default=float))
     if overlays and result.poses:
-        from sketch2pose.drawing.viz import overlay
+        from sketch2pose.drawing.viz import mark_regions, overlay
 
         poses = {**problem.known, **result.poses}
         scene = None
@@ -210,7 +221,11 @@ def write_result(result: SolveResult, problem: Problem, out: Path, overlays: boo
                 d = LineRenderer(scene).draw({n: poses[n] for n in shown}, parts=shown)
                 sketch = problem.load_sketch(s.index)
                 path = out.parent / f"{out.stem}_overlay_step_{s.index:02d}.png"
-                cv2.imwrite(str(path), overlay(sketch.lines, d.lines)[..., ::-1])
+                image = overlay(sketch.lines, d.lines)
+                if s.status == "doubtful" and s.evidence is not None:
+                    # Where the drawing does not explain the sketch, framed: what a person should check.
+                    image = mark_regions(image, [(g.kind, g.box) for g in s.evidence.regions])
+                cv2.imwrite(str(path), image[..., ::-1])
         finally:
             if scene is not None:
                 scene.close()

@@ -41,6 +41,7 @@ from sketch2pose.solver.depth import (
     settle_depth,
 )
 from sketch2pose.solver.mates import mate_starts
+from sketch2pose.solver.occlusion import OFF_SQUARE_DEG, depth_interval
 from sketch2pose.solver.refine import best_equivalent, finish, refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -136,6 +137,17 @@ def solve_step(
         log.info("mirror twins: %s", [(round(o[0], 4), o[2][:30]) for o in options])
         _, T, rule, n_cand, unc, was_twin, why = choose_twin(options, cfg.twin_margin)
         rule += f"; mirror twin {'chosen' if was_twin else 'rejected'} by {why} ({len(twins)} twin(s))"
+    if placed and not rule.startswith(CLEAN_SEAT):
+        # A part neither seated nor square rests on no contact: its depth is what the hidden lines allow.
+        iv = depth_interval(scorer, T, part, placed_parts, cam, cfg, aligned)
+        sr.depth_interval = [iv.lo, iv.hi]
+        wide = iv.width > UNDETERMINED_DEPTH * part.size or iv.better is not None
+        if iv.off_square_deg > OFF_SQUARE_DEG and wide:
+            unc = max(unc, iv.width, abs(iv.better or 0.0))
+            rule += (
+                f"; {OFF_SQUARE} ({iv.off_square_deg:.1f} deg): the hidden lines allow {iv.lo:+.1f} to {iv.hi:+.1f} {part.units}"
+                + (f", draw best at {iv.better:+.1f}" if iv.better is not None else "")
+            )
     sr.distance_px = scorer(T)
     sr.evidence = scorer.evidence(T)
     sr.renders, sr.pose = scorer.renders, T
@@ -143,6 +155,7 @@ def solve_step(
     sr.undetermined = undetermined(unc, part.size, part.units, rule)
 
 
+OFF_SQUARE = "off square to the placed parts"  # the depth rule's note where the part rests on no contact
 CONVENTIONS = {
     "coaxial": "the exploded-view rule (on a placed part's axis)",
     "hovering": "the exploded-view rule (off a seat along its axis)",
@@ -157,4 +170,6 @@ def undetermined(spread: float, size: float, units: str, rule: str = "") -> str:
     if not np.isfinite(spread) or spread <= UNDETERMINED_DEPTH * size:
         return ""
     by = next((why for key, why in CONVENTIONS.items() if rule.startswith(key)), "the depth rule's pick")
+    if OFF_SQUARE in rule:
+        by = "the contact rule's pick, though a part off square rests on no contact"
     return f"depth along the view: poses {spread:.1f} {units} apart explain the drawing alike ({by} taken)"

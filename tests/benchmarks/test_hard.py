@@ -93,7 +93,7 @@ def check_step_wise(report: dict, tmp: Path) -> None:
     assert [r["step"] for r in rows] == list(range(1, m["parts"]))
     assert all(r["mode"] == "step-wise" for r in rows)
     for r in rows:
-        assert r["status"] in ("ok", "failed")
+        assert r["status"] in ("ok", "doubtful", "failed")
         assert r["status"] == "failed" or np.isfinite(r["adds"])
     s = report["summary"]["step-wise | all"]
     assert s["parts"] == m["parts"] - 1 and 0.0 <= s["success_adds_002"] <= s["success_adds"] <= 1.0
