@@ -23,7 +23,7 @@ def test_one_part_is_placed_within_tolerance(plate_peg):
     r = assemble([peg], {"peg": plate_peg.assembled["peg"]}, progress=False)
     (p,) = r.parts
     assert r.success and p.placed and p.within_tolerance
-    assert p.error_pos < 0.002 and p.error_pos_units == pytest.approx(p.error_pos * 1e3) and p.error_rot_deg < 2.0
+    assert p.error_pos < 0.0003 and p.error_pos_units == pytest.approx(p.error_pos * 1e3) and p.error_rot_deg < 0.5  # 0.06 mm, 0.15 deg
     assert p.contacts == () and p.grasp_overlap > 0
     np.testing.assert_allclose(p.T_assembly_part[:3, 3], plate_peg.assembled["peg"][:3, 3], atol=2.0)  # mm
     assert r.video_path is None and r.frames == 0
@@ -35,7 +35,7 @@ def test_plate_and_peg_assembled_in_order_without_arm_contacts(plate_peg):
     assert [p.name for p in r.parts] == ["plate", "peg"]
     assert not r.flipped and r.contacts == ()
     for p in r.parts:
-        assert p.error_pos < 0.002 and p.error_rot_deg < 2.0 and p.sim_time > 1.0
+        assert p.error_pos < 0.0003 and p.error_rot_deg < 0.5 and p.sim_time > 1.0
     json.dumps(r.to_dict())  # the report is JSON-ready
     assert "plate" in r.summary()
 
@@ -92,7 +92,7 @@ def test_table_is_assembled_within_2_mm_and_2_deg():
     assert r.success, r.summary()
     assert r.flipped
     for p in r.parts:
-        assert p.error_pos < 0.002 and p.error_rot_deg < 2.0 and p.contacts == ()
+        assert p.error_pos < 0.0003 and p.error_rot_deg < 0.5 and p.contacts == ()
 
 
 def test_gearbox_shaft_is_held_by_the_weld_without_touching_the_housing():

@@ -39,14 +39,16 @@ def test_fit_translation_moves_a_part_back_in_the_drawing_plane_and_keeps_its_ro
     assert abs((T[:3, 3] - off[:3, 3]) @ np.asarray(cam.view_dir)) < 1e-9  # depth stays
 
 
-def test_refine_draws_no_worse_than_its_start(tmp_path):
+def test_refine_brings_a_shifted_start_back_onto_its_sketch(tmp_path):
     asm, problem, scene, scorer = _peg_step(tmp_path)
     with scene:
         off = asm.assembled["peg"].copy()
         off[:3, 3] += 2.0 * problem.camera.units_per_px * np.asarray(problem.camera.screen_up)
         d0 = scorer(off)
-        d, _ = refine(scorer, off, problem.part("peg"), problem.camera, SolverConfig(), 0.5)
-    assert d <= d0
+        d, T = refine(scorer, off, problem.part("peg"), problem.camera, SolverConfig(), 0.5)
+    # Measured: 0.84 -> 0.10 px, the peg 0.11 px from its truth (tracking keeps its start, so d <= d0 alone holds always).
+    assert d < 0.2 * d0
+    assert np.linalg.norm(T[:3, 3] - asm.assembled["peg"][:3, 3]) < 0.5 * problem.camera.units_per_px
 
 
 def test_best_equivalent_takes_the_turn_whose_dashes_match_the_sketch(tmp_path):

@@ -11,6 +11,7 @@ from sketch2pose.drawing.resample import resample_lines
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.solver.depth import CLEAN_SEAT
 from sketch2pose.solver.solve import SolverConfig, solve
 from tests.datasets import FREECAD
 
@@ -19,15 +20,15 @@ def _freecad_problems():
     return sorted(p for p in (FREECAD / "problems").glob("goal_*.json") if not p.name.endswith(".truth.json"))
 
 
-def _adds_ok(problem, name, T, truth):
+def _adds_ok(problem, name, T, truth, within=0.1):
     part = problem.part(name)
-    e = pose_errors(T, truth[name], part.mesh.vertices, symmetry=part.symmetry)
-    return e.adds < 0.1 * e.diameter
+    e = pose_errors(T, truth[name], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh)
+    return e.adds < within * e.diameter
 
 
 @pytest.mark.slow  # 3.5 min; benchmarks/solve.py measures the same in make bench, test_cli_* solves one here
 def test_freecad_problems_with_the_shipped_agent():
-    """BOP's rule: at least 4 of the 5 FreeCAD-drawn problems within ADD-S < 0.1 d."""
+    """Every FreeCAD-drawn problem within ADD-S 0.02 d (as measured by benchmarks/solve.py), and ok."""
     assert DEFAULT_MODEL.is_file(), "the shipped agent is missing: see README (train agent_stage1, then agent_stage2 --ship)"
     ok = 0
     for path in _freecad_problems():
@@ -35,8 +36,8 @@ def test_freecad_problems_with_the_shipped_agent():
         result = solve(problem, SolverConfig(method="agent+refine"), progress=False)
         (step,) = result.steps
         assert step.status == "ok" and step.agent_steps > 0 and step.renders > 0
-        ok += _adds_ok(problem, step.part, result.poses[step.part], load_poses(path.with_suffix(".truth.json")))
-    assert ok >= 4
+        ok += _adds_ok(problem, step.part, result.poses[step.part], load_poses(path.with_suffix(".truth.json")), 0.02)
+    assert ok == 5
 
 
 def test_agent_with_lookahead_solves_a_freecad_problem():
@@ -52,8 +53,11 @@ def test_training_free_baseline_solves_a_freecad_problem():
     problem = load_problem(path)
     result = solve(problem, SolverConfig(method="refine"), progress=False)
     assert result.steps[0].agent_steps == 0
-    assert _adds_ok(problem, "peg", result.poses["peg"], load_poses(path.with_suffix(".truth.json")))
-    assert "seat" in result.steps[0].depth_rule or "contact" in result.steps[0].depth_rule
+    assert _adds_ok(problem, "peg", result.poses["peg"], load_poses(path.with_suffix(".truth.json")), 0.02)
+    step = result.steps[0]
+    # Measured: a clean seat, explained (the peg's lines 0.02 / 0.04 of their length off the sketch).
+    assert step.depth_rule.startswith(CLEAN_SEAT) and step.status == "ok" and step.rung == "refine"
+    assert step.evidence.explained and step.evidence.missing < 0.05 and step.evidence.unexplained < 0.06
 
 
 def test_cli_writes_poses_overlays_and_errors(tmp_path, capsys):
