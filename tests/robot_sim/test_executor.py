@@ -23,7 +23,8 @@ def test_one_part_is_placed_within_tolerance(plate_peg):
     r = assemble([peg], {"peg": plate_peg.assembled["peg"]}, progress=False)
     (p,) = r.parts
     assert r.success and p.placed and p.within_tolerance
-    assert p.error_pos < 0.0003 and p.error_pos_units == pytest.approx(p.error_pos * 1e3) and p.error_rot_deg < 0.5  # 0.06 mm, 0.15 deg
+    assert p.error_pos < 0.0003 and p.error_pos_units == pytest.approx(p.error_pos * 1e3)
+    assert p.error_rot_deg < 0.5  # measured 0.06 mm, 0.15 deg
     assert p.contacts == () and p.grasp_overlap > 0
     np.testing.assert_allclose(p.T_assembly_part[:3, 3], plate_peg.assembled["peg"][:3, 3], atol=2.0)  # mm
     assert r.video_path is None and r.frames == 0
