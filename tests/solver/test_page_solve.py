@@ -100,3 +100,51 @@ def test_a_small_base_part_is_fitted_again_with_the_added_part(tmp_path):
     part = problem.part("plate")
     e = pose_errors(result.poses["plate"], T_plate, part.mesh.vertices, symmetry=part.symmetry, units_per_px=TRUE_UPP)
     assert e.adds < 0.1 * e.diameter and e.rotation_deg < 2.0
+
+
+def _drawing_sheet(tmp_path) -> tuple:
+    """goal_00 on a CAD drawing sheet (A4 landscape at 3.5 px/mm: a frame with zone marks and a
+    title block joined to it), the camera giving only the view directions, no crop."""
+    h, w = 735, 1040
+    page = np.full((h, w), 255, np.uint8)
+    cv2.rectangle(page, (35, 35), (w - 36, h - 36), 0, 2)
+    for x in np.linspace(35, w - 36, 9)[1:-1].astype(int):
+        cv2.line(page, (x, 20), (x, 35), 0, 1)
+        cv2.line(page, (x, h - 36), (x, h - 21), 0, 1)
+    for y in np.linspace(35, h - 36, 7)[1:-1].astype(int):
+        cv2.line(page, (20, y), (35, y), 0, 1)
+        cv2.line(page, (w - 36, y), (w - 21, y), 0, 1)
+    x0, y0 = w - 36 - 420, h - 36 - 140
+    cv2.rectangle(page, (x0, y0), (w - 36, h - 36), 0, 2)
+    for y in (y0 + 35, y0 + 70, y0 + 105):
+        cv2.line(page, (x0, y), (w - 36, y), 0, 1)
+    cv2.line(page, (x0 + 140, y0), (x0 + 140, h - 36), 0, 1)
+    cv2.putText(page, "PLATE AND PEG  A4  1:1", (x0 + 150, y0 + 25), cv2.FONT_HERSHEY_SIMPLEX, 0.6, 0, 1)
+    a = cv2.imread(str(FREECAD / "sketches" / "goal_00.png"), cv2.IMREAD_GRAYSCALE)
+    page[200:424, 300:524] = np.minimum(page[200:424, 300:524], a)
+    cv2.imwrite(str(tmp_path / "sheet.png"), page)
+    data = json.loads((FREECAD / "problems" / "goal_00.json").read_text())
+    for key in ("units_per_px", "center_world", "image_size"):
+        data["camera"].pop(key)
+    for part in data["parts"]:
+        part["mesh"] = str((FREECAD / "problems" / part["mesh"]).resolve())
+    data["steps"][0]["sketch"] = "sheet.png"
+    (tmp_path / "problem.json").write_text(json.dumps(data))
+    return tmp_path / "problem.json", load_poses(FREECAD / "problems" / "goal_00.truth.json")
+
+
+def test_a_drawing_sheet_taken_whole_is_not_ok_unless_right(tmp_path):
+    """Taken whole (sketch_box = the sheet), the camera fit leaves the plate's own lines 16 px
+    off and the peg 0.7 d from its truth: the step is doubtful, and the note says the placed
+    parts do not explain their own lines (measured: 84 % of them)."""
+    path, truth = _drawing_sheet(tmp_path)
+    problem = load_problem(path)
+    result = solve(problem, SolverConfig(), progress=False)
+    (step,) = result.steps
+    part = problem.part("peg")
+    e = pose_errors(result.poses["peg"], truth["peg"], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh)
+    right = e.adds < 0.1 * e.diameter
+    assert step.status == "ok" if right else step.status == "doubtful"
+    if not right:
+        assert step.evidence.floor.share > 0.4 and "own lines" in step.evidence.why
+        assert any("doubtful" in n for n in result.notes)
