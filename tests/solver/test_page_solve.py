@@ -27,13 +27,18 @@ def _page_problem(tmp_path, pages: int = 1) -> tuple:
         cv2.putText(page, str(k + 1), (40, y - 70), cv2.FONT_HERSHEY_SIMPLEX, 1.5, 0, 3)
         cv2.putText(page, "Push the peg into the hole", (120, y + 300), cv2.FONT_HERSHEY_SIMPLEX, 0.55, 0, 1)
     cv2.rectangle(page, (8, 8), (page.shape[1] - 9, page.shape[0] - 9), 0, 2)
-    cv2.imwrite(str(tmp_path / "page.png"), page)
+    return _directions_only(tmp_path, "page.png", page)
+
+
+def _directions_only(tmp_path, name: str, page: np.ndarray) -> tuple:
+    """(problem.json, truth) of goal_00 with `page` as its sketch and only the view directions."""
+    cv2.imwrite(str(tmp_path / name), page)
     data = json.loads((FREECAD / "problems" / "goal_00.json").read_text())
     for key in ("units_per_px", "center_world", "image_size"):
         data["camera"].pop(key)
     for part in data["parts"]:
         part["mesh"] = str((FREECAD / "problems" / part["mesh"]).resolve())
-    data["steps"][0]["sketch"] = "page.png"
+    data["steps"][0]["sketch"] = name
     (tmp_path / "problem.json").write_text(json.dumps(data))
     return tmp_path / "problem.json", load_poses(FREECAD / "problems" / "goal_00.truth.json")
 
@@ -122,15 +127,7 @@ def _drawing_sheet(tmp_path) -> tuple:
     cv2.putText(page, "PLATE AND PEG  A4  1:1", (x0 + 150, y0 + 25), cv2.FONT_HERSHEY_SIMPLEX, 0.6, 0, 1)
     a = cv2.imread(str(FREECAD / "sketches" / "goal_00.png"), cv2.IMREAD_GRAYSCALE)
     page[200:424, 300:524] = np.minimum(page[200:424, 300:524], a)
-    cv2.imwrite(str(tmp_path / "sheet.png"), page)
-    data = json.loads((FREECAD / "problems" / "goal_00.json").read_text())
-    for key in ("units_per_px", "center_world", "image_size"):
-        data["camera"].pop(key)
-    for part in data["parts"]:
-        part["mesh"] = str((FREECAD / "problems" / part["mesh"]).resolve())
-    data["steps"][0]["sketch"] = "sheet.png"
-    (tmp_path / "problem.json").write_text(json.dumps(data))
-    return tmp_path / "problem.json", load_poses(FREECAD / "problems" / "goal_00.truth.json")
+    return _directions_only(tmp_path, "sheet.png", page)
 
 
 def test_a_drawing_sheet_taken_whole_is_not_ok_unless_right(tmp_path):
