@@ -133,6 +133,7 @@ class StepResult:
     undetermined: str = ""  # why the drawing does not fix the pose ("": it does)
     evidence: object = None  # solver.evidence.Evidence of the final drawing
     depth_interval: list[float] | None = None  # depths [units, offsets along view_dir] the hidden lines allow (solver.occlusion)
+    decisions: list[dict] = field(default_factory=list)  # each rule that ran: solver.decisions.Decision
     rung: str = ""  # the ladder's rung whose pose was taken
     rungs: list[dict] = field(default_factory=list)  # each rung climbed: name, drawings, seconds, explained
     pose: np.ndarray | None = None

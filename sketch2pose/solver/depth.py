@@ -11,11 +11,12 @@ from scipy.spatial.transform import Rotation
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.mirrors import Mirror, mirror_planes
 from sketch2pose.geometry.poses import pose_about_centre, rotation_error_deg, shifted
-from sketch2pose.solver.coarse import distinct_rotations, principal_alignments, principal_axes
+from sketch2pose.solver.coarse import distinct_rotations
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats, touching
-from sketch2pose.solver.hover import axis_line, axis_starts, coaxial_depths, hover_seat, part_axis
-from sketch2pose.solver.refine import fit_translation, refine
+from sketch2pose.solver.decisions import Depth
+from sketch2pose.solver.hover import axis_line, coaxial_depths, hover_seat, part_axis
+from sketch2pose.solver.refine import refine
 from sketch2pose.solver.scoring import Scorer
 
 log = logging.getLogger(__name__)
@@ -57,7 +58,7 @@ def mirror_twins(T: np.ndarray, part, view_dir: np.ndarray) -> list[np.ndarray]:
 
 def settle_depth(
     scorer: Scorer, T: np.ndarray, part, placed: list, cam: CameraSpec, cfg: SolverConfig, hover: bool = False
-) -> tuple[np.ndarray, str, int, float]:
+) -> Depth:
     """Depth along view_dir by what an assembly means (see the module docstring), in order:
     seats first (a V-shaped dip of the overlap profile: the part fits into another; a clean one,
     free of penetration, is taken at once; one that still overlaps, as a pose a fraction of a
@@ -65,8 +66,9 @@ def settle_depth(
     best contact: such dips also occur where parts pass through each other), else contacts (the
     ends of the penetration-free intervals: the part touches a placed part); the sketch's hidden
     lines choose among several, ties going to the depth nearest the placed parts; with no contact
-    in reach, the hidden lines alone along a depth grid. Returns the pose, the rule, the number of
-    candidates and the spread of the depths the evidence could not tell apart [units].
+    in reach, the hidden lines alone along a depth grid. Returns the `Depth` (the pose, the rule's
+    kind and text, the number of candidates and the spread of the depths the evidence could not
+    tell apart [units]).
     With `hover`, a part with an axis (`hover.part_axis`) whose depth the drawing leaves open and that has no
     clean seat along v is put where its axis lies on a placed part's (`solver.hover.coaxial_depths`),
     else, if it seats nowhere, searched for a seat it hovers off along its axis (`hover_seat`):
@@ -74,7 +76,7 @@ def settle_depth(
     candidate and it penetrates nothing."""
     v = np.asarray(cam.view_dir, float)
     if not placed:
-        return T, "none (first part: nothing to rest on; depth kept)", 0, float("inf")
+        return Depth(T, "first", "none (first part: nothing to rest on; depth kept)", 0, float("inf"))
     reach = part.size + max(p.size for p, _ in placed)
     clearance = cfg.clearance_px * cam.units_per_px
     cands = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=clearance, seed=cfg.seed)
@@ -86,20 +88,20 @@ def settle_depth(
     seat_rule = f"{CLEAN_SEAT}{clearance:.2f} {part.units})"
     loose_rule = f"seat (mean overlap {overlap:.2f} {part.units} left: pose slightly off"
     if clean:
-        ts, rule = clean, seat_rule
+        ts, kind, rule = clean, "clean seat", seat_rule
     elif loose and contacts:
         scores = np.asarray([scorer.line_type_mismatch(shifted(T, t * v)) for t in loose + contacts])
         if scores[: len(loose)].min() <= scores[len(loose) :].min() + 0.005:
-            ts, rule = loose, loose_rule + "; confirmed by hidden lines)"
+            ts, kind, rule = loose, "loose seat", loose_rule + "; confirmed by hidden lines)"
         else:
-            ts, rule = contacts, "contact (a seat found was refuted by the hidden lines)"
+            ts, kind, rule = contacts, "contact", "contact (a seat found was refuted by the hidden lines)"
     elif loose:
-        ts, rule = loose, loose_rule + ")"
+        ts, kind, rule = loose, "loose seat", loose_rule + ")"
     elif contacts:
-        ts, rule = contacts, "contact"
+        ts, kind, rule = contacts, "contact", "contact"
     else:
         ts = list(np.linspace(-reach, reach, 41))
-        rule = "hidden lines (no contact within reach)"
+        kind, rule = "hidden lines", "hidden lines (no contact within reach)"
     ts_a = np.asarray(ts)
     if len(ts) > 1:
         scores = np.asarray([scorer.line_type_mismatch(shifted(T, t * v)) for t in ts])
@@ -128,7 +130,7 @@ def settle_depth(
             if scorer.line_type_mismatch(T_c) <= scores.min() + 0.01:
                 rule = f"coaxial with {c.partner} (axes {c.miss:.2f} {part.units} apart: an exploded view)"
                 # A convention, as the hover below: the depths the hidden lines tied stay the step's doubt.
-                return T_c, rule, 1, spread
+                return Depth(T_c, "coaxial", rule, 1, spread)
     if open_depth and not found and cfg.max_hover > 0:
         # The drawing leaves the depth open and the part fits nowhere along the view: an exploded
         # view may draw it off its seat along its axis.
@@ -141,14 +143,14 @@ def settle_depth(
                 rule = f"hovering {abs(h.s):.1f} {part.units} (or more) off a clean seat along its axis (an exploded view)"
                 # The smallest hover that seats is a convention, not what the drawing shows: the
                 # depths its hidden lines could not tell apart stay the step's doubt.
-                return T_h, rule, 1, spread
+                return Depth(T_h, "hovering", rule, 1, spread)
     t_best = float(ts[best])
-    if clearance > 0 and rule.startswith(("contact", "seat")):
+    if clearance > 0 and kind in ("contact", "clean seat", "loose seat"):
         # Found with the clearance (so that a pose a little off still fits), placed without it:
         # the clearance would leave the part in the other by up to its width, or a tight fit's V
         # off its bottom by as much.
         exact = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=0.0, seed=cfg.seed)
-        if rule.startswith(CLEAN_SEAT) or rule.startswith("contact"):
+        if kind in ("clean seat", "contact"):
             t_fit, how = touching(cands, exact, t_best, 0.05 * part.size)
         else:
             dips = [st.t for st in seats(exact, 0.05 * part.size) if abs(st.t - t_best) <= 0.05 * part.size]
@@ -159,34 +161,30 @@ def settle_depth(
         t_best = t_fit
     T_out = T.copy()
     T_out[:3, 3] += t_best * v
-    return T_out, rule, len(ts), spread
+    return Depth(T_out, kind, rule, len(ts), spread)
 
 
 CLEAN_SEAT = "seat (clearance "
 UNDETERMINED_DEPTH = 0.05  # depths this far apart [part sizes] that explain the drawing alike: a guess
 
 
-def fit_rank(rule: str) -> int:
-    """How well a settled depth fits the placed parts, by its rule: 0 a clean seat, 1 a seat with
-    overlap left, one hovered off along the axis or one on a placed part's axis, 2 a contact, 3
-    neither (no contact within reach)."""
-    if rule.startswith(CLEAN_SEAT):
-        return 0
-    return 1 if rule.startswith(("seat", "hovering", "coaxial")) else 2 if rule.startswith("contact") else 3
+def choose_twin(options: list[tuple[float, Depth, bool]], margin: float) -> tuple[Depth, bool, str]:
+    """The pose among a pose and its mirror twins, each (line-type mismatch, Depth, is_twin): a
+    twin must draw its hidden lines better by `margin` (those of other CAD programs differ in
+    detail); where they cannot tell the poses apart within it (a part drawn all hidden, inside a
+    housing), the one that fits the placed parts best (`Depth.fit_rank`: seat before shape).
+    Returns (the Depth taken, whether it is a twin, what decided)."""
 
+    def cost(o):
+        return o[0] + (margin if o[2] else 0.0)
 
-def choose_twin(options: list[tuple], margin: float) -> tuple:
-    """The pose among a pose and its mirror twins, each (line-type mismatch, T, rule, candidates,
-    spread, is_twin): a twin must draw its hidden lines better by `margin` (those of other CAD
-    programs differ in detail); where they cannot tell the poses apart within it (a part drawn
-    all hidden, inside a housing), the one that fits the placed parts best (`fit_rank`: seat
-    before shape). Returns the option with what decided it appended."""
-    best = min(options, key=lambda o: o[0] + (margin if o[5] else 0.0))
-    tied = [o for o in options if o[0] <= best[0] + margin and (not o[5] or o[0] <= min(x[0] for x in options) + margin)]
-    fitting = min(tied, key=lambda o: (fit_rank(o[2]), o[0] + (margin if o[5] else 0.0)))
-    if fit_rank(fitting[2]) < fit_rank(best[2]):
-        return (*fitting, "its fit to the placed parts, the hidden lines tied")
-    return (*best, "hidden lines")
+    best = min(options, key=cost)
+    lowest = min(x[0] for x in options)
+    tied = [o for o in options if o[0] <= best[0] + margin and (not o[2] or o[0] <= lowest + margin)]
+    fitting = min(tied, key=lambda o: (o[1].fit_rank, cost(o)))
+    if fitting[1].fit_rank < best[1].fit_rank:
+        return fitting[1], fitting[2], "its fit to the placed parts, the hidden lines tied"
+    return best[1], best[2], "hidden lines"
 
 
 UNPOLISHED_MARGIN_PX = 1.0
@@ -195,16 +193,19 @@ UNPOLISHED_MARGIN_PX = 1.0
 BETTER_PX = 0.05  # an alternative drawing this much better than the best-drawn pose replaces it [px]
 
 
-def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list, cam: CameraSpec, cfg: SolverConfig):
+def prefer_seated(
+    scorer: Scorer, d_best: float, best: Depth, others: list, part, placed: list, cam: CameraSpec, cfg: SolverConfig
+) -> Depth:
     """Among poses the drawing hardly tells apart (a leg the right way up or upside down, where
     only a small tenon differs), the one that seats in a placed part is what the assembly means:
     the best-drawn pose only touching (or seating with overlap left) is replaced by another
     candidate of a different orientation within `seat_margin_px` that, polished, still draws
     within the margin and seats better (cleanly; or at all where the best one only touches). One
     that draws better by over BETTER_PX becomes the best on the way (its polish found what the
-    best one's missed: a hole block upside down, 0.49 against 0.15 px)."""
-    d_best, T_best = best[0], best[1]
-    found = best[1:]  # what is returned: the best pose, or an alternative that draws clearly better
+    best one's missed: a hole block upside down, 0.49 against 0.15 px). `d_best` is the best
+    pose's drawing distance [px], `others` the other candidates (distance, T)."""
+    T_best = best.T
+    found = best  # what is returned: the best pose, or an alternative that draws clearly better
     tried: list[np.ndarray] = [T_best[:3, :3]]
     # The best pose turned end over end about its own axes (through its centre) draws nearly the
     # same outline: those flips are candidates too, polished like the others.
@@ -237,122 +238,14 @@ def prefer_seated(scorer: Scorer, best: tuple, others: list, part, placed: list,
         if d > d_best + cfg.seat_margin_px:
             log.info("seat alternative: polished to %.3f px, beyond the margin", d)
             continue
-        T_s, rule, n_cand, unc = settle_depth(scorer, T, part, placed, cam, cfg)
-        log.info("seat alternative: %.3f px, %s", d, rule)
-        if rule.startswith(CLEAN_SEAT) or (rule.startswith("seat") and not best[2].startswith("seat")):
-            how = "seated with overlap" if best[2].startswith("seat") else "only touched"
-            note = f"; seated orientation chosen over the best-drawn one ({d - d_best:+.3f} px), which {how}"
-            return T_s, rule + note, n_cand, unc
+        alt = settle_depth(scorer, T, part, placed, cam, cfg)
+        log.info("seat alternative: %.3f px, %s", d, alt.text)
+        if alt.kind == "clean seat" or (alt.seated and not best.seated):
+            how = "seated with overlap" if best.seated else "only touched"
+            return alt.noted(f"; seated orientation chosen over the best-drawn one ({d - d_best:+.3f} px), which {how}")
         if d < d_best - BETTER_PX:
             # Turned end over end, the pose draws clearly better: the polish of the best had
             # stopped on a look-alike. It is the pose from now on (a later one may still seat).
-            found = (T_s, rule + f"; turned orientation chosen: draws {d_best:.3f} -> {d:.3f} px", n_cand, unc)
+            found = alt.noted(f"; turned orientation chosen: draws {d_best:.3f} -> {d:.3f} px")
             d_best = d
     return found
-
-
-ALIGNED_NEAR_DEG = 15.0  # a principal alignment this close to the settled rotation is tried [deg]
-
-
-def nearest_alignment(
-    T: np.ndarray, part, aligned: np.ndarray, near_deg: float = ALIGNED_NEAR_DEG, least_deg: float = 0.5
-) -> np.ndarray | None:
-    """T turned about the part's centre onto the nearest of the `aligned` orientations
-    (`coarse.principal_alignments`: the part square to a placed part's principal axes), up to the
-    part's symmetry; None when none lies within `near_deg` or T already holds one (`least_deg`) [deg]."""
-    if aligned is None or not len(aligned):
-        return None
-    S = part.symmetry.transforms(36)[:, :3, :3]
-    # cos of the angle between T's rotation and each aligned one times each symmetry
-    cos = (np.einsum("ij,aik,skj->as", T[:3, :3], aligned, S) - 1.0) / 2.0
-    a = int(cos.max(axis=1).argmax())
-    angle = float(np.degrees(np.arccos(np.clip(cos[a].max(), -1.0, 1.0))))
-    if angle > near_deg or angle < least_deg:
-        return None
-    return pose_about_centre(part.centre, aligned[a], T[:3, :3] @ part.centre + T[:3, 3])
-
-
-def prefer_aligned(
-    scorer: Scorer, settled: tuple, part, placed: list, cam: CameraSpec, cfg: SolverConfig, aligned: np.ndarray | None = None
-) -> tuple:
-    """A part whose depth the drawing leaves open and that seats nowhere cleanly may be drawn some
-    degrees off in tilt toward the viewer (mostly hidden, or seen near edge-on): so far off it cannot
-    seat. Tried from there, each polished: the settled pose turned square to the nearest principal
-    alignment with a placed part (`nearest_alignment`), and, with `coaxial` and an axis (`part_axis`),
-    turned and moved onto a nearby placed part's axis (`hover.axis_starts`: a shaft inside a
-    housing, 30 deg off). One is taken where it draws better than the settled pose, or within
-    `seat_margin_px` of it and then seats cleanly or lies on that axis by the depth rule
-    (`coaxial_depths`). `settled` and the result are (T, rule, candidates, spread)."""
-    T_best, rule, _, spread = settled
-    if rule.startswith(("coaxial", CLEAN_SEAT)) or spread <= UNDETERMINED_DEPTH * part.size:
-        return settled
-    v = np.asarray(cam.view_dir, float)
-    starts = []
-    T_a = nearest_alignment(T_best, part, aligned)
-    if T_a is not None:
-        starts.append(("the principal axes of the placed parts", T_a))
-    if cfg.coaxial and part_axis(part) is not None:
-        starts += [(f"the axis of {name}", T) for name, T in axis_starts(part, T_best, placed, v, 0.1 * part.size)]
-    if not starts:
-        return settled
-    d_best = scorer(T_best)
-    for name, T in starts:
-        d, T = refine(scorer, T, part, cam, cfg, 0.5)
-        log.info("start square to %s: polished to %.3f px (settled %.3f)", name, d, d_best)
-        if d > d_best + cfg.seat_margin_px:
-            continue
-        T_s, r_s, n_s, u_s = settle_depth(scorer, T, part, placed, cam, cfg, hover=True)
-        if r_s.startswith(("coaxial", CLEAN_SEAT)) or d < d_best:
-            return T_s, r_s + f"; turned square to {name} ({d - d_best:+.3f} px)", n_s, u_s
-    return settled
-
-
-SQUARE_NEAR_DEG = 12.0  # a pose this close to square with the placed parts is tried square [deg]
-SQUARE_MARGIN_PX = 0.1  # and kept square while it draws at most this much worse [px]
-
-
-def squared(T: np.ndarray, part, R_principal: list[np.ndarray]) -> np.ndarray | None:
-    """T turned about the part's centre the least way to lie square to the placed parts: a part
-    with a symmetry axis turned so that its axis runs along the nearest of their principal axes
-    (its spin about the axis kept: a nut's phase is its own), another onto the nearest principal
-    alignment (`nearest_alignment`); None when none is within SQUARE_NEAR_DEG or T is already
-    square (0.2 deg)."""
-    if part.symmetry.kind == "none":
-        aligned = principal_alignments(principal_axes(part), R_principal)
-        return nearest_alignment(T, part, aligned, SQUARE_NEAR_DEG, 0.2)
-    a = T[:3, :3] @ np.asarray(part.symmetry.axis, float)
-    a /= np.linalg.norm(a)
-    dirs = np.concatenate([R.T for R in R_principal])  # every principal axis, one per row
-    cos = np.abs(dirs @ a)
-    d = dirs[int(cos.argmax())]
-    d = d if d @ a >= 0 else -d
-    angle = float(np.degrees(np.arccos(np.clip(d @ a, -1.0, 1.0))))
-    if angle > SQUARE_NEAR_DEG or angle < 0.2:
-        return None
-    axis = np.cross(a, d)
-    R = Rotation.from_rotvec(np.radians(angle) * axis / np.linalg.norm(axis)).as_matrix()
-    return pose_about_centre(part.centre, R @ T[:3, :3], T[:3, :3] @ part.centre + T[:3, 3])
-
-
-def prefer_square(
-    scorer: Scorer, settled: tuple, part, placed: list, cam: CameraSpec, cfg: SolverConfig, R_principal: list[np.ndarray]
-) -> tuple:
-    """Parts of a product lie square to each other: a pose a few degrees off square with the placed
-    parts (`squared`), its translation in the drawing plane fitted again at that rotation
-    (`refine.fit_translation`), replaces the settled pose where it draws at most SQUARE_MARGIN_PX
-    worse (a mostly hidden bolt whose visible head draws as well 7 deg tilted) and its depth then
-    fits the placed parts as well (`fit_rank`). `settled` and the result are (T, rule,
-    candidates, spread)."""
-    T_best = settled[0]
-    T_sq = squared(T_best, part, R_principal)
-    if T_sq is None:
-        return settled
-    d_best = scorer(T_best)
-    d, T_sq = fit_translation(scorer, T_sq, part, cam)
-    log.info("square to the placed parts: %.3f px (settled %.3f)", d, d_best)
-    if d > d_best + SQUARE_MARGIN_PX:
-        return settled
-    T_s, r_s, n_s, u_s = settle_depth(scorer, T_sq, part, placed, cam, cfg, hover=True)
-    if fit_rank(r_s) > fit_rank(settled[1]):  # square, but no longer seated or on its axis
-        return settled
-    return T_s, r_s + f"; turned square to the placed parts ({d - d_best:+.3f} px)", n_s, u_s

@@ -71,6 +71,7 @@ class Scorer:
         r, c = self.centres.pixels.T
         self.unexplained = self.centres.subset(placed_centre_dt[r, c] > unexplained_px(width))
         self._search: ShiftSearch | None = None
+        self._scores: dict[bytes, float] = {}
 
     @property
     def shift_search(self) -> ShiftSearch:
@@ -106,7 +107,14 @@ class Scorer:
         return distance
 
     def __call__(self, T: np.ndarray) -> float:
-        return self.score(self.draw(T), T)
+        # The step's scene is fixed, so a pose drawn before scores the same: asked again (a
+        # rule's record of what it changed), it costs no drawing.
+        key = np.asarray(T, float).tobytes()
+        if key not in self._scores:
+            if len(self._scores) >= 256:
+                self._scores.clear()
+            self._scores[key] = self.score(self.draw(T), T)
+        return self._scores[key]
 
     def evidence(self, T: np.ndarray) -> Evidence:
         """`solver.evidence.evidence` of the drawing at T: the step's parts against the sketch,

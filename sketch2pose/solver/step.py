@@ -30,19 +30,11 @@ from sketch2pose.geometry.poses import shifted
 from sketch2pose.problem import Problem
 from sketch2pose.solver.coarse import coarse_starts, principal_alignments, principal_axes
 from sketch2pose.solver.config import SolverConfig, StepResult
-from sketch2pose.solver.depth import (
-    CLEAN_SEAT,
-    UNDETERMINED_DEPTH,
-    choose_twin,
-    mirror_twins,
-    prefer_aligned,
-    prefer_seated,
-    prefer_square,
-    settle_depth,
-)
+from sketch2pose.solver.decisions import CONVENTIONS, Depth
+from sketch2pose.solver.depth import UNDETERMINED_DEPTH
 from sketch2pose.solver.mates import mate_starts
-from sketch2pose.solver.occlusion import OFF_SQUARE_DEG, depth_interval
-from sketch2pose.solver.refine import best_equivalent, finish, refine
+from sketch2pose.solver.refine import refine
+from sketch2pose.solver.rules import OFF_SQUARE, StepContext, settle
 from sketch2pose.solver.scoring import Scorer
 
 log = logging.getLogger(__name__)
@@ -112,64 +104,30 @@ def solve_step(
     d_best, T = candidates[0]
     if cfg.method != "agent":
         d_best, T = refine(scorer, T, part, cam, cfg)
-    T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg)
-    if cfg.method != "agent" and placed and not rule.startswith(CLEAN_SEAT):
-        found = (d_best, T, rule, n_cand, unc)
-        T, rule, n_cand, unc = prefer_seated(scorer, found, candidates[1:], part, placed_parts, cam, cfg)
-        T, rule, n_cand, unc = prefer_aligned(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg, aligned)
-    if cfg.method != "agent" and placed:
-        # The depth changes which lines are hidden, and so the in-plane optimum: polish once more
-        # at the settled depth and settle again from there.
-        _, T = refine(scorer, T, part, cam, cfg, 0.5)
-        _, T = finish(scorer, best_equivalent(scorer, T, part), part, cam, cfg)
-        T, rule, n_cand, unc = settle_depth(scorer, T, part, placed_parts, cam, cfg, hover=True)
-        T, rule, n_cand, unc = prefer_square(scorer, (T, rule, n_cand, unc), part, placed_parts, cam, cfg, R_principal)
-    elif cfg.method != "agent":
-        _, T = finish(scorer, best_equivalent(scorer, T, part), part, cam, cfg)
-    twins = mirror_twins(T, part, np.asarray(cam.view_dir)) if placed else []
-    if twins:
-        # A mirror twin draws the same wireframe; its hidden lines (at its own settled depth) decide.
-        options = [(scorer.line_type_mismatch(T), T, rule, n_cand, unc, False)]
-        for Tw in twins:
-            # A twin hovering off a seat cannot outrank the pose's own seat: searched only where it has none.
-            Tw, r_w, n_w, u_w = settle_depth(scorer, Tw, part, placed_parts, cam, cfg, hover=not rule.startswith("seat"))
-            options.append((scorer.line_type_mismatch(Tw), Tw, r_w, n_w, u_w, True))
-        log.info("mirror twins: %s", [(round(o[0], 4), o[2][:30]) for o in options])
-        _, T, rule, n_cand, unc, was_twin, why = choose_twin(options, cfg.twin_margin)
-        rule += f"; mirror twin {'chosen' if was_twin else 'rejected'} by {why} ({len(twins)} twin(s))"
-    if placed and not rule.startswith(CLEAN_SEAT):
-        # A part neither seated nor square rests on no contact: its depth is what the hidden lines allow.
-        iv = depth_interval(scorer, T, part, placed_parts, cam, cfg, aligned)
-        sr.depth_interval = [iv.lo, iv.hi]
-        wide = iv.width > UNDETERMINED_DEPTH * part.size or iv.better is not None
-        if iv.off_square_deg > OFF_SQUARE_DEG and wide:
-            unc = max(unc, iv.width, abs(iv.better or 0.0))
-            rule += (
-                f"; {OFF_SQUARE} ({iv.off_square_deg:.1f} deg): the hidden lines allow {iv.lo:+.1f} to {iv.hi:+.1f} {part.units}"
-                + (f", draw best at {iv.better:+.1f}" if iv.better is not None else "")
-            )
+    ctx = StepContext(scorer, part, placed_parts, cam, cfg, aligned, R_principal, d_best, candidates[1:])
+    depth, decisions = settle(ctx, T)
+    T = depth.T
+    if ctx.interval is not None:
+        sr.depth_interval = [ctx.interval.lo, ctx.interval.hi]
     sr.distance_px = scorer(T)
     sr.evidence = scorer.evidence(T)
     sr.renders, sr.pose = scorer.renders, T
-    sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = rule, n_cand, unc
-    sr.undetermined = undetermined(unc, part.size, part.units, rule)
+    sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = depth.text, depth.candidates, depth.spread
+    sr.decisions = [d.to_json() for d in decisions]
+    sr.undetermined = undetermined(depth.spread, part.size, part.units, depth)
 
 
-OFF_SQUARE = "off square to the placed parts"  # the depth rule's note where the part rests on no contact
-CONVENTIONS = {
-    "coaxial": "the exploded-view rule (on a placed part's axis)",
-    "hovering": "the exploded-view rule (off a seat along its axis)",
-}
-
-
-def undetermined(spread: float, size: float, units: str, rule: str = "") -> str:
+def undetermined(spread: float, size: float, units: str, depth: Depth | None = None) -> str:
     """Why a step's pose is a guess ("" when it is not): the depths the hidden lines could not
     tell apart span more than UNDETERMINED_DEPTH of the part's size (the first part's depth, with
     nothing to rest on, is the problem's to give and is not counted). Where a convention (an
-    exploded view's axis, `CONVENTIONS`) picked among them, it is named: `ok` never hides one."""
+    exploded view's axis, `decisions.CONVENTIONS`) or a contact a part off square cannot rest on
+    picked among them, it is named: `ok` never hides one."""
     if not np.isfinite(spread) or spread <= UNDETERMINED_DEPTH * size:
         return ""
-    by = next((why for key, why in CONVENTIONS.items() if rule.startswith(key)), "the depth rule's pick")
-    if OFF_SQUARE in rule:
-        by = "the contact rule's pick, though a part off square rests on no contact"
+    by = "the depth rule's pick"
+    if depth is not None:
+        by = CONVENTIONS.get(depth.kind, by)
+        if OFF_SQUARE in depth.text:
+            by = "the contact rule's pick, though a part off square rests on no contact"
     return f"depth along the view: poses {spread:.1f} {units} apart explain the drawing alike ({by} taken)"

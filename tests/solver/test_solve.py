@@ -11,7 +11,6 @@ from sketch2pose.drawing.resample import resample_lines
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
-from sketch2pose.solver.depth import CLEAN_SEAT
 from sketch2pose.solver.solve import SolverConfig, solve
 from tests.datasets import FREECAD
 
@@ -56,7 +55,8 @@ def test_training_free_baseline_solves_a_freecad_problem():
     assert _adds_ok(problem, "peg", result.poses["peg"], load_poses(path.with_suffix(".truth.json")), 0.02)
     step = result.steps[0]
     # Measured: a clean seat, explained (the peg's lines 0.02 / 0.04 of their length off the sketch).
-    assert step.depth_rule.startswith(CLEAN_SEAT) and step.status == "ok" and step.rung == "refine"
+    assert step.depth_rule.startswith("seat (clearance") and step.status == "ok" and step.rung == "refine"
+    assert [d["rule"] for d in step.decisions][:2] == ["depth", "polish at depth"]  # a clean seat: no seat rule
     assert step.evidence.explained and step.evidence.missing < 0.05 and step.evidence.unexplained < 0.06
 
 
@@ -214,9 +214,9 @@ def test_hidden_lines_seat_the_turned_shaft_in_its_gear(tmp_path):
         T_true = truth["shaft"]
         assert scorer.line_type_mismatch(T_true) < 0.002
         parts = [(problem.part(n), problem.known[n]) for n in placed]
-        T, rule, _, _ = settle_depth(scorer, T_true, problem.part("shaft"), parts, problem.camera, SolverConfig())
-    assert rule.startswith("seat")
-    assert np.linalg.norm(T[:3, 3] - T_true[:3, 3]) < 1.0
+        depth = settle_depth(scorer, T_true, problem.part("shaft"), parts, problem.camera, SolverConfig())
+    assert depth.seated and depth.text.startswith("seat")
+    assert np.linalg.norm(depth.T[:3, 3] - T_true[:3, 3]) < 1.0
 
 
 def test_a_step_is_flagged_when_depths_far_apart_explain_its_drawing():
