@@ -60,7 +60,7 @@ from sketch2pose.drawing.manual import write_manual
 from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.geometry.camera import ISO_SCREEN_RIGHT, ISO_SCREEN_UP, ISO_VIEW_DIR, CameraSpec
-from sketch2pose.geometry.poses import pose_errors
+from sketch2pose.geometry.poses import ADDS_STRICT, ADDS_SUCCESS, pose_errors
 from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.solver.solve import SolverConfig, solve
 
@@ -265,8 +265,8 @@ def solve_rows(manual: Manual, mode: str, paths: list[Path], cfg: SolverConfig) 
                                 view_dir=np.asarray(cam.view_dir), screen_right=np.asarray(cam.screen_right),
                                 screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px)  # fmt: skip
                 row.update(e.as_dict())
-                row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)
-                row["adds_ok_002"] = bool(e.adds < 0.02 * e.diameter)
+                row["adds_ok"] = e.within()
+                row["adds_ok_002"] = e.within(ADDS_STRICT)
                 row["pose"] = np.asarray(s.pose).tolist()
             rows.append(row)
         interchangeable(manual, problem, truth, rows[len(rows) - len(result.steps) :], mode)
@@ -297,7 +297,7 @@ def interchangeable(manual: Manual, problem, truth: dict, rows: list[dict], mode
                 adds = pose_errors(
                     np.asarray(by_part[n]["pose"]), truth[m], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh
                 ).adds
-                ok = adds < 0.1 * by_part[n]["diameter"]
+                ok = adds < ADDS_SUCCESS * by_part[n]["diameter"]
                 cost[i, j] = np.inf if m in held else (0.0 if ok else 1.0) + 1e-9 * adds
         if mode == "step-wise":  # each step its own problem: its part alone picks among the free truths
             for i, n in enumerate(solved):

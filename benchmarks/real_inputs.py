@@ -52,7 +52,7 @@ from sketch2pose.cad.library import list_assemblies, load_assembly
 from sketch2pose.drawing.manual import draw_manual
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.camera import CameraSpec
-from sketch2pose.geometry.poses import pose_errors
+from sketch2pose.geometry.poses import ADDS_STRICT, pose_errors
 from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.solver.solve import SolverConfig, solve
 
@@ -253,8 +253,8 @@ def solve_one(src: Source, setting: str, dpi: int, path: Path, side: int, angles
                     s.pose, src.truth[adds], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh, units_per_px=true_upp
                 )
                 row.update(e.as_dict())
-                row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)
-                row["adds_ok_002"] = bool(e.adds < 0.02 * e.diameter)
+                row["adds_ok"] = e.within()
+                row["adds_ok_002"] = e.within(ADDS_STRICT)
         rows.append(row)
     return rows
 

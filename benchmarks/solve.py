@@ -47,7 +47,7 @@ from sketch2pose.cad.designs import fine_peg
 from sketch2pose.cad.library import list_assemblies, load_assembly, turned
 from sketch2pose.cad.shapes import to_trimesh
 from sketch2pose.drawing.manual import write_manual
-from sketch2pose.geometry.poses import pose_errors
+from sketch2pose.geometry.poses import ADDS_STRICT, pose_errors
 from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.solver.scoring import Scorer
 from sketch2pose.solver.solve import SolverConfig, solve
@@ -144,8 +144,8 @@ def run_method(method: str, todo: list, args) -> list[dict]:
                 e = pose_errors(s.pose, truth[s.part], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh,
                                 units_per_px=problem.camera.units_per_px)  # fmt: skip
                 row.update(e.as_dict())
-                row["adds_ok"] = bool(e.adds < 0.1 * e.diameter)
-                row["adds_ok_002"] = bool(e.adds < 0.02 * e.diameter)
+                row["adds_ok"] = e.within()
+                row["adds_ok_002"] = e.within(ADDS_STRICT)
 
                 # Every 15-point curve needs errors at 15 poses: a few thousand vertices do.
                 points = part.mesh.vertices[:: max(1, len(part.mesh.vertices) // 5000)]

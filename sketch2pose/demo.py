@@ -46,7 +46,7 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
                 screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
             )  # fmt: skip
             row.update({"rotation_deg": e.rotation_deg, "plane": e.translation_in_plane, "along_view": e.translation_along_view})
-            row.update({"mspd_px": e.mspd_px, "adds": e.adds, "adds_ok": bool(e.adds < 0.1 * e.diameter)})
+            row.update({"mspd_px": e.mspd_px, "adds": e.adds, "adds_ok": e.within()})
         rows.append(row)
     t_solve = time.perf_counter() - t0
     report = None

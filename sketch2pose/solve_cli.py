@@ -74,7 +74,7 @@ def print_errors(problem, found: dict, truth: dict, cameras: dict | None = None)
     part's step camera (`cameras`: part name -> camera; default the problem's)."""
     import numpy as np
 
-    from sketch2pose.geometry.poses import pose_errors
+    from sketch2pose.geometry.poses import ADDS_SUCCESS, pose_errors
 
     rows = []
     for name, T in found.items():
@@ -87,11 +87,11 @@ def print_errors(problem, found: dict, truth: dict, cameras: dict | None = None)
             view_dir=np.asarray(cam.view_dir), screen_right=np.asarray(cam.screen_right),
             screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
         )  # fmt: skip
-        row = {"part": name, **e.as_dict(), "adds_ok": e.adds < 0.1 * e.diameter}
+        row = {"part": name, **e.as_dict(), "adds_ok": e.within()}
         rows.append(row)
         print(
             f"{name}: rotation {e.rotation_deg:.2f} deg, plane {e.translation_in_plane:.2f}, along view_dir "
             f"{e.translation_along_view:.2f} {problem.units}, MSPD {e.mspd_px:.2f} px, MSSD {e.mssd:.2f}, "
-            f"ADD-S {e.adds:.2f} ({'<' if row['adds_ok'] else '>='} 0.1 d = {0.1 * e.diameter:.2f})"
+            f"ADD-S {e.adds:.2f} ({'<' if row['adds_ok'] else '>='} {ADDS_SUCCESS} d = {ADDS_SUCCESS * e.diameter:.2f})"
         )
     return rows

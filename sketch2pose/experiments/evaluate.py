@@ -315,7 +315,7 @@ def freecad(run: Run) -> dict | None:
                         "agent_steps": s.agent_steps,
                         "depth_rule": s.depth_rule,
                         **e.as_dict(),
-                        "adds_ok": bool(e.adds < 0.1 * e.diameter),
+                        "adds_ok": e.within(),
                     }
                 )
         out[method] = {"problems": rows, "adds_pass": sum(r["adds_ok"] for r in rows), "n": len(rows)}

@@ -130,6 +130,10 @@ def split_translation(delta: np.ndarray, view_dir: np.ndarray) -> tuple[float, f
     return float(np.linalg.norm(delta - along * v)), abs(along)
 
 
+ADDS_SUCCESS = 0.1  # a pose is right when its ADD-S is under this share of the part's diameter (BOP)
+ADDS_STRICT = 0.02  # the strict test the benchmarks report beside it
+
+
 @dataclass(frozen=True)
 class PoseErrors:
     """Errors of an estimated pose against the truth, symmetry-aware.
@@ -162,6 +166,11 @@ class PoseErrors:
 
     def as_dict(self) -> dict:
         return {k: float(v) for k, v in self.__dict__.items()}
+
+    def within(self, fraction: float = ADDS_SUCCESS) -> bool:
+        """BOP's success test: ADD-S under `fraction` of the part's diameter (ADDS_SUCCESS, 0.1 d;
+        ADDS_STRICT, 0.02 d)."""
+        return bool(self.adds < fraction * self.diameter)
 
 
 def part_diameter(points: np.ndarray, directions: int = 1000) -> float:

@@ -90,9 +90,7 @@ def _errors(problem, result, truth_path: Path) -> list[dict]:
             e = pose_errors(
                 T, truth[name], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh, view_dir=np.asarray(cam.view_dir)
             )
-            rows.append(
-                {"part": name, "rotation_deg": e.rotation_deg, "adds": e.adds, "adds_ok": bool(e.adds < 0.1 * e.diameter)}
-            )
+            rows.append({"part": name, "rotation_deg": e.rotation_deg, "adds": e.adds, "adds_ok": e.within()})
     return rows
 
 

@@ -116,7 +116,7 @@ def test_a_problem_of_step_parts_solves(tmp_path):
     truth = load_poses(FREECAD / "problems" / "goal_00.truth.json")["peg"]
     peg = problem.part("peg")
     e = pose_errors(result.poses["peg"], truth, peg.mesh.vertices, symmetry=peg.symmetry)
-    assert e.adds < 0.1 * e.diameter and e.rotation_deg < 3.0
+    assert e.within() and e.rotation_deg < 3.0
 
 
 def test_bad_step_files_are_refused_with_what_is_wrong(tmp_path):

@@ -54,7 +54,7 @@ def test_a_page_without_camera_scale_is_solved(tmp_path):
     assert step.camera_fitted == ["units_per_px", "center_world", "roll_deg"] and step.camera_read == ["image_size"]
     part = problem.part("peg")
     e = pose_errors(result.poses["peg"], truth["peg"], part.mesh.vertices, symmetry=part.symmetry, units_per_px=TRUE_UPP)
-    assert e.adds < 0.1 * e.diameter and e.rotation_deg < 3.0 and e.translation_in_plane < 1.5
+    assert e.within() and e.rotation_deg < 3.0 and e.translation_in_plane < 1.5
     out = write_result(result, problem, tmp_path / "out" / "r.json")
     res = json.loads(out.read_text())["steps"][0]
     assert res["camera"]["image_size"] == list(step.camera.image_size) and res["sketch_box"] == list(step.sketch_box)
@@ -104,7 +104,7 @@ def test_a_small_base_part_is_fitted_again_with_the_added_part(tmp_path):
     assert any("fitted again with plate placed" in n for n in result.notes)
     part = problem.part("plate")
     e = pose_errors(result.poses["plate"], T_plate, part.mesh.vertices, symmetry=part.symmetry, units_per_px=TRUE_UPP)
-    assert e.adds < 0.1 * e.diameter and e.rotation_deg < 2.0
+    assert e.within() and e.rotation_deg < 2.0
 
 
 def _drawing_sheet(tmp_path) -> tuple:
@@ -140,7 +140,7 @@ def test_a_drawing_sheet_taken_whole_is_not_ok_unless_right(tmp_path):
     (step,) = result.steps
     part = problem.part("peg")
     e = pose_errors(result.poses["peg"], truth["peg"], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh)
-    right = e.adds < 0.1 * e.diameter
+    right = e.within()
     assert step.status == "ok" if right else step.status == "doubtful"
     if not right:
         assert step.evidence.floor.share > 0.4 and "own lines" in step.evidence.why

@@ -22,7 +22,7 @@ def _freecad_problems():
 def _adds_ok(problem, name, T, truth, within=0.1):
     part = problem.part(name)
     e = pose_errors(T, truth[name], part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh)
-    return e.adds < within * e.diameter
+    return e.within(within)
 
 
 @pytest.mark.slow  # 3.5 min; benchmarks/solve.py measures the same in make bench, test_cli_* solves one here
