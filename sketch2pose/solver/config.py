@@ -59,6 +59,8 @@ class SolverConfig:
             placed parts' frames and mates, "agent" the thesis's agent with refinement from them);
             (): none.
         wide_grid: rotations over SO(3) of the "wide" and "agent" rungs (`solver.coarse.uniform_rotations`).
+        ladder_seconds: no further rung starts once a step has spent this long [s] (the best pose
+            so far stands: the ladder is anytime); 0: no limit.
         seed: seed of the sampling.
     """
 
@@ -82,6 +84,7 @@ class SolverConfig:
     mates: int = 2
     ladder: tuple[str, ...] = ("wide", "agent")
     wide_grid: int = 288
+    ladder_seconds: float = 60.0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -108,6 +111,8 @@ class SolverConfig:
         for rung in ladder:
             if rung not in RUNGS:
                 raise Sketch2PoseError(choices_message("ladder rung", rung, RUNGS))
+        if self.ladder_seconds < 0:
+            raise Sketch2PoseError(f"SolverConfig.ladder_seconds must be >= 0 (0: no limit), got {self.ladder_seconds}")
         if self.wide_grid < 1:
             raise Sketch2PoseError(f"SolverConfig.wide_grid must be >= 1, got {self.wide_grid}")
         for name in ("twin_margin", "seat_margin_px", "clearance_px", "max_hover"):

@@ -108,7 +108,13 @@ def climb(
             continue  # the first search was this rung's already
         rungs.append((name, rung.config(cfg)))
     best, best_name, records, renders, agent_steps = None, "", [], 0, 0
+    t_step = time.perf_counter()
     for i, (name, c) in enumerate(rungs):
+        spent = time.perf_counter() - t_step
+        if i > 0 and cfg.ladder_seconds and spent > cfg.ladder_seconds:
+            # Anytime: the best pose so far stands when the step's budget is spent.
+            records.append({"rung": name, "skipped": f"the step's budget spent ({spent:.1f} of {cfg.ladder_seconds:g} s)"})
+            continue
         agent = None
         if c.method != "refine":
             agent = agents.get()

@@ -134,3 +134,13 @@ def test_better_puts_explained_first_then_less_left_unexplained():
     assert better(step(False, 0.05, 0.9), step(False, 0.20, 0.1))
     assert better(step(True, 0.02, 0.1), step(True, 0.02, 0.2))
     assert not better(step(True, 0.02, 0.2), step(True, 0.02, 0.2))
+
+
+def test_the_ladder_is_anytime_no_rung_starts_past_the_budget(tmp_path):
+    """With a budget spent by the first rung, the wider rungs are skipped and say why; the first
+    rung's pose stands (doubtful, as its drawing does not explain the sketch)."""
+    path, _ = _tilted_problem(tmp_path)
+    step = solve(load_problem(path), SolverConfig(ladder_seconds=1e-6), progress=False).steps[0]
+    assert step.rung == "refine" and step.status == "doubtful"
+    assert [r["rung"] for r in step.rungs] == ["refine", "wide", "agent"]
+    assert all("budget" in r["skipped"] for r in step.rungs[1:])
