@@ -57,6 +57,16 @@ class Scorer:
         # The sketch's own line width (as read, before redrawing): a thick-lined scan widens the band.
         measured = line_width(raw_lines) if raw_lines is not None else float(width)
         self.floor = noise_floor(centre, skeleton(placed_lines) if placed else None, measured, style.dash_off_px)
+        # The evidence compares like with like: where the sketch draws no hidden lines (many
+        # manuals do not), the placed parts explain their own lines better drawn without them,
+        # and so the evidence draws without them too.
+        self.evidence_hidden = True
+        if placed:
+            seen = canonical_lines(self.renderer.draw(parts=placed, hidden=False).lines, width)[0]
+            floor_seen = noise_floor(centre, skeleton(seen), measured, style.dash_off_px)
+            if floor_seen.share < self.floor.share:
+                self.floor, self.evidence_hidden = floor_seen, False
+        scene.set_visible(names)
         # The lines no placed part explains, told apart on centre lines: a part's line a few
         # pixels beside a placed one (a bearing's rim beside its bore's) is its own, where the
         # lines' widths would merge the two.
@@ -118,8 +128,11 @@ class Scorer:
 
     def evidence(self, T: np.ndarray) -> Evidence:
         """`solver.evidence.evidence` of the drawing at T: the step's parts against the sketch,
-        both ways, within the sketch's noise floor."""
-        lines, moved = self.canonical(self.draw(T))
+        both ways, within the sketch's noise floor (hidden lines drawn where the sketch has them:
+        `evidence_hidden`)."""
+        self.renders += 1
+        d = self.renderer.draw({self.moved: T}, parts=self.names, owners=True, hidden=self.evidence_hidden)
+        lines, moved = self.canonical(d)
         return evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor)
 
     def line_type_mismatch(self, T: np.ndarray) -> float:
