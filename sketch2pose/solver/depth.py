@@ -129,8 +129,7 @@ def settle_depth(
             T_c = shifted(T, c.t * v)
             if scorer.line_type_mismatch(T_c) <= scores.min() + 0.01:
                 rule = f"coaxial with {c.partner} (axes {c.miss:.2f} {part.units} apart: an exploded view)"
-                # A convention, as the hover below: the depths the hidden lines tied stay the step's doubt.
-                return Depth(T_c, "coaxial", rule, 1, spread)
+                return Depth(T_c, "coaxial", rule, 1, coaxial_doubt(c, part, T, placed, v, cands, cam, spread))
     if open_depth and not found and cfg.max_hover > 0:
         # The drawing leaves the depth open and the part fits nowhere along the view: an exploded
         # view may draw it off its seat along its axis.
@@ -162,6 +161,29 @@ def settle_depth(
     T_out = T.copy()
     T_out[:3, 3] += t_best * v
     return Depth(T_out, kind, rule, len(ts), spread)
+
+
+GENERIC_PX = 1.5  # a part's axis drawn this close [px] to a placed part's lies on it, where no other axis is drawn there
+
+
+def coaxial_doubt(c, part, T: np.ndarray, placed: list, v: np.ndarray, cands, cam: CameraSpec, spread: float) -> float:
+    """The doubt [units] left by putting the part on a placed part's axis (`Coaxial` c): the
+    drawing decides it, by the generic-view reading (two axes drawn on one line lie on one line,
+    or the drawing would be a coincidence), where its axis is drawn within GENERIC_PX of that
+    axis and of no other placed axis at another free depth (a square hole pattern seen
+    isometrically lines up with its shaft); 0 then. Otherwise the exploded-view rule, a
+    convention, picked among the depths the hidden lines tied: their `spread`, or the farthest
+    other axis's depth."""
+    near = GENERIC_PX * cam.units_per_px
+    if c.miss > near:
+        return spread
+    slack = 0.01 * part.size
+    others = [
+        o.t
+        for o in coaxial_depths(part, T, placed, v, near, per_partner=False)
+        if abs(o.t - c.t) > UNDETERMINED_DEPTH * part.size and any(lo - slack <= o.t <= hi + slack for lo, hi in cands.feasible)
+    ]
+    return max((abs(t - c.t) for t in others), default=0.0)
 
 
 CLEAN_SEAT = "seat (clearance "

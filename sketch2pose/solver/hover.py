@@ -99,13 +99,14 @@ def placed_axes(placed: list) -> list[tuple[str, np.ndarray, np.ndarray]]:
     return out
 
 
-def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: float) -> list[Coaxial]:
+def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: float, per_partner: bool = True) -> list[Coaxial]:
     """The depths t along v at which the part's axis lies on a placed part's axis, nearest miss
     first: for each placed part's axis (`placed_axes`) parallel to the part's (within
     COAXIAL_ANGLE_DEG), with P = I - a a^T projecting square to its axis a and w the offset of
     the two axes' points, t = -(P v . P w) / |P v|^2 minimises the miss |P (w + t v)|, kept
     where the miss is at most `tolerance` [units], one per partner (its nearest axis: a base's pins
-    lie on several lines). None where the axes run along v (then depth moves neither)."""
+    lie on several lines; `per_partner` False: every axis line). None where the axes run along v
+    (then depth moves neither)."""
     o_m, a_m = axis_line(part, T)
     out = []
     for name, o_q, a_q in placed_axes(placed):
@@ -119,6 +120,8 @@ def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: 
         miss = float(np.linalg.norm(Pw + t * Pv))
         if miss <= tolerance:
             out.append(Coaxial(t, miss, name))
+    if not per_partner:
+        return sorted(out, key=lambda c: c.miss)
     best: dict[str, Coaxial] = {}
     for c in sorted(out, key=lambda c: c.miss):
         best.setdefault(c.partner, c)  # a partner's axes on other lines (its pins) give one depth each; its nearest

@@ -38,6 +38,8 @@ class StepContext:
         R_principal: the world's and the placed parts' principal axes (rotations).
         d_best: the best candidate's drawing distance after refinement [px].
         alternatives: the other candidates (distance [px], T), for the seat rule.
+        square: orientations square to the product: `aligned` and the quarter turns of the
+            world's and the known parts' frames (a part in them may rest on a contact).
         reference: the best-drawn pose with its depth by contact alone (set by the first rule).
         interval: the depths the hidden lines allow (set by `RestInterval`).
     """
@@ -51,6 +53,7 @@ class StepContext:
     R_principal: list
     d_best: float
     alternatives: list = field(default_factory=list)
+    square: np.ndarray | None = None
     reference: Depth | None = None
     interval: DepthInterval | None = None
 
@@ -174,10 +177,12 @@ class RestInterval(Rule):
     name = "rest"
 
     def applies(self, ctx, depth):
-        return bool(ctx.placed) and depth.kind != "clean seat"
+        # An axis (coaxial, hovering) already fixes the depth or names its convention.
+        return bool(ctx.placed) and depth.kind not in ("clean seat", "coaxial", "hovering")
 
     def __call__(self, ctx, depth):
-        iv = depth_interval(ctx.scorer, depth.T, ctx.part, ctx.placed, ctx.cam, ctx.cfg, ctx.aligned)
+        square = ctx.aligned if ctx.square is None else ctx.square
+        iv = depth_interval(ctx.scorer, depth.T, ctx.part, ctx.placed, ctx.cam, ctx.cfg, square)
         ctx.interval = iv
         wide = iv.width > UNDETERMINED_DEPTH * ctx.part.size or iv.better is not None
         if iv.off_square_deg <= OFF_SQUARE_DEG or not wide:

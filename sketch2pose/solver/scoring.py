@@ -20,6 +20,10 @@ def unexplained_px(width: float) -> float:
     return max(1.5, 0.75 * width)
 
 
+HIDDEN_PX_MIN = 20  # the placed parts' hidden lines must be this long [px] to tell whether the sketch draws any
+HIDDEN_FOUND = 0.5  # a sketch in which less of them than this is found draws no hidden lines
+
+
 class Scorer:
     """Full-size drawings of the step's parts and their distance to the step's sketch.
 
@@ -57,15 +61,17 @@ class Scorer:
         # The sketch's own line width (as read, before redrawing): a thick-lined scan widens the band.
         measured = line_width(raw_lines) if raw_lines is not None else float(width)
         self.floor = noise_floor(centre, skeleton(placed_lines) if placed else None, measured, style.dash_off_px)
-        # The evidence compares like with like: where the sketch draws no hidden lines (many
-        # manuals do not), the placed parts explain their own lines better drawn without them,
-        # and so the evidence draws without them too.
+        # The evidence compares like with like: where the sketch lacks the placed parts' hidden
+        # lines (many manuals draw none), the evidence draws without them.
         self.evidence_hidden = True
         if placed:
             seen = canonical_lines(self.renderer.draw(parts=placed, hidden=False).lines, width)[0]
-            floor_seen = noise_floor(centre, skeleton(seen), measured, style.dash_off_px)
-            if floor_seen.share < self.floor.share:
-                self.floor, self.evidence_hidden = floor_seen, False
+            hidden_only = skeleton(placed_lines) & (distance_to_lines(seen) > width)
+            if hidden_only.sum() >= HIDDEN_PX_MIN:
+                found = float((distance_to_lines(centre)[hidden_only] <= self.floor.tolerance_px).mean())
+                if found < HIDDEN_FOUND:
+                    self.floor = noise_floor(centre, skeleton(seen), measured, style.dash_off_px)
+                    self.evidence_hidden = False
         scene.set_visible(names)
         # The lines no placed part explains, told apart on centre lines: a part's line a few
         # pixels beside a placed one (a bearing's rim beside its bore's) is its own, where the

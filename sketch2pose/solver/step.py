@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.drawing.sketch import Sketch
@@ -104,7 +105,9 @@ def solve_step(
     d_best, T = candidates[0]
     if cfg.method != "agent":
         d_best, T = refine(scorer, T, part, cam, cfg)
-    ctx = StepContext(scorer, part, placed_parts, cam, cfg, aligned, R_principal, d_best, candidates[1:])
+    quarter = Rotation.create_group("O").as_matrix()
+    square = np.concatenate([aligned, *(R @ quarter for R in R_frames)])
+    ctx = StepContext(scorer, part, placed_parts, cam, cfg, aligned, R_principal, d_best, candidates[1:], square)
     depth, decisions = settle(ctx, T)
     T = depth.T
     if ctx.interval is not None:
