@@ -23,9 +23,10 @@ from sketch2pose.drawing.distance import distance_to_lines
 from sketch2pose.drawing.sketch import skeleton
 
 MISSING_MARGIN = 0.06  # share of the part's lines that may be off the sketch beyond the floor's
-MEAN_MARGIN_PX = 0.45  # how much farther [px] the part's lines may lie from the sketch's on average than the placed parts' do
 UNEXPLAINED_MARGIN = 0.06  # share (of the part's drawn length) of nearby sketch lines left unexplained beyond the floor's
 FLOOR_CAP = 0.4  # a floor above this: the placed parts do not explain their own lines (camera, crop)
+MARGINAL = 0.5  # explained, but past this share of a margin: the ladder looks one rung further
+CLEARLY = 0.02  # a rung's pose replaces an explained one where it leaves this much less unexplained
 REGION_MIN = 0.04  # a region of unexplained lines this long [share of the part's drawn length] is marked
 REGION_MAX = 0.12  # a single region this long [share of the part's drawn length] fails the step
 NEAR = 0.25  # the sketch is read within the part's drawn box grown by this share of its size (at least 8 px)
@@ -101,7 +102,9 @@ class Evidence:
         unexplained: sketch centre-line pixels near the part that no part's drawing comes within
             the band of, over the part's drawn centre-line pixels.
         mean_px: mean distance [px] of the part's drawn centre lines to the sketch's (each
-            distance capped at 4 bands: a line far off counts as far, not as its distance).
+            distance capped at 4 bands: a line far off counts as far, not as its distance); for
+            the record, not the verdict: a mostly hidden part's dashes, whose phase each program
+            starts where its edge chain does, lie a pixel or more off where right.
         part_px: the moved part's drawn centre-line pixels.
         floor: the sketch's noise floor.
         regions: the stretches of lines marked (unexplained and missing), longest first.
@@ -117,6 +120,17 @@ class Evidence:
     regions: tuple[Region, ...] = field(default_factory=tuple)
     explained: bool = True
     why: str = ""
+
+    @property
+    def left(self) -> float:
+        """The share left unexplained both ways: missing + unexplained."""
+        return self.missing + self.unexplained
+
+    @property
+    def marginal(self) -> bool:
+        """Explained, but with over MARGINAL of a margin used: a wider search may explain it clearly better."""
+        f = self.floor.share
+        return self.missing > f + MARGINAL * MISSING_MARGIN or self.unexplained > f + MARGINAL * UNEXPLAINED_MARGIN
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -184,9 +198,6 @@ def evidence(sketch_centre: np.ndarray, drawn_centre: np.ndarray, moved_centre: 
         why.append(f"the placed parts leave {100 * floor.share:.0f} % of their own lines unexplained (camera or crop off?)")
     if not explains(missing, floor.share, MISSING_MARGIN):
         why.append(f"{100 * missing:.0f} % of the part's lines are not in the sketch (floor {100 * floor.share:.0f} %)")
-    if not explains(mean_px, floor.placed_mean_px, MEAN_MARGIN_PX):
-        floor_px = floor.placed_mean_px
-        why.append(f"the part's lines lie {mean_px:.2f} px from the sketch's on average (the placed parts' {floor_px:.2f})")
     if not explains(unexplained, floor.share, UNEXPLAINED_MARGIN):
         why.append(f"sketch lines near the part {100 * unexplained:.0f} % of its length are unexplained")
     if found and found[0].length_px > REGION_MAX * n:

@@ -7,7 +7,9 @@ follow in order, each a `Rung` that turns the configuration into a wider one:
     shift search), free of the priors that narrow the first search (no mate starts: a part drawn
     tilted off its mate's axis is not started on it);
   - "agent": the thesis's agent, then refinement, from the coarse and wide starts.
-The first rung whose drawing explains the sketch is taken; none is climbed where the placed
+The first rung whose drawing explains the sketch is taken (where it explains it only narrowly,
+`Evidence.marginal`, the wide rung is tried too and replaces it where it explains the sketch
+clearly better); none is climbed where the placed
 parts do not explain their own lines (the camera is off, not the part's search); where none does, the best-explained
 pose is kept and the step is `doubtful`. Every rung climbed is recorded (drawings, seconds,
 whether it explained the sketch) in `StepResult.rungs`.
@@ -23,7 +25,7 @@ from pathlib import Path
 
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.solver.config import RUNGS, SolverConfig, StepResult
-from sketch2pose.solver.evidence import FLOOR_CAP
+from sketch2pose.solver.evidence import CLEARLY, FLOOR_CAP
 from sketch2pose.solver.step import solve_step
 
 log = logging.getLogger(__name__)
@@ -86,13 +88,16 @@ class Agents:
 
 
 def better(a: StepResult, b: StepResult) -> bool:
-    """Whether a's pose explains its sketch better than b's: explained before not; then the
-    smaller share of lines left unexplained both ways (missing + unexplained); then the smaller
-    drawing distance."""
+    """Whether a's pose explains its sketch better than b's: explained before not; between two
+    explained, a must leave CLEARLY less unexplained both ways (missing + unexplained: the first
+    search's pose stands against a look-alike); between two unexplained, less at all, then the
+    smaller drawing distance."""
     ea, eb = a.evidence, b.evidence
-    key_a = (not ea.explained, round(ea.missing + ea.unexplained, 3), a.distance_px)
-    key_b = (not eb.explained, round(eb.missing + eb.unexplained, 3), b.distance_px)
-    return key_a < key_b
+    if ea.explained != eb.explained:
+        return ea.explained
+    if ea.explained:
+        return ea.left < eb.left - CLEARLY
+    return (round(ea.left, 3), a.distance_px) < (round(eb.left, 3), b.distance_px)
 
 
 def climb(
@@ -144,8 +149,10 @@ def climb(
         log.info("step %d rung %s: %s", k, name, "explained" if ev.explained else ev.why)
         if best is None or better(trial, best):
             best, best_name = trial, name
-        if ev.explained:
+        if best.evidence.explained and not best.evidence.marginal:
             break
+        if best.evidence.explained and LADDER.get(name, Rung(name)).method is not None:
+            break  # explained, if narrowly: the agent is not worth its cost to look further
         if ev.floor.share > FLOOR_CAP:
             # The placed parts do not explain their own lines: the camera (or crop) is off, and a
             # wider search for the part cannot mend that (a refitted camera may).

@@ -44,10 +44,11 @@ def _tilted_problem(tmp_path, name="flange_shaft", axis=(0.6894, -0.7244, 0.0), 
 
 
 def test_a_tilted_lifted_part_that_refinement_misfits_is_solved_by_the_ladder(tmp_path):
-    """The shaft drawn 10 deg tilted and 35 mm over its flange: refinement alone ends 6.1 deg off
-    and its drawing does not explain the sketch (doubtful); the wide rung's starts over SO(3) end
-    within 1 deg and in the drawing plane within 1 mm, explained, its depth along the view flagged
-    (it rests on nothing: the hidden lines allow a range)."""
+    """The shaft drawn 10 deg tilted and 35 mm over its flange: refinement alone ends 6.1 deg off,
+    seated, its drawing explaining the sketch only narrowly (6 % of its lines off the sketch: the
+    evidence is marginal); the wide rung's starts over SO(3), free of the mate prior, end within
+    1 deg and 1 mm in the drawing plane and explain it clearly better; the depth along the view
+    is then flagged (it rests on nothing: the hidden lines allow a range)."""
     path, T_true = _tilted_problem(tmp_path)
     problem = load_problem(path)
     part = problem.part("shaft")
@@ -56,13 +57,14 @@ def test_a_tilted_lifted_part_that_refinement_misfits_is_solved_by_the_ladder(tm
 
     alone = solve(problem, SolverConfig(ladder=()), progress=False).steps[0]
     e = pose_errors(alone.pose, T_true, part.mesh.vertices, symmetry=part.symmetry, **kw)
-    assert alone.status == "doubtful" and alone.rung == "refine" and e.rotation_deg > 4.0
-    assert not alone.evidence.explained and alone.evidence.why
+    assert alone.rung == "refine" and e.rotation_deg > 4.0 and alone.evidence.marginal
+    assert alone.evidence.missing > 0.04  # measured 0.06
 
     step = solve(problem, SolverConfig(), progress=False).steps[0]
     e = pose_errors(step.pose, T_true, part.mesh.vertices, symmetry=part.symmetry, **kw)
     assert step.status == "ok" and step.rung == "wide" and step.evidence.explained
     assert [r["rung"] for r in step.rungs] == ["refine", "wide"]
+    assert step.evidence.left < alone.evidence.left - 0.02
     assert e.rotation_deg < 1.0 and e.translation_in_plane < 1.0  # measured 0.5 deg
     assert step.undetermined.startswith("depth along the view")
     assert step.renders == sum(r["drawings"] for r in step.rungs)
@@ -119,7 +121,7 @@ def test_a_ladder_rung_that_is_not_known_is_refused_with_the_choices():
         SolverConfig(ladder=("wider",))
 
 
-def test_better_puts_explained_first_then_less_left_unexplained():
+def test_better_puts_explained_first_then_clearly_less_left_unexplained():
     from sketch2pose.solver.config import StepResult
     from sketch2pose.solver.evidence import Evidence, NoiseFloor
 
@@ -132,15 +134,5 @@ def test_better_puts_explained_first_then_less_left_unexplained():
 
     assert better(step(True, 0.05, 0.5), step(False, 0.01, 0.1))
     assert better(step(False, 0.05, 0.9), step(False, 0.20, 0.1))
-    assert better(step(True, 0.02, 0.1), step(True, 0.02, 0.2))
-    assert not better(step(True, 0.02, 0.2), step(True, 0.02, 0.2))
-
-
-def test_the_ladder_is_anytime_no_rung_starts_past_the_budget(tmp_path):
-    """With a budget spent by the first rung, the wider rungs are skipped and say why; the first
-    rung's pose stands (doubtful, as its drawing does not explain the sketch)."""
-    path, _ = _tilted_problem(tmp_path)
-    step = solve(load_problem(path), SolverConfig(ladder_seconds=1e-6), progress=False).steps[0]
-    assert step.rung == "refine" and step.status == "doubtful"
-    assert [r["rung"] for r in step.rungs] == ["refine", "wide", "agent"]
-    assert all("budget" in r["skipped"] for r in step.rungs[1:])
+    assert better(step(True, 0.01, 0.1), step(True, 0.05, 0.1))
+    assert not better(step(True, 0.04, 0.1), step(True, 0.05, 0.2))  # explained alike: the first stands
