@@ -196,6 +196,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     so.add_argument("--seed", type=bounded(0, 2**32 - 1), default=0)
     so.add_argument("--lookahead", type=bounded(1, 256), default=1, help="candidates per agent step (1: the policy alone)")
+    so.add_argument(
+        "--ladder",
+        nargs="*",
+        default=None,
+        metavar="RUNG",
+        help="rungs climbed where a step's drawing does not explain its sketch (default: wide agent; none: --ladder)",
+    )
     so.add_argument("--force", action="store_true", help=FORCE_HELP)
     so.set_defaults(func=cmd_solve)
     ev = sub.add_parser("evaluate", help="the thesis's experiments: JSON, markdown and plots under --out")

@@ -25,6 +25,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
     Outputs("solve", [args.problem, args.truth, args.model], force=args.force).claim(Path(args.out))
     problem = load_problem(args.problem)
     kw = {"method": args.method, "refiner": args.refiner, "seed": args.seed, "agent_lookahead": args.lookahead, "grid": args.grid}
+    if args.ladder is not None:
+        kw["ladder"] = tuple(args.ladder)
     if args.model:
         if args.method == "refine":
             raise Sketch2PoseError(

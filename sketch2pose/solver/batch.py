@@ -124,12 +124,15 @@ def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig) -> 
             outputs.claim(out_dir / f"result_overlay_step_{k:02d}.png")
         result = solve(p, cfg, progress=False)
         write_result(result, p, result_path)
-        solved = [s for s in result.steps if s.status == "ok"]
+        solved = [s for s in result.steps if s.pose is not None]
         row.update(parts=len(solved), drawings=sum(s.renders for s in result.steps))
-        failed = next((s for s in result.steps if s.status != "ok"), None)
-        row["status"] = "ok" if len(solved) == len(p.steps) else "failed"
+        failed = next((s for s in result.steps if s.status == "failed"), None)
+        doubtful = [s for s in result.steps if s.status == "doubtful"]
+        row["status"] = "failed" if len(solved) < len(p.steps) else "doubtful" if doubtful else "ok"
         if failed is not None:
             row["reason"] = f"step {failed.index} ({failed.part}): {failed.error}"
+        elif doubtful:
+            row["reason"] = f"step {doubtful[0].index} ({doubtful[0].part}) doubtful: {doubtful[0].evidence.why}"
         if truth:
             row["errors"] = _errors(p, result, Path(truth))
     except Sketch2PoseError as exc:
@@ -176,7 +179,7 @@ def done_row(item: BatchItem) -> dict | None:
     if not isinstance(row, dict) or row.get("problem") != str(item.problem):
         return None
     # A solve that ran is done (a failed step is a result too); bad input or a crash is tried again.
-    return row if row.get("status") in ("ok", "failed") else None
+    return row if row.get("status") in ("ok", "doubtful", "failed") else None
 
 
 def solve_batch(items: list[BatchItem], cfg: SolverConfig, pool: Pool, progress: bool = True) -> tuple[list[dict], dict]:
