@@ -62,7 +62,8 @@ def cmd_solve_many(args: argparse.Namespace, config) -> int:
 
     if args.truth or args.model:
         raise Sketch2PoseError("a folder or glob of problems takes no --truth or --model: NAME.truth.json beside each is used")
-    cfg = config(method=args.method, refiner=args.refiner, seed=args.seed, agent_lookahead=args.lookahead, grid=args.grid)
+    kw = {"method": args.method, "refiner": args.refiner, "seed": args.seed, "agent_lookahead": args.lookahead, "grid": args.grid}
+    cfg = config(**kw, **({} if args.ladder is None else {"ladder": tuple(args.ladder)}))
     rows, info = solve_many(
         args.problem, Path(args.out), cfg, Pool(args.workers, args.address, warm=WARM_MODULES), force=args.force
     )
