@@ -227,3 +227,16 @@ def test_a_step_is_flagged_when_depths_far_apart_explain_its_drawing():
     assert undetermined(UNDETERMINED_DEPTH * 40.0, 40.0, "mm") == ""
     reason = undetermined(126.6, 36.5, "mm")
     assert reason.startswith("depth along the view") and "126.6 mm" in reason
+
+
+def test_cli_ladder_takes_its_rungs_and_refuses_unknown_ones(tmp_path, capsys):
+    path = _freecad_problems()[1]
+    out = tmp_path / "result.json"
+    assert main(["solve", str(path), "--out", str(out), "--ladder"]) == 0
+    step = json.loads(out.read_text())["steps"][0]
+    assert step["status"] == "ok" and [r["rung"] for r in step["rungs"]] == ["refine"]
+    assert step["evidence"]["explained"] and step["decisions"][0]["rule"] == "depth"
+    capsys.readouterr()
+    assert main(["solve", str(path), "--out", str(tmp_path / "r2.json"), "--ladder", "wider"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "valid choices: 'wide', 'agent'" in err and len(err.splitlines()) == 1
