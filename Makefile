@@ -30,6 +30,7 @@ bench: setup
 	$(PY) benchmarks/fine_stage.py
 	$(PY) benchmarks/real_inputs.py
 	$(PY) benchmarks/hard.py
+	$(PY) benchmarks/freecad_pairs.py --formats stl --perturb
 	$(PY) benchmarks/scale.py
 	$(PY) benchmarks/cluster.py
 

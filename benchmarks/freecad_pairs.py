@@ -220,6 +220,11 @@ def summarise(rows: list[dict]) -> dict:
             "median_seconds": med(rs, "seconds"),
             "max_seconds": med(rs, "seconds", np.max),
             "median_renders": med(rs, "renders"),
+            "doubtful": int(sum(r["status"] == "doubtful" for r in rs)),
+            "undetermined": int(sum(bool(r["undetermined"]) for r in rs)),
+            # The ladder: which rung's pose each step took, and the steps a higher rung made right.
+            "rungs": {k: int(sum(r.get("rung") == k for r in rs)) for k in dict.fromkeys(r.get("rung", "") for r in rs)},
+            "rescued": int(sum(r.get("rung") not in ("", method) and r["success_01"] for r in rs)),
             "pct_01_by_kind": {
                 k: 100.0 * float(np.mean([r["success_01"] for r in rs if r["kind"] == k]))
                 for k in dict.fromkeys(r["kind"] for r in rs)
@@ -235,13 +240,15 @@ def summarise(rows: list[dict]) -> dict:
 def table(summary: dict) -> str:
     """The summary as a markdown table."""
     cols = ["split", "perturbation", "method", "n", "% < 0.1 d", "% < 0.02 d", "silent misses", "flagged right %"]
-    cols += ["s/part med", "s/part max", "drawings/part med"]
+    cols += ["doubtful", "undetermined", "rungs taken", "rescued", "s/part med", "s/part max", "drawings/part med"]
     head = "| " + " | ".join(cols) + " |"
     lines = [head, "|" + "---|" * len(cols)]
     for v in summary.values():
         lines.append(
             f"| {v['split']} | {v['perturbation']} | {v['method']} | {v['n']} | {v['pct_01']:.1f} | {v['pct_002']:.1f} | "
-            f"{v['silent_misses']} | {v['flagged_right_pct']:.1f} | {v['median_seconds']:.1f} | {v['max_seconds']:.1f} | "
+            f"{v['silent_misses']} | {v['flagged_right_pct']:.1f} | {v.get('doubtful', '')} | {v.get('undetermined', '')} | "
+            f"{' '.join(f'{k} {n}' for k, n in v.get('rungs', {}).items())} | {v.get('rescued', '')} | "
+            f"{v['median_seconds']:.1f} | {v['max_seconds']:.1f} | "
             f"{v['median_renders']:.0f} |"
         )
     return "\n".join(lines)
