@@ -149,10 +149,8 @@ def climb(
         log.info("step %d rung %s: %s", k, name, "explained" if ev.explained else ev.why)
         if best is None or better(trial, best):
             best, best_name = trial, name
-        if best.evidence.explained and not best.evidence.marginal:
-            break
-        if best.evidence.explained and LADDER.get(name, Rung(name)).method is not None:
-            break  # explained, if narrowly: the agent is not worth its cost to look further
+        if best.evidence.explained and (not best.evidence.marginal or i > 0):
+            break  # explained; narrowly explained, one rung further at most (the agent is not worth its cost there)
         if ev.floor.share > FLOOR_CAP:
             # The placed parts do not explain their own lines: the camera (or crop) is off, and a
             # wider search for the part cannot mend that (a refitted camera may).
