@@ -136,3 +136,13 @@ def test_better_puts_explained_first_then_clearly_less_left_unexplained():
     assert better(step(False, 0.05, 0.9), step(False, 0.20, 0.1))
     assert better(step(True, 0.01, 0.1), step(True, 0.05, 0.1))
     assert not better(step(True, 0.04, 0.1), step(True, 0.05, 0.2))  # explained alike: the first stands
+
+
+def test_the_ladder_is_anytime_no_rung_starts_past_the_budget(tmp_path):
+    """With a budget the first rung spends, the wider rungs are skipped and say why; the first
+    rung's pose stands."""
+    path, _ = _tilted_problem(tmp_path)
+    step = solve(load_problem(path), SolverConfig(ladder_seconds=1e-6), progress=False).steps[0]
+    assert step.rung == "refine"
+    assert [r["rung"] for r in step.rungs] == ["refine", "wide", "agent"]
+    assert all("budget" in r["skipped"] for r in step.rungs[1:])
