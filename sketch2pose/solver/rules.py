@@ -15,10 +15,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sketch2pose.geometry.camera import CameraSpec
+from sketch2pose.geometry.poses import shifted
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.decisions import Decision, Depth
 from sketch2pose.solver.depth import UNDETERMINED_DEPTH, choose_twin, mirror_twins, prefer_seated, settle_depth
-from sketch2pose.solver.occlusion import OFF_SQUARE_DEG, DepthInterval, depth_interval
+from sketch2pose.solver.hover import axis_line, hover_seat, part_axis
+from sketch2pose.solver.occlusion import OFF_SQUARE_DEG, TIE, DepthInterval, depth_interval, off_square_deg
 from sketch2pose.solver.refine import best_equivalent, finish, refine
 from sketch2pose.solver.scoring import Scorer
 from sketch2pose.solver.square import prefer_aligned, prefer_square
@@ -148,6 +150,50 @@ class SquareTurn(Rule):
         return prefer_square(ctx.scorer, depth, ctx.part, ctx.placed, ctx.cam, ctx.cfg, ctx.R_principal)
 
 
+class ExplodedSeat(Rule):
+    """A square part settled on a contact that is no seat may be drawn hovering off its seat
+    along one of the product's axes (an exploded view of a block over its pocket):
+    where such a seat exists within `max_hover` and its hidden lines draw as well, the hover is
+    taken, and named, with the contact's depth as its doubt: the drawing cannot tell the two apart."""
+
+    name = "exploded seat"
+
+    def applies(self, ctx, depth):
+        return (
+            ctx.refines
+            and bool(ctx.placed)
+            and ctx.cfg.max_hover > 0
+            and depth.kind == "contact"
+            and off_square_deg(depth.T, ctx.part, ctx.square) <= OFF_SQUARE_DEG
+        )
+
+    def __call__(self, ctx, depth):
+        s, part, cfg = ctx.scorer, ctx.part, ctx.cfg
+        v = np.asarray(ctx.cam.view_dir, float)
+        clearance = cfg.clearance_px * ctx.cam.units_per_px
+        reach = part.size + max(p.size for p, _ in ctx.placed)
+        mismatch = s.line_type_mismatch(depth.T)
+        directions = {tuple(np.round(R[:, i], 6)) for R in ctx.R_principal for i in range(3)}
+        if part_axis(part) is not None:
+            directions.add(tuple(np.round(axis_line(part, depth.T)[1], 6)))
+        best = None
+        for a in sorted(directions):
+            h = hover_seat(part, depth.T, ctx.placed, v, np.asarray(a), reach, cfg.max_hover * part.size,
+                           max(clearance, 0.02 * part.size), clearance, cfg.depth_samples, cfg.seed)  # fmt: skip
+            if h is not None and (best is None or abs(h.s) < abs(best.s)):
+                best = h
+        if best is None or abs(best.t) <= UNDETERMINED_DEPTH * part.size:
+            return depth
+        T_h = shifted(depth.T, best.t * v)
+        if s.line_type_mismatch(T_h) > mismatch + TIE:
+            return depth  # the hidden lines tell the hover from the contact: the contact stands
+        text = (
+            f"hovering {abs(best.s):.1f} {part.units} off a clean seat along a product axis (an exploded view; "
+            f"or resting on a contact {abs(best.t):.1f} {part.units} along the view)"
+        )
+        return Depth(T_h, "hovering", text, 2, abs(best.t))
+
+
 class MirrorTwins(Rule):
     """A mirror twin draws the same wireframe; its hidden lines, at its own depth, decide (`depth.choose_twin`)."""
 
@@ -222,6 +268,7 @@ RULES: tuple[Rule, ...] = (
     PolishAtDepth(),
     SettleDepth(hover=True),
     SquareTurn(),
+    ExplodedSeat(),
     MirrorTwins(),
     RestInterval(),
     DrawingFirst(),
