@@ -51,10 +51,16 @@ class DepthInterval:
 
 def off_square_deg(T: np.ndarray, part, aligned: np.ndarray) -> float:
     """The angle [deg] from T's rotation to the nearest of the `aligned` orientations (square to
-    the placed parts' principal axes), up to the part's symmetry; inf where there are none."""
+    the placed parts' principal axes), up to the part's symmetry (for a round part, the angle
+    between where its axis points); inf where there are none."""
     if aligned is None or not len(aligned):
         return float("inf")
-    S = part.symmetry.transforms(36)[:, :3, :3]
+    if part.symmetry.kind == "continuous":
+        # Round about its axis: only where the axis points counts (a sampled spin would leave up to half a step).
+        a = np.asarray(part.symmetry.axis, float) / np.linalg.norm(part.symmetry.axis)
+        cos = np.abs(np.asarray(aligned) @ a @ (T[:3, :3] @ a))
+        return float(np.degrees(np.arccos(np.clip(cos.max(), -1.0, 1.0))))
+    S = part.symmetry.transforms()[:, :3, :3]
     Rs = np.einsum("aij,sjk->asik", np.asarray(aligned), S).reshape(-1, 3, 3)
     c = (np.einsum("ij,nij->n", T[:3, :3], Rs) - 1.0) / 2.0  # trace(R_T^T R) for each R
     return float(np.degrees(np.arccos(np.clip(c.max(), -1.0, 1.0))))
