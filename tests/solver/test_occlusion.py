@@ -10,7 +10,7 @@ from sketch2pose.solver.occlusion import off_square_deg
 
 def test_off_square_is_the_angle_to_the_nearest_square_turn_up_to_symmetry():
     asm = load_assembly("flange_shaft")
-    flange, shaft = asm.parts
+    _, shaft = asm.parts
     aligned = principal_alignments(principal_axes(shaft), [np.eye(3), asm.assembled["flange"][:3, :3]])
     T = np.asarray(asm.assembled["shaft"]).copy()
     assert off_square_deg(T, shaft, aligned) < 0.01
