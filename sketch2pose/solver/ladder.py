@@ -129,6 +129,7 @@ def climb(
                 records.append({"rung": name, "skipped": agents.missing})
                 continue
         trial = copy.copy(sr)
+        trial.agent_steps = 0  # this rung's own
         t0 = time.perf_counter()
         solve_step(problem, k, poses, scene, agent, c, trial, sketch, cam)
         ev = trial.evidence
