@@ -108,8 +108,13 @@ class Evidence:
         part_px: the moved part's drawn centre-line pixels.
         floor: the sketch's noise floor.
         regions: the stretches of lines marked (unexplained and missing), longest first.
-        explained: `explains` both ways, no region longer than REGION_MAX, the floor under FLOOR_CAP.
+        explained: `explains` both ways (`missing` against the floor's share, `unexplained`
+            against `unexplained_floor`), no region longer than REGION_MAX of the part's length
+            (an unexplained one: nor than any left elsewhere), the floor under FLOOR_CAP.
         why: what failed ("" when explained).
+        unexplained_floor: the `unexplained` that noise alone would leave near the part: the
+            share of the sketch's lines away from it that nothing explains, times its lines near
+            it, over the part's drawn length.
     """
 
     missing: float
@@ -120,6 +125,7 @@ class Evidence:
     regions: tuple[Region, ...] = field(default_factory=tuple)
     explained: bool = True
     why: str = ""
+    unexplained_floor: float = 0.0
 
     @property
     def left(self) -> float:
@@ -129,8 +135,8 @@ class Evidence:
     @property
     def marginal(self) -> bool:
         """Explained, but with over MARGINAL of a margin used: a wider search may explain it clearly better."""
-        f = self.floor.share
-        return self.missing > f + MARGINAL * MISSING_MARGIN or self.unexplained > f + MARGINAL * UNEXPLAINED_MARGIN
+        over_missing = self.missing > self.floor.share + MARGINAL * MISSING_MARGIN
+        return over_missing or self.unexplained > self.unexplained_floor + MARGINAL * UNEXPLAINED_MARGIN
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -175,9 +181,18 @@ def regions(mask: np.ndarray, kind: str, join_px: float, min_px: int) -> list[Re
     return sorted(out, key=lambda g: -g.length_px)
 
 
-def evidence(sketch_centre: np.ndarray, drawn_centre: np.ndarray, moved_centre: np.ndarray, floor: NoiseFloor) -> Evidence:
+def evidence(
+    sketch_centre: np.ndarray,
+    drawn_centre: np.ndarray,
+    moved_centre: np.ndarray,
+    floor: NoiseFloor,
+    placed_centre: np.ndarray | None = None,
+) -> Evidence:
     """The `Evidence` of a drawing (all parts' centre lines, and the moved part's) against the
-    sketch's centre lines, all (H, W) bool of one shape."""
+    sketch's centre lines, all (H, W) bool of one shape. With `placed_centre` (the placed parts'
+    drawn centre lines), a sketch line left unexplained nearer a placed part's line than the
+    moved part's, within 3 bands of it, is that part's drawn another way (a groove drawn as two
+    lines), not the moved part's doing."""
     tol = floor.tolerance_px
     n = int(moved_centre.sum())
     if n == 0:
@@ -189,18 +204,35 @@ def evidence(sketch_centre: np.ndarray, drawn_centre: np.ndarray, moved_centre: 
     near = np.zeros_like(sketch_centre)
     x0, y0, x1, y1 = box
     near[y0:y1, x0:x1] = True
-    lack = sketch_centre & near & (distance_to_lines(drawn_centre) > tol)
+    left = sketch_centre & (distance_to_lines(drawn_centre) > tol)  # sketch lines no part's drawing explains
+    if placed_centre is not None and placed_centre.any():
+        d_placed, d_moved = distance_to_lines(placed_centre), distance_to_lines(moved_centre)
+        left &= ~((d_placed <= 3 * tol) & (d_placed < d_moved))
+    lack = left & near
     missing, unexplained = float(off.sum() / n), float(lack.sum() / n)
-    found = regions(lack, "unexplained", 2 * tol, int(REGION_MIN * n)) + regions(off, "missing", 2 * tol, int(REGION_MIN * n))
+    # Like with like: the sketch's lines away from the part that the placed parts leave
+    # unexplained (another program's edges: a groove drawn as two lines, seams) say how much of
+    # the lines near it would be left unexplained by noise alone.
+    outside = sketch_centre & ~near
+    rate = float((left & ~near).sum() / outside.sum()) if outside.sum() >= n // 2 else 0.0
+    unexplained_floor = rate * float((sketch_centre & near).sum()) / n
+    min_px = int(REGION_MIN * n)
+    elsewhere = max((g.length_px for g in regions(left & ~near, "unexplained", 2 * tol, min_px)), default=0)
+    found = regions(lack, "unexplained", 2 * tol, min_px) + regions(off, "missing", 2 * tol, min_px)
     found.sort(key=lambda g: -g.length_px)
     why = []
     if floor.share > FLOOR_CAP:
         why.append(f"the placed parts leave {100 * floor.share:.0f} % of their own lines unexplained (camera or crop off?)")
     if not explains(missing, floor.share, MISSING_MARGIN):
         why.append(f"{100 * missing:.0f} % of the part's lines are not in the sketch (floor {100 * floor.share:.0f} %)")
-    if not explains(unexplained, floor.share, UNEXPLAINED_MARGIN):
-        why.append(f"sketch lines near the part {100 * unexplained:.0f} % of its length are unexplained")
-    if found and found[0].length_px > REGION_MAX * n:
-        g = found[0]
+    if not explains(unexplained, unexplained_floor, UNEXPLAINED_MARGIN):
+        why.append(
+            f"sketch lines near the part {100 * unexplained:.0f} % of its length are unexplained "
+            f"(noise elsewhere {100 * unexplained_floor:.0f} %)"
+        )
+    # A stretch longer than any the placed parts leave elsewhere (unexplained) or than REGION_MAX.
+    long = [g for g in found if g.length_px > max(REGION_MAX * n, elsewhere if g.kind == "unexplained" else 0)]
+    if long:
+        g = long[0]
         why.append(f"a stretch of {g.kind} lines {g.length_px} px long at {list(g.box)}")
-    return Evidence(missing, unexplained, mean_px, n, floor, tuple(found), not why, "; ".join(why))
+    return Evidence(missing, unexplained, mean_px, n, floor, tuple(found), not why, "; ".join(why), unexplained_floor)

@@ -64,6 +64,7 @@ class Scorer:
         # The evidence compares like with like: where the sketch lacks the placed parts' hidden
         # lines (many manuals draw none), the evidence draws without them.
         self.evidence_hidden = True
+        self.placed_centre: np.ndarray | None = None
         if placed:
             seen = canonical_lines(self.renderer.draw(parts=placed, hidden=False).lines, width)[0]
             hidden_only = skeleton(placed_lines) & (distance_to_lines(seen) > width)
@@ -72,6 +73,7 @@ class Scorer:
                 if found < HIDDEN_FOUND:
                     self.floor = noise_floor(centre, skeleton(seen), measured, style.dash_off_px)
                     self.evidence_hidden = False
+            self.placed_centre = skeleton(seen) if not self.evidence_hidden else skeleton(placed_lines)
         scene.set_visible(names)
         # The lines no placed part explains, told apart on centre lines: a part's line a few
         # pixels beside a placed one (a bearing's rim beside its bore's) is its own, where the
@@ -139,7 +141,7 @@ class Scorer:
         self.renders += 1
         d = self.renderer.draw({self.moved: T}, parts=self.names, owners=True, hidden=self.evidence_hidden)
         lines, moved = self.canonical(d)
-        return evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor)
+        return evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor, self.placed_centre)
 
     def line_type_mismatch(self, T: np.ndarray) -> float:
         """Disagreement of line types between the drawing at T and the sketch, both split into
