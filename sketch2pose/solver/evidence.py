@@ -115,6 +115,7 @@ class Evidence:
         unexplained_floor: the `unexplained` that noise alone would leave near the part: the
             share of the sketch's lines away from it that nothing explains, times its lines near
             it, over the part's drawn length.
+        hidden_lines: whether the drawing compared had hidden lines (the sketch's style).
     """
 
     missing: float
@@ -126,6 +127,7 @@ class Evidence:
     explained: bool = True
     why: str = ""
     unexplained_floor: float = 0.0
+    hidden_lines: bool = True
 
     @property
     def left(self) -> float:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from sketch2pose.drawing.centres import centre_lines
@@ -141,7 +143,8 @@ class Scorer:
         self.renders += 1
         d = self.renderer.draw({self.moved: T}, parts=self.names, owners=True, hidden=self.evidence_hidden)
         lines, moved = self.canonical(d)
-        return evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor, self.placed_centre)
+        ev = evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor, self.placed_centre)
+        return replace(ev, hidden_lines=self.evidence_hidden)
 
     def line_type_mismatch(self, T: np.ndarray) -> float:
         """Disagreement of line types between the drawing at T and the sketch, both split into

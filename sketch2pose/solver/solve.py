@@ -218,7 +218,9 @@ def write_result(result: SolveResult, problem: Problem, out: Path, overlays: boo
                 shown.append(s.part)
                 # Each step's own camera (fitted per step when the file left keys out).
                 scene = step_scene(scene, problem, s.camera or result.camera or problem.camera)
-                d = LineRenderer(scene).draw({n: poses[n] for n in shown}, parts=shown)
+                # In the sketch's style: without hidden lines where it draws none.
+                hidden = s.evidence.hidden_lines if s.evidence is not None else None
+                d = LineRenderer(scene).draw({n: poses[n] for n in shown}, parts=shown, hidden=hidden)
                 sketch = problem.load_sketch(s.index)
                 path = out.parent / f"{out.stem}_overlay_step_{s.index:02d}.png"
                 image = overlay(sketch.lines, d.lines)
