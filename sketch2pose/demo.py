@@ -37,6 +37,7 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
     rows = []
     for s in result.steps:
         row = {"step": s.index, "part": s.part, "status": s.status, "agent_steps": s.agent_steps, "renders": s.renders}
+        row["undetermined"] = s.undetermined
         row.update({"distance_px": s.distance_px, "seconds": s.seconds, "depth_rule": s.depth_rule})
         if s.pose is not None:
             part = problem.part(s.part)
@@ -94,9 +95,9 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
         "",
         f"Solved from the drawings in {t_solve:.1f} s; whole demo {seconds:.1f} s.",
         "",
-        f"| step | part | agent steps | renders | drawing dist [px] | rot err [deg] | plane err [{units}] | depth err [{units}] "
-        "| ADD-S ok | depth rule | arm vs solved [mm / deg] | placed vs truth [mm / deg] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        f"| step | part | status | agent steps | renders | drawing dist [px] | rot err [deg] | plane err [{units}] "
+        f"| depth err [{units}] | ADD-S ok | depth rule | arm vs solved [mm / deg] | placed vs truth [mm / deg] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         arm = f"{r['arm_error_mm']:.2f} / {r['arm_error_deg']:.2f}" if "arm_error_mm" in r else "-"
@@ -104,12 +105,13 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
         if "rotation_deg" in r:
             ok = "yes" if r["adds_ok"] else "no"
             lines.append(
-                f"| {r['step']} | {r['part']} | {r['agent_steps']} | {r['renders']} | {r['distance_px']:.2f} "
+                f"| {r['step']} | {r['part']} | {r['status']}{' (undetermined)' if r.get('undetermined') else ''} "
+                f"| {r['agent_steps']} | {r['renders']} | {r['distance_px']:.2f} "
                 f"| {r['rotation_deg']:.2f} | {r['plane']:.2f} | {r['along_view']:.2f} | {ok} | {r['depth_rule']} "
                 f"| {arm} | {placed} |"
             )
         else:
-            lines.append(f"| {r['step']} | {r['part']} | {r['status']} | | | | | | | | | |")
+            lines.append(f"| {r['step']} | {r['part']} | {r['status']} | | | | | | | | | | |")
     lines.append("")
     if report is not None:
         contacts = sum(len(p.contacts) for p in report.parts)
