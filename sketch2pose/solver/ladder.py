@@ -1,6 +1,7 @@
 """The escalation ladder: a step's search widened, rung by rung, until its drawing explains the sketch.
 
-The first rung is the configured search (`SolverConfig.method`, refinement by default). Where its
+The first rung is the configured search (`SolverConfig.method`, refinement by default; the
+agent alone, method "agent", is judged but climbs no rung). Where its
 final drawing does not explain the sketch (`solver.evidence`), the rungs of `SolverConfig.ladder`
 follow in order, each a `Rung` that turns the configuration into a wider one:
   - "wide": starts spread over all of SO(3) (`SolverConfig.wide_grid` rotations scored by the
@@ -107,7 +108,8 @@ def climb(
     rung alone); `sr.status` becomes "doubtful" where no rung explains the sketch, and `sr.rung`
     names the rung taken."""
     rungs: list[tuple[str, SolverConfig]] = [(cfg.method, cfg)]
-    for name in cfg.ladder if wider else ():
+    # The agent alone (the thesis's setting, no refinement) is what is asked for: judged, not replaced.
+    for name in cfg.ladder if wider and cfg.method != "agent" else ():
         rung = LADDER[name]
         if rung.method is not None and rung.method == cfg.method:
             continue  # the first search was this rung's already
