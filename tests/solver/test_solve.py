@@ -25,7 +25,7 @@ def _adds_ok(problem, name, T, truth, within=0.1):
     return e.within(within)
 
 
-@pytest.mark.slow  # 3.5 min; benchmarks/solve.py measures the same in make bench, test_cli_* solves one here
+@pytest.mark.slow  # 12 s with torch loaded; benchmarks/solve.py measures the same in make bench
 def test_freecad_problems_with_the_shipped_agent():
     """Every FreeCAD-drawn problem within ADD-S 0.02 d (as measured by benchmarks/solve.py), and ok."""
     assert DEFAULT_MODEL.is_file(), "the shipped agent is missing: see README (train agent_stage1, then agent_stage2 --ship)"
