@@ -91,7 +91,10 @@ def settle_depth(
         ts, kind, rule = clean, "clean seat", seat_rule
     elif loose and contacts:
         scores = np.asarray([scorer.line_type_mismatch(shifted(T, t * v)) for t in loose + contacts])
-        if scores[: len(loose)].min() <= scores[len(loose) :].min() + 0.005:
+        # Lines drawn far thicker than ours merge dashes into solid lines: their line types are
+        # weak evidence then, and refute a seat only by a wide margin.
+        refute = THICK_REFUTE if scorer.floor.line_width_px > THICK * scorer.width else 0.005
+        if scores[: len(loose)].min() <= scores[len(loose) :].min() + refute:
             ts, kind, rule = loose, "loose seat", loose_rule + "; confirmed by hidden lines)"
         else:
             ts, kind, rule = contacts, "contact", "contact (a seat found was refuted by the hidden lines)"
@@ -163,6 +166,8 @@ def settle_depth(
     return Depth(T_out, kind, rule, len(ts), spread)
 
 
+THICK = 2.0  # a sketch whose lines are this many times our width or more is drawn thick
+THICK_REFUTE = 0.05  # how much better a contact's line types must be to refute a seat in a thick sketch
 GENERIC_PX = 1.5  # a part's axis drawn this close [px] to a placed part's lies on it, where no other axis is drawn there
 
 
