@@ -77,3 +77,34 @@ def test_a_part_put_off_its_seat_by_the_exploded_view_rule_is_flagged(tmp_path):
     assert depth.kind == "hovering" and depth.text.startswith("hovering")
     reason = undetermined(depth.spread, part.size, problem.units, depth)
     assert "depth along the view" in reason and "exploded-view rule" in reason  # the convention is named
+
+
+def test_a_seat_in_a_sketch_drawn_three_times_as_thick_is_not_refuted_silently(tmp_path):
+    """FreeCAD's rail and saddle, seated, its lines dilated to three times their width: the
+    dashes merge into solid lines, and their line types put the saddle on a contact 0.34 d off,
+    called ok; with line types as weak evidence in a thick sketch the step is right or flagged."""
+    import json
+
+    import cv2
+
+    from sketch2pose.drawing.perturb import thicken
+    from sketch2pose.geometry.poses import pose_errors
+    from sketch2pose.problem import load_poses, load_problem
+    from sketch2pose.solver.solve import SolverConfig, solve
+    from tests.datasets import FREECAD
+
+    pairs = FREECAD.parent / "freecad_pairs" / "rail_saddle"
+    src = pairs / "problems" / "seated_224_hidden_stl.json"
+    data = json.loads(src.read_text())
+    lines = cv2.imread(str(pairs / "sketches" / "seated_224_hidden.png"), cv2.IMREAD_GRAYSCALE) < 128
+    cv2.imwrite(str(tmp_path / "thick.png"), np.where(thicken(3)(lines, None), 0, 255).astype(np.uint8))
+    data["steps"][0]["sketch"] = str(tmp_path / "thick.png")
+    for p in data["parts"]:
+        p["mesh"] = str((src.parent / p["mesh"]).resolve())
+    (tmp_path / "p.json").write_text(json.dumps(data))
+    problem = load_problem(tmp_path / "p.json")
+    (step,) = solve(problem, SolverConfig(), progress=False).steps
+    part = problem.part("saddle")
+    truth = load_poses(pairs / "problems" / "seated.truth.json")["saddle"]
+    e = pose_errors(step.pose, truth, part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh)
+    assert e.within() or step.status != "ok" or step.undetermined
