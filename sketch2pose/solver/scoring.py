@@ -92,6 +92,7 @@ class Scorer:
         self.unexplained = self.centres.subset(placed_centre_dt[r, c] > unexplained_px(width))
         self._search: ShiftSearch | None = None
         self._scores: dict[bytes, float] = {}
+        self._evidence: dict = {}  # the last pose's evidence
 
     @property
     def shift_search(self) -> ShiftSearch:
@@ -140,11 +141,15 @@ class Scorer:
         """`solver.evidence.evidence` of the drawing at T: the step's parts against the sketch,
         both ways, within the sketch's noise floor (hidden lines drawn where the sketch has them:
         `evidence_hidden`)."""
-        self.renders += 1
-        d = self.renderer.draw({self.moved: T}, parts=self.names, owners=True, hidden=self.evidence_hidden)
-        lines, moved = self.canonical(d)
-        ev = evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor, self.placed_centre)
-        return replace(ev, hidden_lines=self.evidence_hidden)
+        # Asked of the same pose twice (the drawing-first rule, then the step's record): drawn once.
+        key = np.asarray(T, float).tobytes()
+        if key not in self._evidence:
+            self.renders += 1
+            d = self.renderer.draw({self.moved: T}, parts=self.names, owners=True, hidden=self.evidence_hidden)
+            lines, moved = self.canonical(d)
+            ev = evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor, self.placed_centre)
+            self._evidence = {key: replace(ev, hidden_lines=self.evidence_hidden)}
+        return self._evidence[key]
 
     def line_type_mismatch(self, T: np.ndarray) -> float:
         """Disagreement of line types between the drawing at T and the sketch, both split into
