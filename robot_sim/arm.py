@@ -8,16 +8,19 @@ coordinates say (Cell.world_vertices checks it; tests/robot_sim/test_arm.py test
 mass and inertia come from trimesh (PART_DENSITY), given explicitly, so the body frame is never
 moved to the centre of mass.
 
-Collision: MuJoCo collides a mesh geom through its convex hull. A part's holes, sockets and
-slots therefore do not exist for contacts: parts collide with the table, floor and arm (the hull
-is fine for resting on a flat table) but not with each other (contype/conaffinity bits: table 1,
-parts 2, arm 4), so a peg can enter its hole. Placed parts are welded where they were put, so
-they need no contacts to stay there.
+Collision: each part is a visual mesh (no contacts) plus its collision pieces from
+robot_sim.collision (convex hulls, and rings of boxes that keep bores and sockets open). Parts
+collide with each other, the table, the fixture and the arm; contacts are stiff (CONTACT_SOLREF,
+CONTACT_SOLIMP: 1 ms steps, d = 0.998-0.999), so a peg 0.2 mm too large jams instead of sinking in.
 
-Grasping: each part has two weld equalities, off at the start: `grasp_<part>` (gripper body ->
-part) and `fix_<part>` (world -> part). attach() turns the grasp weld on at the current relative
-pose; the fingers close for show, the weld holds. fix() welds the part to the world where it is
-and drops the grasp weld, so released parts stay put.
+Grasping is by friction: the fingers close under a force limit (the finger servos' forcerange)
+on box pads; elliptic cones, impratio and noslip (scene.xml's option) keep the part from creeping.
+Nothing is welded to the world: the base is held by the vise of robot_sim.fixture, released
+parts rest by contact. A `fasten_<part>` weld (to the base) exists for declared fastenings only
+(a nut or bolt once seated: threads are not simulated).
+
+The wrist carries a force/torque sensor (`wrist_force`, `wrist_torque` at site `wrist_ft`,
+the gripper's origin): what the gripper and the held part push on the arm with.
 """
 
 from __future__ import annotations
@@ -40,7 +43,9 @@ from robot_sim.assets import (
     SCENE_XML,
     TCP_SITE,
 )
+from robot_sim.collision import Collision, collision_geometry
 from robot_sim.errors import RobotModelError
+from robot_sim.fixture import Vise
 from sketch2pose.cad.parts import Part, unit_scale
 from sketch2pose.drawing.gl import ensure_backend
 from sketch2pose.errors import choices_message
@@ -50,9 +55,13 @@ import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 
 PART_DENSITY = 1200.0  # of a plastic part [kg/m^3]
 PART_RGBA = (0.85, 0.55, 0.20, 1.0)
-PART_CONTYPE, PART_CONAFFINITY = 2, 5  # touch the table (1) and the arm (4), not other parts (2)
-WELD_SOLREF = (0.004, 1.0)  # stiff welds: time constant [s] (>= 2 timesteps), damping ratio [-]
+PART_CONTYPE, PART_CONAFFINITY = 2, 7  # touch the table (1), other parts (2) and the arm (4)
+CONTACT_SOLREF = (0.002, 1.0)  # time constant [s] (2 timesteps of 1 ms), damping ratio [-]
+CONTACT_SOLIMP = (0.998, 0.999, 0.001, 0.5, 2.0)  # near-hard contacts: ~10 um at rest under 10 N on 3 g
+PART_FRICTION = (0.8, 0.005, 0.0001)  # sliding, torsional, rolling [-]
+WELD_SOLREF = (0.004, 1.0)  # fastening welds: time constant [s], damping ratio [-]
 WELD_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+WRIST_SITE = "wrist_ft"
 
 
 def body_name(part: str) -> str:
@@ -60,7 +69,13 @@ def body_name(part: str) -> str:
 
 
 def geom_name(part: str) -> str:
+    """The part's visual mesh geom (no contacts)."""
     return f"part_{part}_geom"
+
+
+def collision_prefix(part: str) -> str:
+    """Names of the part's collision geoms start with this."""
+    return f"part_{part}_col"
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +88,7 @@ class CellPart:
         units: the units it came in ("mm" or "m").
         to_m: factor from its units to metres.
         mass: [kg].
+        collision: its collision pieces [m] (robot_sim.collision).
     """
 
     name: str
@@ -80,6 +96,7 @@ class CellPart:
     units: str
     to_m: float
     mass: float
+    collision: Collision
 
 
 def _quat_wxyz(R: np.ndarray) -> np.ndarray:
@@ -101,7 +118,7 @@ def metric_part(part: Part, density: float = PART_DENSITY) -> CellPart:
     volume = float(mesh.volume) if mesh.is_watertight else 0.0
     if volume <= 0.0:
         volume = float(np.prod(np.maximum(mesh.extents, 1e-4)))
-    return CellPart(part.name, mesh, part.units, s, density * volume)
+    return CellPart(part.name, mesh, part.units, s, density * volume, collision_geometry(mesh))
 
 
 def _inertia(mesh: trimesh.Trimesh, mass: float) -> tuple[np.ndarray, np.ndarray]:
@@ -118,8 +135,42 @@ def _inertia(mesh: trimesh.Trimesh, mass: float) -> tuple[np.ndarray, np.ndarray
     return com, np.array([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]])
 
 
-def build_spec(parts: Sequence[CellPart], T_world_start: Mapping[str, np.ndarray], scene_xml: Path = SCENE_XML) -> mujoco.MjSpec:
-    """scene.xml plus, per part, a free body at T_world_start [m] with its mesh and two inactive welds."""
+def add_collision(spec: mujoco.MjSpec, body, p: CellPart) -> None:
+    """The part's collision pieces as geoms of `body` (hull meshes and ring boxes, group 3)."""
+    common = dict(
+        contype=PART_CONTYPE,
+        conaffinity=PART_CONAFFINITY,
+        condim=3,
+        friction=list(PART_FRICTION),
+        solref=list(CONTACT_SOLREF),
+        solimp=list(CONTACT_SOLIMP),
+        group=3,
+        rgba=[0.3, 0.6, 0.9, 0.5],
+    )
+    prefix = collision_prefix(p.name)
+    for i, h in enumerate(p.collision.hulls):
+        spec.add_mesh(name=f"{prefix}_hull{i}", uservert=np.asarray(h, float).ravel().tolist())
+        body.add_geom(name=f"{prefix}{i}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{prefix}_hull{i}", mass=0.0, **common)
+    k = 0
+    for ring in p.collision.rings:
+        for c, R in zip(ring.centres, ring.rotations):
+            body.add_geom(
+                name=f"{prefix}_ring{k}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=ring.half.tolist(),
+                pos=np.asarray(c, float).tolist(),
+                quat=_quat_wxyz(R).tolist(),
+                mass=0.0,
+                **common,
+            )
+            k += 1
+
+
+def build_spec(
+    parts: Sequence[CellPart], T_world_start: Mapping[str, np.ndarray], scene_xml: Path = SCENE_XML, fixture: Vise | None = None
+) -> mujoco.MjSpec:
+    """scene.xml plus, per part, a free body at T_world_start [m] with its visual mesh, its
+    collision pieces and an inactive fastening weld to the first part (the base)."""
     scene_xml = Path(scene_xml)
     if not scene_xml.is_file():
         raise RobotModelError(f"scene file not found: {scene_xml}")
@@ -145,24 +196,32 @@ def build_spec(parts: Sequence[CellPart], T_world_start: Mapping[str, np.ndarray
             name=geom_name(p.name),
             type=mujoco.mjtGeom.mjGEOM_MESH,
             meshname=mesh_name,
-            contype=PART_CONTYPE,
-            conaffinity=PART_CONAFFINITY,
-            condim=4,  # torsional friction too, so a part standing on the table does not spin
-            friction=[1.0, 0.01, 0.0001],
+            contype=0,
+            conaffinity=0,
             rgba=list(PART_RGBA),
             group=1,
         )
-        for eq_name, b1 in ((f"grasp_{p.name}", GRIPPER_BODY), (f"fix_{p.name}", "world")):
-            spec.add_equality(
-                name=eq_name,
-                type=mujoco.mjtEq.mjEQ_WELD,
-                objtype=mujoco.mjtObj.mjOBJ_BODY,
-                name1=b1,
-                name2=body_name(p.name),
-                active=False,
-                solref=list(WELD_SOLREF),
-                solimp=list(WELD_SOLIMP),
-            )
+        add_collision(spec, body, p)
+        if p is parts[0]:
+            continue
+        spec.add_equality(
+            name=f"fasten_{p.name}",
+            type=mujoco.mjtEq.mjEQ_WELD,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=body_name(parts[0].name),
+            name2=body_name(p.name),
+            active=False,
+            solref=list(WELD_SOLREF),
+            solimp=list(WELD_SOLIMP),
+        )
+    g = spec.body(GRIPPER_BODY)
+    if g is None:
+        raise RobotModelError(f"{scene_xml} has no body '{GRIPPER_BODY}'")
+    g.add_site(name=WRIST_SITE, pos=[0.0, 0.0, 0.0])
+    spec.add_sensor(name="wrist_force", type=mujoco.mjtSensor.mjSENS_FORCE, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=WRIST_SITE)
+    spec.add_sensor(name="wrist_torque", type=mujoco.mjtSensor.mjSENS_TORQUE, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=WRIST_SITE)
+    if fixture is not None:
+        fixture.add_to(spec)
     return spec
 
 
@@ -172,14 +231,21 @@ class Cell:
     Poses are 4x4 in the world [m]; joint positions [rad]; finger openings [m] (pad to pad).
     """
 
-    def __init__(self, parts: Sequence[Part | CellPart], T_world_start: Mapping[str, np.ndarray], scene_xml: Path = SCENE_XML):
+    def __init__(
+        self,
+        parts: Sequence[Part | CellPart],
+        T_world_start: Mapping[str, np.ndarray],
+        scene_xml: Path = SCENE_XML,
+        fixture: Vise | None = None,
+    ):
         self.parts: dict[str, CellPart] = {}
         for p in parts:
             cp = p if isinstance(p, CellPart) else metric_part(p)
             if cp.name in self.parts:
                 raise RobotModelError(f"part names must be unique, '{cp.name}' appears twice")
             self.parts[cp.name] = cp
-        self.spec = build_spec(list(self.parts.values()), T_world_start, scene_xml)
+        self.fixture = fixture
+        self.spec = build_spec(list(self.parts.values()), T_world_start, scene_xml, fixture)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -197,8 +263,18 @@ class Cell:
         self.part_body = {n: m.body(body_name(n)).id for n in self.parts}
         self.part_geom = {n: m.geom(geom_name(n)).id for n in self.parts}
         self.part_qpos = {n: m.jnt_qposadr[m.body_jntadr[b]] for n, b in self.part_body.items()}
-        self.grasp_eq = {n: m.equality(f"grasp_{n}").id for n in self.parts}
-        self.fix_eq = {n: m.equality(f"fix_{n}").id for n in self.parts}
+        base = next(iter(self.parts))
+        self.fasten_eq = {n: m.equality(f"fasten_{n}").id for n in self.parts if n != base}
+        # geom -> index of its part in self.parts (-1: not a part's)
+        self.part_names = list(self.parts)
+        body_part = np.full(m.nbody, -1)
+        for i, n in enumerate(self.part_names):
+            body_part[self.part_body[n]] = i
+        self.geom_part = body_part[m.geom_bodyid]
+        self.geom_part[[self.part_geom[n] for n in self.parts]] = -1  # visual meshes never touch
+        self.force_adr = m.sensor_adr[m.sensor("wrist_force").id]
+        self.torque_adr = m.sensor_adr[m.sensor("wrist_torque").id]
+        self.ft_site = m.site(WRIST_SITE).id
         # Arm bodies: the subtree under the first moving link (gripper and fingers included).
         in_arm = np.zeros(m.nbody, bool)
         for b in range(m.nbody):
@@ -276,31 +352,38 @@ class Cell:
         v = self.model.mesh_vert[adr : adr + n].astype(float)
         return v @ self.data.geom_xmat[g].reshape(3, 3).T + self.data.geom_xpos[g]
 
-    # -- grasp and release --------------------------------------------------------------------
-    def _set_weld(self, eq: int, body1: int, body2: int) -> None:
-        # relpose = pose of body2 in body1's frame, anchor at body2's origin: turning the weld on
-        # holds the bodies exactly where they are.
-        T_1_2 = np.linalg.inv(self.body_pose(body1)) @ self.body_pose(body2)
+    # -- fixture and fastening ---------------------------------------------------------------
+    def clamp(self) -> None:
+        """Close the vise on the base (no-op without a fixture)."""
+        if self.fixture is not None:
+            self.fixture.close(self.model, self.data)
+
+    def fasten(self, name: str) -> None:
+        """Weld a seated fastener to the base where it is now (threads are not simulated)."""
+        eq = self.fasten_eq.get(self._check(name))
+        if eq is None:
+            raise RobotModelError(f"part '{name}' is the base; it is held by the fixture, not fastened")
+        base = self.part_body[self.part_names[0]]
+        T_1_2 = np.linalg.inv(self.body_pose(base)) @ self.body_pose(self.part_body[name])
         self.model.eq_data[eq, 0:3] = 0.0
         self.model.eq_data[eq, 3:6] = T_1_2[:3, 3]
         self.model.eq_data[eq, 6:10] = _quat_wxyz(T_1_2[:3, :3])
         self.model.eq_data[eq, 10] = 1.0  # torquescale
         self.data.eq_active[eq] = True
 
-    def attach(self, name: str) -> None:
-        """Weld the part to the gripper at their current relative pose."""
-        self._set_weld(self.grasp_eq[self._check(name)], self.gripper_id, self.part_body[name])
+    def active_welds(self) -> list[str]:
+        """Names of the weld equalities switched on (declared fastenings only)."""
+        m = self.model
+        return [m.equality(i).name for i in range(m.neq) if m.eq_type[i] == mujoco.mjtEq.mjEQ_WELD and self.data.eq_active[i]]
 
-    def fix(self, name: str) -> None:
-        """Weld the part to the world where it is now and let go of it."""
-        self._set_weld(self.fix_eq[self._check(name)], 0, self.part_body[name])
-        self.data.eq_active[self.grasp_eq[name]] = False
-
-    def is_attached(self, name: str) -> bool:
-        return bool(self.data.eq_active[self.grasp_eq[self._check(name)]])
-
-    def is_fixed(self, name: str) -> bool:
-        return bool(self.data.eq_active[self.fix_eq[self._check(name)]])
+    # -- forces -------------------------------------------------------------------------------
+    def wrist_wrench(self) -> np.ndarray:
+        """Force [N] and torque [N m] at the wrist sensor (6,), in the world frame: what the arm
+        feels from the gripper, the held part and whatever the part touches."""
+        R = self.data.site_xmat[self.ft_site].reshape(3, 3)
+        f = self.data.sensordata[self.force_adr : self.force_adr + 3]
+        t = self.data.sensordata[self.torque_adr : self.torque_adr + 3]
+        return np.r_[R @ f, R @ t]
 
     # -- contacts -----------------------------------------------------------------------------
     def arm_contacts(self, held: str | None = None) -> list[tuple[str, str]]:
@@ -315,15 +398,44 @@ class Cell:
         arm = self.is_arm_geom[g]
         keep = arm[:, 0] ^ arm[:, 1]
         if held is not None:
-            hg = self.part_geom[held]
+            hp = self.part_names.index(held)
             grip = self.is_gripper_geom[g]
-            keep &= ~(((g[:, 0] == hg) & grip[:, 1]) | ((g[:, 1] == hg) & grip[:, 0]))
+            gp = self.geom_part[g]
+            keep &= ~(((gp[:, 0] == hp) & grip[:, 1]) | ((gp[:, 1] == hp) & grip[:, 0]))
         out = []
         for a, b in g[keep]:
             if not self.is_arm_geom[a]:
                 a, b = b, a
             out.append((self._geom_label(a), self._geom_label(b)))
         return out
+
+    def touching(self, name: str) -> dict[str, float]:
+        """What the part touches now: other part or `fixture`/`table`/`arm` -> deepest
+        penetration [m] (>= 0; 0 for a touch without overlap)."""
+        i = self.part_names.index(self._check(name))
+        out: dict[str, float] = {}
+        for k in range(self.data.ncon):
+            c = self.data.contact[k]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if self.geom_part[g1] == i:
+                other = g2
+            elif self.geom_part[g2] == i:
+                other = g1
+            else:
+                continue
+            label = self.body_label(other)
+            out[label] = max(out.get(label, 0.0), max(0.0, -float(c.dist)))
+        return out
+
+    def body_label(self, geom: int) -> str:
+        """A geom's owner: a part's name, `arm`, `fixture`, or the geom's own name (table, floor)."""
+        p = self.geom_part[geom]
+        if p >= 0:
+            return self.part_names[p]
+        if self.is_arm_geom[geom]:
+            return "arm"
+        name = self.model.geom(geom).name
+        return "fixture" if name.startswith("vise") else (name or f"geom{geom}")
 
     def _geom_label(self, g: int) -> str:
         name = self.model.geom(g).name

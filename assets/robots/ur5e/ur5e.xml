@@ -25,7 +25,7 @@
 <mujoco model="ur5e">
   <compiler angle="radian" autolimits="true"/>
 
-  <option integrator="implicitfast" timestep="0.002"/>
+  <option integrator="implicitfast" timestep="0.001" cone="elliptic" impratio="10" noslip_iterations="2"/>
 
   <default>
     <default class="ur5e">
@@ -110,13 +110,15 @@
                       <inertial pos="0 0.006 0.03" mass="0.05" diaginertia="0.00002 0.00002 0.000004"/>
                       <joint name="left_finger_joint" class="finger" axis="0 1 0" range="0 0.05"/>
                       <geom name="left_finger_geom" class="finger" type="box" pos="0 0.006 0.024" size="0.011 0.006 0.024"/>
-                      <geom name="left_pad_geom" class="finger" type="box" pos="0 0.006 0.054" size="0.011 0.006 0.006" material="pad"/>
+                      <geom name="left_pad_geom" class="finger" type="box" pos="0 0.006 0.054" size="0.011 0.006 0.006" material="pad"
+                            condim="4" priority="1" friction="1.2 0.01 0.0001" solref="0.002 1" solimp="0.998 0.999 0.001 0.5 2"/>
                     </body>
                     <body name="right_finger" pos="0 0 0.06" gravcomp="1">
                       <inertial pos="0 -0.006 0.03" mass="0.05" diaginertia="0.00002 0.00002 0.000004"/>
                       <joint name="right_finger_joint" class="finger" axis="0 -1 0" range="0 0.05"/>
                       <geom name="right_finger_geom" class="finger" type="box" pos="0 -0.006 0.024" size="0.011 0.006 0.024"/>
-                      <geom name="right_pad_geom" class="finger" type="box" pos="0 -0.006 0.054" size="0.011 0.006 0.006" material="pad"/>
+                      <geom name="right_pad_geom" class="finger" type="box" pos="0 -0.006 0.054" size="0.011 0.006 0.006" material="pad"
+                            condim="4" priority="1" friction="1.2 0.01 0.0001" solref="0.002 1" solimp="0.998 0.999 0.001 0.5 2"/>
                     </body>
                   </body>
                 </body>
@@ -139,7 +141,7 @@
     <position name="wrist_1" joint="wrist_1_joint" kp="1000" kv="40" forcerange="-28 28" ctrlrange="-6.283185307179586 6.283185307179586"/>
     <position name="wrist_2" joint="wrist_2_joint" kp="1000" kv="40" forcerange="-28 28" ctrlrange="-6.283185307179586 6.283185307179586"/>
     <position name="wrist_3" joint="wrist_3_joint" kp="500" kv="20" forcerange="-28 28" ctrlrange="-6.283185307179586 6.283185307179586"/>
-    <position name="left_finger" joint="left_finger_joint" kp="400" kv="10" forcerange="-40 40" ctrlrange="0 0.05"/>
-    <position name="right_finger" joint="right_finger_joint" kp="400" kv="10" forcerange="-40 40" ctrlrange="0 0.05"/>
+    <position name="left_finger" joint="left_finger_joint" kp="2000" kv="40" forcerange="-20 20" ctrlrange="0 0.05"/>
+    <position name="right_finger" joint="right_finger_joint" kp="2000" kv="40" forcerange="-20 20" ctrlrange="0 0.05"/>
   </actuator>
 </mujoco>
