@@ -219,7 +219,9 @@ def build_spec(
         raise RobotModelError(f"{scene_xml} has no body '{GRIPPER_BODY}'")
     g.add_site(name=WRIST_SITE, pos=[0.0, 0.0, 0.0])
     spec.add_sensor(name="wrist_force", type=mujoco.mjtSensor.mjSENS_FORCE, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=WRIST_SITE)
-    spec.add_sensor(name="wrist_torque", type=mujoco.mjtSensor.mjSENS_TORQUE, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=WRIST_SITE)
+    spec.add_sensor(
+        name="wrist_torque", type=mujoco.mjtSensor.mjSENS_TORQUE, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=WRIST_SITE
+    )
     if fixture is not None:
         fixture.add_to(spec)
     return spec
@@ -292,9 +294,9 @@ class Cell:
 
     # -- state --------------------------------------------------------------------------------
     def reset(self) -> None:
-        """Home keyframe for the arm, start poses for the parts, every weld off."""
+        """Home keyframe for the arm, start poses for the parts, no fastening."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
-        self.data.eq_active[:] = False
+        self.data.eq_active[:] = self.model.eq_active0  # the finger coupling on, fastenings off
         mujoco.mj_forward(self.model, self.data)
 
     @property

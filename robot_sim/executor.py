@@ -24,18 +24,22 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 from robot_sim.arm import Cell, metric_part
 from robot_sim.assets import SCENE_XML, home_q
 from robot_sim.errors import GraspError, PlanningError, RobotError
+from robot_sim.feasibility import overlaps
+from robot_sim.fixture import Vise
+from robot_sim.insertion import InsertionConfig, insert
 from robot_sim.kinematics import ArmKinematics
-from robot_sim.layout import choose_assembly_frame, start_poses, world_mesh
+from robot_sim.layout import choose_assembly_frame, start_poses, transform, world_mesh
 from robot_sim.planner import (
     Grasp,
     PlannerConfig,
@@ -45,6 +49,7 @@ from robot_sim.planner import (
     place_waypoints,
     plan_grasp,
     plan_trajectory,
+    release_waypoints,
 )
 from robot_sim.reports import Contact, ExecutionReport, PartReport
 from robot_sim.runner import Runner, pose_error
@@ -54,6 +59,8 @@ from sketch2pose.geometry.poses import as_pose
 
 __all__ = ["Contact", "ExecutionReport", "ExecutorConfig", "PartReport", "assemble", "plan_all", "plan_pick", "plan_place"]
 log = logging.getLogger(__name__)
+INFEASIBLE_DEPTH = 0.0005  # a target overlapping a placed part by more than this is infeasible [m]
+SLIP_LIMIT = 0.001  # the part moving this far in the hand between grasp and insertion is a slip [m]
 
 
 @dataclass(frozen=True)
@@ -61,44 +68,54 @@ class ExecutorConfig:
     """How an assembly is executed and filmed.
 
     Attributes:
-        tol_pos: placement tolerance on position [m].
-        tol_rot_deg: placement tolerance on rotation [deg].
+        tol_pos: an assembled part rests this near its target [m].
+        tol_rot_deg: ... and this near in rotation [deg].
         settle_start: time the parts are left to settle on the table before the arm moves [s].
+        settle_after: time after a release before the part is judged [s].
         fps: video frame rate [1/s].
         video_size: video width and height [px].
         camera: the scene camera filmed.
         return_home: move the arm home after the last part.
         planner: pick-and-place settings.
+        insertion: force-controlled insertion settings.
     """
 
-    tol_pos: float = 0.002
+    tol_pos: float = 0.001
     tol_rot_deg: float = 2.0
     settle_start: float = 0.3
+    settle_after: float = 1.0
     fps: int = 25
     video_size: tuple[int, int] = (480, 360)
     camera: str = "overview"
     return_home: bool = True
     planner: PlannerConfig = field(default_factory=PlannerConfig)
+    insertion: InsertionConfig = field(default_factory=InsertionConfig)
 
 
 def assemble(
     parts: Sequence[Part],
     T_target: Mapping[str, np.ndarray],
     *,
+    T_check: Mapping[str, np.ndarray] | None = None,
     T_world_assembly: np.ndarray | None = None,
     seed: int = 0,
+    grasp_noise: tuple[float, float] = (0.0, 0.0),
+    fastened: Collection[str] = (),
     video_path: str | Path | None = None,
     progress: bool = True,
     config: ExecutorConfig | None = None,
     scene_xml: Path = SCENE_XML,
 ) -> ExecutionReport:
-    """Assemble `parts` (manual order; parts[0] is the base) at T_target (name -> 4x4
-    T_assembly_part, translation in each part's units) with the arm, in MuJoCo physics.
+    """Assemble `parts` (manual order; parts[0] is the base, held by the vise) at T_target
+    (name -> 4x4 T_assembly_part, translation in each part's units) with the arm, in MuJoCo physics.
 
-    T_world_assembly: where to build [m] (default: robot_sim.layout.choose_assembly_frame).
-    seed: the start layout's yaws and the IK restarts. video_path: write an MP4 of the
-    config.camera view there. Never raises for an unreachable part: the report says which part
-    and waypoint failed.
+    T_check: the poses the parts are judged against (default T_target; trials give the true
+    poses while T_target is disturbed). T_world_assembly: where to build [m] (default:
+    robot_sim.layout.choose_assembly_frame). seed: the start layout's yaws, the IK restarts and
+    the grasp noise. grasp_noise: (position [m], rotation [rad]) standard deviations of the error
+    in the tcp-to-part pose the arm believes after each grasp. fastened: parts welded to the base
+    once seated (fasteners; threads are not simulated). video_path: write an MP4 there.
+    Never raises for a part that fails: the report says which and why.
     """
     cfg = config or ExecutorConfig()
     pcfg = cfg.planner
@@ -111,48 +128,48 @@ def assemble(
     missing = [n for n in names if n not in T_target]
     if missing:
         raise RobotError(f"no target pose for parts {missing}; T_target has {sorted(T_target)}")
+    unknown = sorted(set(fastened) - set(names[1:]))
+    if unknown:
+        raise RobotError(f"fastened names parts that are not assembled after the base: {unknown}; the parts are {names}")
     mparts = [metric_part(p) for p in parts]
-    T_ap = {}
-    for p in mparts:
-        T = as_pose(T_target[p.name], f"target pose of part '{p.name}'").copy()
-        T[:3, 3] *= p.to_m
-        T_ap[p.name] = T
+    T_ap = {p.name: _metric(T_target[p.name], p, "target") for p in mparts}
+    T_chk = T_ap if T_check is None else {p.name: _metric(T_check[p.name], p, "check") for p in mparts}
     if T_world_assembly is None:
-        frame = choose_assembly_frame([p.mesh for p in mparts], [T_ap[p.name] for p in mparts])
+        frame = choose_assembly_frame([p.mesh for p in mparts], [T_chk[p.name] for p in mparts])
         T_wa, flipped = frame.T_world_assembly, frame.flipped
     else:
         T_wa, flipped = as_pose(T_world_assembly, "T_world_assembly"), False
     T_wt = {n: T_wa @ T for n, T in T_ap.items()}
+    T_wc = {n: T_wa @ T for n, T in T_chk.items()}
     rng = np.random.default_rng(seed)
-    T_start = start_poses({p.name: p.mesh for p in mparts}, T_wt, rng)
-    cell = Cell(mparts, T_start, scene_xml)
+    base = mparts[0]
+    T_start = {base.name: T_wc[base.name]} | start_poses({p.name: p.mesh for p in mparts[1:]}, T_wt, rng)
+    vise = Vise.around(transform(T_wc[base.name], base.mesh.vertices))
+    cell = Cell(mparts, T_start, scene_xml, fixture=vise)
+    infeasible = overlaps(cell, [p.name for p in mparts], T_wt, INFEASIBLE_DEPTH)
+    cell.reset()
     kin = ArmKinematics()
     q_home = home_q(Path(scene_xml))
     video = None if video_path is None else Video(cell.model, Path(video_path), cfg.video_size, cfg.fps, cfg.camera)
     bar = tqdm(total=None, unit="sim s", disable=not progress, desc="assembling", bar_format="{desc}: {n:.1f} sim s {postfix}")
     runner = Runner(cell, video, cfg.fps, bar)
     plan_time = 0.0
-    reports: dict[str, PartReport] = {}
+    reports: dict[str, PartReport] = {base.name: _judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)}
     try:
+        cell.clamp()
         runner.hold(cfg.settle_start, q_home, 0.1)
-        # Dry run of the plan for every part (parts at their settled poses), so an unreachable
-        # part is known before the arm moves and the progress bar knows the length.
         t0 = time.perf_counter()
         dry = plan_all(kin, cell, mparts, T_wt, q_home, pcfg, seed)
         plan_time += time.perf_counter() - t0
-        bar.total = round(cell.data.time + sum(d[1] for d in dry if d[1] is not None) + 2.0, 1)
+        bar.total = round(cell.data.time + sum(d[1] for d in dry if d[1] is not None) + 4.0 * len(mparts), 1)
         # {total} without a format spec: tqdm sets total to None once n passes it.
         bar.bar_format = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total} sim s [{elapsed}<{remaining}]{postfix}"
-        placed_meshes = []
+        placed_meshes = [world_mesh(base.mesh, T_wc[base.name])]
+        placed_names = [base.name]
         q_cmd = q_home.copy()
-        failed = None
-        for p, (pick, _, err) in zip(mparts, dry):
-            if failed is not None:
-                reports[p.name] = not_placed(p, None, f"not attempted: part '{failed}' failed before it")
-                continue
+        for p, (pick, _, err) in zip(mparts[1:], dry[1:]):
             if err is not None:
                 reports[p.name] = not_placed(p, err.waypoint, err.reason)
-                failed = p.name
                 continue
             bar.set_postfix_str(p.name)
             t_part, w_part = cell.data.time, time.perf_counter()
@@ -161,76 +178,150 @@ def assemble(
                 grasp, traj = pick(cell.data.time, cell.part_pose(p.name), q_cmd)
             except (PlanningError, GraspError) as exc:
                 reports[p.name] = not_placed(p, getattr(exc, "waypoint", "grasp"), getattr(exc, "reason", str(exc)))
-                failed = p.name
                 continue
             plan_time += time.perf_counter() - t0
-            runner.run(traj, p.name, lambda ev, name=p.name: cell.attach(name) if ev == "attach" else None)
+            runner.run(traj, p.name)
             q_cmd = traj.q_end
-            # Place from the measured tcp -> part pose, so how the part sits in the hand is exact.
             T_tcp_part = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(p.name)
-            measured = replace(grasp, T_part_tcp=np.linalg.inv(T_tcp_part))
+            belief = T_tcp_part @ _disturbance(rng, *grasp_noise)
+            measured = replace(grasp, T_part_tcp=np.linalg.inv(belief))
             t0 = time.perf_counter()
             try:
                 others = [world_mesh(m.mesh, cell.part_pose(m.name)) for m in mparts if m.name != p.name]
                 traj2 = plan_place(kin, p, measured, traj, T_wt[p.name], placed_meshes, others, cell.data.time, pcfg, seed)
             except PlanningError as exc:
+                runner.hold(cfg.settle_after, q_cmd, grasp.open_width, "release")
                 reports[p.name] = not_placed(p, exc.waypoint, exc.reason)
-                failed = p.name
                 continue
             plan_time += time.perf_counter() - t0
-            runner.run(traj2, p.name, lambda ev, name=p.name: cell.fix(name) if ev == "release" else None)
-            q_cmd = traj2.q_end
-            placed_meshes.append(world_mesh(p.mesh, T_wt[p.name]))
+            runner.run(traj2, p.name)
+            slip = float(np.linalg.norm((np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(p.name))[:3, 3] - T_tcp_part[:3, 3]))
+            collided = runner.take_part_contacts()
+            T_goal = T_wt[p.name] @ measured.T_part_tcp
+            ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, cfg.insertion)
+            if ins.seated and p.name in fastened:
+                cell.fasten(p.name)
+            t_release = cell.data.time
+            t0 = time.perf_counter()
+            try:
+                traj3 = plan_trajectory(
+                    kin, release_waypoints(grasp, cell.tcp_pose(), pcfg), q_cmd, part=p.name, t_start=cell.data.time,
+                    config=pcfg, seed=seed,
+                )  # fmt: skip
+                runner.run(traj3, p.name)
+                q_cmd = traj3.q_end
+            except PlanningError as exc:  # the retreat is straight up from a reached pose: logged, never seen
+                log.warning("retreat after %s: %s", p.name, exc)
+            plan_time += time.perf_counter() - t0
+            runner.hold(max(0.0, t_release + cfg.settle_after - cell.data.time), q_cmd, grasp.open_width, "settle")
+            r = _judged(cell, p, T_wa, T_chk, cfg, placed_names)
+            reason = _why(r, ins, slip, collided, infeasible.get(p.name), cfg)
+            status = (
+                "assembled" if reason is None else ("infeasible" if _is_infeasible(ins, infeasible.get(p.name)) else "failed")
+            )
             reports[p.name] = replace(
-                not_placed(p, None, None),
+                r,
                 placed=True,
+                status=status,
+                failure_waypoint=None if reason is None else "insert",
+                failure_reason=reason,
                 contacts=runner.take_contacts(),
                 sim_time=cell.data.time - t_part,
                 wall_time=time.perf_counter() - w_part,
                 grasp_overlap=grasp.overlap,
+                slip=slip,
+                insertion=ins,
+                penetration=infeasible.get(p.name, ("", 0.0))[1],
             )
+            placed_meshes.append(world_mesh(p.mesh, cell.part_pose(p.name)))
+            placed_names.append(p.name)
         home_contacts: tuple[Contact, ...] = ()
         if cfg.return_home:
-            try:
-                home = plan_trajectory(
-                    kin, [Waypoint("home", None, 0.1, "joint", q=q_home)], q_cmd, part="-", t_start=cell.data.time, config=pcfg
-                )
-                runner.run(home, None, lambda ev: None)
-            except PlanningError as exc:  # cannot happen for a joint-space goal; logged all the same
-                log.warning("going home: %s", exc)
+            home = plan_trajectory(
+                kin, [Waypoint("home", None, 0.1, "joint", q=q_home)], q_cmd, part="-", t_start=cell.data.time, config=pcfg
+            )
+            runner.run(home, None)
             home_contacts = runner.take_contacts()
-        runner.hold(0.2, q_cmd if not cfg.return_home else q_home, 0.1, "home")
+        runner.hold(0.2, q_home if cfg.return_home else q_cmd, 0.1, "home")
+        # The base last: after everything went in, is it still where the vise was to hold it?
+        reports[base.name] = _judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)
     finally:
         bar.close()
         if video is not None:
             video.close()
-    # Errors at the end of the run, in the assembly frame.
-    out = []
-    T_aw = np.linalg.inv(T_wa)
-    for p in mparts:
-        r = reports[p.name]
-        if r.placed:
-            T_ach = T_aw @ cell.part_pose(p.name)
-            dp, dr = pose_error(T_ach, T_ap[p.name])
-            T_units = T_ach.copy()
-            T_units[:3, 3] /= p.to_m
-            ok = dp <= cfg.tol_pos and dr <= cfg.tol_rot_deg
-            r = replace(
-                r, error_pos=dp, error_pos_units=dp / p.to_m, error_rot_deg=dr, within_tolerance=ok, T_assembly_part=T_units
-            )
-        out.append(r)
+    out = tuple(reports[n] for n in names)
     return ExecutionReport(
-        parts=tuple(out),
+        parts=out,
         T_world_assembly=T_wa,
         flipped=flipped,
-        success=all(r.within_tolerance for r in out),
+        success=all(r.status in ("assembled", "fixtured") for r in out),
         sim_time=float(cell.data.time),
         wall_time=time.perf_counter() - wall0,
         plan_time=plan_time,
         video_path=None if video is None else video.path,
         frames=0 if video is None else video.frames,
         home_contacts=home_contacts,
+        active_welds=tuple(cell.active_welds()),
     )
+
+
+def _metric(T, p, what: str) -> np.ndarray:
+    T = as_pose(T, f"{what} pose of part '{p.name}'").copy()
+    T[:3, 3] *= p.to_m
+    return T
+
+
+def _disturbance(rng: np.random.Generator, sigma_pos: float, sigma_rot: float) -> np.ndarray:
+    """A random pose: translation N(0, sigma_pos) per axis [m], rotation about a random axis by
+    |N(0, sigma_rot)| [rad]."""
+    D = np.eye(4)
+    if sigma_pos > 0:
+        D[:3, 3] = rng.normal(0.0, sigma_pos, 3)
+    if sigma_rot > 0:
+        axis = rng.normal(size=3)
+        D[:3, :3] = Rotation.from_rotvec(axis / np.linalg.norm(axis) * abs(rng.normal(0.0, sigma_rot))).as_matrix()
+    return D
+
+
+def _judged(cell: Cell, p, T_wa, T_chk, cfg: ExecutorConfig, mates: list[str], fixtured: bool = False) -> PartReport:
+    """The part's report from where it rests now, against T_chk (assembly frame, m)."""
+    T_ach = np.linalg.inv(T_wa) @ cell.part_pose(p.name)
+    dp, dr = pose_error(T_ach, T_chk[p.name])
+    T_units = T_ach.copy()
+    T_units[:3, 3] /= p.to_m
+    touching = cell.touching(p.name)
+    mate = next((m for m in mates if m in touching), None)
+    ok = dp <= cfg.tol_pos and dr <= cfg.tol_rot_deg and (fixtured or mate is not None)
+    return PartReport(
+        p.name, True, dp, dp / p.to_m, p.units, dr, ok, T_assembly_part=T_units, mate=mate,
+        status=("fixtured" if ok else "failed") if fixtured else ("assembled" if ok else "failed"),
+        failure_reason=None if ok or not fixtured else f"moved in the vise: {1e3 * dp:.2f} mm, {dr:.2f} deg",
+    )  # fmt: skip
+
+
+def _is_infeasible(ins, overlap) -> bool:
+    return (overlap is not None) or (not ins.seated and "jammed" in (ins.reason or ""))
+
+
+def _why(r: PartReport, ins, slip: float, collided, overlap, cfg: ExecutorConfig) -> str | None:
+    """Why the part is not assembled (None when it is), most telling cause first."""
+    if r.within_tolerance:
+        return None
+    why = []
+    if not ins.seated:
+        why.append(ins.reason)
+    if overlap is not None:
+        why.append(f"its target overlaps {overlap[0]} by {1e3 * overlap[1]:.2f} mm")
+    if slip > SLIP_LIMIT:
+        why.append(f"slipped {1e3 * slip:.2f} mm in the grasp")
+    if collided:
+        w, other = collided[0]
+        why.append(f"collided with {other} on the way ({w})")
+    if r.mate is None and r.error_pos <= cfg.tol_pos:
+        why.append("rests at its target but touches no part placed before it")
+    else:
+        why.append(f"came to rest {1e3 * r.error_pos:.2f} mm, {r.error_rot_deg:.2f} deg off its target")
+    return "; ".join(why)
 
 
 def not_placed(p, waypoint: str | None, reason: str | None) -> PartReport:
@@ -278,10 +369,10 @@ def plan_place(
 def plan_all(kin: ArmKinematics, cell: Cell, mparts, T_wt, q_home, pcfg: PlannerConfig, seed: int):
     """The dry run: for each part, (pick planner, planned duration, PlanningError or None), with
     plan_pick and plan_place as the run uses them, chaining the arm's configuration from part to
-    part as the execution will."""
-    out = []
+    part as the execution will. The base (mparts[0]) is in the vise already: (None, 0.0, None)."""
+    out: list = [(None, 0.0, None)]
     q = q_home.copy()
-    placed: list = []
+    placed: list = [world_mesh(mparts[0].mesh, T_wt[mparts[0].name])]
     start = {p.name: cell.part_pose(p.name) for p in mparts}
     closing_ref = kin.fk(q_home)[:3, 1]
 
@@ -289,7 +380,7 @@ def plan_all(kin: ArmKinematics, cell: Cell, mparts, T_wt, q_home, pcfg: Planner
         return lambda t0, T_now, q0: plan_pick(kin, p, T_now, T_wt[p.name], placed_now, closing_ref, q0, t0, pcfg, seed)
 
     failed = False
-    for p in mparts:
+    for p in mparts[1:]:
         pick = make_pick(p, list(placed))
         if failed:
             out.append((pick, None, None))

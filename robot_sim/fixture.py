@@ -1,9 +1,10 @@
 """The vise that holds the base part, as a fixture holds it in a real cell.
 
-Two jaws close on the base along its narrowest horizontal direction at the assembly spot, each on
-a slide joint driven by a force-limited position servo (VISE_FORCE), so the base is held by
-friction, not welded: a part pushed into it moves it only if the insertion force beats the
-jaws' grip. Each jaw stands on a pedestal from the table (drawn, not colliding). The base is
+Two jaws hold the base across its narrowest horizontal direction at the assembly spot: a fixed
+jaw against one side and a moving jaw on a slide joint, driven by a force-limited position servo
+(VISE_FORCE), against the other, as in a machinist's vise. The base is held by friction, not
+welded: a part pushed into it moves it only if the push beats the grip (two jaws pressing
+with equal servo forces would let it float along the clamping direction). Each jaw stands on a pedestal from the table (drawn, not colliding). The base is
 loaded into the open vise at its target pose before the arm starts (robot_sim.executor), as an
 operator or a feeder loads a jig.
 
@@ -20,7 +21,7 @@ import numpy as np
 VISE_FORCE = 100.0  # each jaw's clamping force [N]
 JAW_THICKNESS = 0.012  # along the clamping direction [m]
 JAW_HEIGHT_MAX = 0.012  # the jaws cover at most this much of the base's sides from its underside [m]
-JAW_OPEN = 0.002  # start gap between each jaw and the base [m]
+JAW_OPEN = 0.0  # start gap between each jaw and the base: none, so the base cannot drop before it is held [m]
 JAW_TRAVEL = 0.006  # how far past the base's side a jaw is commanded (the servo saturates at VISE_FORCE) [m]
 VISE_CONTYPE, VISE_CONAFFINITY = 8, 2  # the jaws touch parts (bit 2) only
 JAW_FRICTION = (1.0, 0.01, 0.0001)
@@ -67,48 +68,50 @@ class Vise:
         )
 
     def add_to(self, spec: mujoco.MjSpec) -> None:
-        """Two jaws (bodies `vise_jaw_a`, `vise_jaw_b` with slide joints and servos) and their pedestals."""
+        """The fixed jaw `vise_jaw_a_geom`, the moving jaw (body `vise_jaw_b`, joint and servo `vise_b`) and pedestals."""
         d = self.direction
         yaw = float(np.arctan2(d[1], d[0]))
         quat = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+        size = [0.5 * JAW_THICKNESS, self.half_length + 0.005, self.half_height]
+        contact = dict(
+            contype=VISE_CONTYPE,
+            conaffinity=VISE_CONAFFINITY,
+            condim=4,
+            friction=list(JAW_FRICTION),
+            solref=[0.002, 1.0],
+            solimp=[0.998, 0.999, 0.001, 0.5, 2.0],
+            rgba=[0.35, 0.38, 0.42, 1.0],
+        )
         for name, sign in (("a", 1.0), ("b", -1.0)):
-            pos = self.centre + sign * d * (self.half_width + JAW_OPEN + 0.5 * JAW_THICKNESS)
-            body = spec.worldbody.add_body(name=f"vise_jaw_{name}", pos=pos.tolist(), quat=quat)
-            body.add_joint(
-                name=f"vise_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[-sign, 0.0, 0.0], range=[-0.01, 0.03], damping=50.0
-            )
-            body.add_geom(
-                name=f"vise_jaw_{name}_geom",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[0.5 * JAW_THICKNESS, self.half_length + 0.005, self.half_height],
-                mass=0.5,
-                contype=VISE_CONTYPE,
-                conaffinity=VISE_CONAFFINITY,
-                condim=4,
-                friction=list(JAW_FRICTION),
-                solref=[0.002, 1.0],
-                solimp=[0.998, 0.999, 0.001, 0.5, 2.0],
-                rgba=[0.35, 0.38, 0.42, 1.0],
-            )
-            z_floor = 0.0
-            ped_h = 0.5 * max(self.centre[2] - self.half_height - z_floor, 1e-4)
+            gap = 0.0 if name == "a" else JAW_OPEN
+            pos = self.centre + sign * d * (self.half_width + gap + 0.5 * JAW_THICKNESS)
+            if name == "a":  # the fixed jaw
+                spec.worldbody.add_geom(
+                    name="vise_jaw_a_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=size, pos=pos.tolist(), quat=quat, **contact
+                )
+            else:
+                body = spec.worldbody.add_body(name="vise_jaw_b", pos=pos.tolist(), quat=quat)
+                body.add_joint(
+                    name="vise_b", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0], range=[-0.01, 0.03], damping=50.0
+                )
+                body.add_geom(name="vise_jaw_b_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=size, mass=0.5, **contact)
+                act = spec.add_actuator(name="vise_b", target="vise_b", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+                act.set_to_position(kp=20000.0, kv=200.0)
+                act.forcelimited = True
+                act.forcerange = [-VISE_FORCE, VISE_FORCE]
+            ped_h = 0.5 * max(self.centre[2] - self.half_height, 1e-4)
             spec.worldbody.add_geom(
                 name=f"vise_pedestal_{name}",
                 type=mujoco.mjtGeom.mjGEOM_BOX,
                 size=[0.5 * JAW_THICKNESS + 0.004, self.half_length + 0.01, ped_h],
-                pos=[pos[0], pos[1], z_floor + ped_h],
+                pos=[pos[0], pos[1], ped_h],
                 quat=quat,
                 contype=0,
                 conaffinity=0,
                 rgba=[0.28, 0.30, 0.33, 1.0],
             )
-            act = spec.add_actuator(name=f"vise_{name}", target=f"vise_{name}", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-            act.set_to_position(kp=20000.0, kv=200.0)
-            act.forcelimited = True
-            act.forcerange = [-VISE_FORCE, VISE_FORCE]
 
     @staticmethod
     def close(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        """Command both jaws past the base's sides: they stop on it and press with VISE_FORCE."""
-        for name in ("a", "b"):
-            data.ctrl[model.actuator(f"vise_{name}").id] = JAW_OPEN + JAW_TRAVEL
+        """Command the moving jaw past the base's side: it stops on it and presses with VISE_FORCE."""
+        data.ctrl[model.actuator("vise_b").id] = JAW_OPEN + JAW_TRAVEL

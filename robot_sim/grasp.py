@@ -46,10 +46,14 @@ class PlannerConfig:
         grasp_hold: time at the grasp pose while the fingers close [s].
         settle: time at the place pose before release, for the servos to settle [s].
         release_hold: time at the place pose while the fingers open [s].
-        grasp_depth: preferred depth of the tcp below the part's top [m].
+        grasp_depth: preferred depth of the tcp below the part's top [m] (grasp_low False).
+        grasp_low: grasp as low as the table at the start and the placed parts at the place
+            allow, so the pads hold the part near the end that meets its mate: a short lever
+            for the mating forces, which would otherwise turn the part in the pads.
         finger_clearance: least gap between fingers/palm and the table or placed parts [m].
         open_margin: extra opening on each side of the part while approaching [m].
-        squeeze: closed opening is this much less than the part's width [m].
+        squeeze: the closed command lies this much inside the part's width, so the finger servos
+            saturate at their force limit (40 N: forcerange / kp = 4 mm a finger) [m].
         ik: IK settings for the samples.
     """
 
@@ -68,9 +72,10 @@ class PlannerConfig:
     settle: float = 0.35
     release_hold: float = 0.3
     grasp_depth: float = 0.012
+    grasp_low: bool = True
     finger_clearance: float = 0.002
     open_margin: float = 0.012
-    squeeze: float = 0.0005
+    squeeze: float = 0.02
     ik: IKConfig = field(default_factory=lambda: IKConfig(restarts=0))
 
 
@@ -83,8 +88,8 @@ class Grasp:
         width: pad-to-pad opening when closed on the part [m].
         open_width: pad-to-pad opening while approaching and after release [m].
         height: tcp height above the part's underside [m].
-        overlap: how far the pads reach over the part along the tool axis [m] (<= 0: above it;
-            the weld holds the part all the same).
+        overlap: how far the pads reach over the part along the tool axis [m] (<= 0: above it,
+            a grasp that cannot hold).
     """
 
     T_part_tcp: np.ndarray
@@ -158,7 +163,8 @@ def plan_grasp(
     at T_world_place among the placed parts (world meshes).
 
     The fingers close along the horizontal direction in which the part is narrowest; the tcp
-    goes grasp_depth below the part's top unless the fingers or palm would then touch the table
+    goes as low as it can (grasp_low; else grasp_depth below the part's top) unless the fingers
+    or palm would then touch the table
     at the start or a placed part at the place pose. Of the two opposite closing directions the
     one nearer `closing_ref` (the tcp's y axis at home) is taken, so the wrist stays near home.
     """
@@ -203,7 +209,7 @@ def plan_grasp(
     options = []
     for sign in (1.0, -1.0):
         closing = sign * d
-        h = H - min(cfg.grasp_depth, 0.5 * H)
+        h = min(PAD_HALF_HEIGHT, 0.5 * H) if cfg.grasp_low else H - min(cfg.grasp_depth, 0.5 * H)
         width = full_width
         # Raise the tcp until fingers (closed to the width at their height) and palm clear the
         # table at the start and the placed parts at the place pose; the width changes with the

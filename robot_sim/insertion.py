@@ -8,11 +8,14 @@ control period the wrist force is read (tared at the start), and the commanded t
   `force_limit`: the descent stops);
 - sideways along the lateral force (`lateral_gain`), so a chamfer or a bore's edge steers it.
 
-Contact within `seat_window` of the target is a seat. Contact higher up is a jam: keeping
-`press_force`, the tcp walks an Archimedean spiral (pitch `spiral_pitch`, out to
-`spiral_radius`) about where it jammed; when the part drops by `drop` the descent goes on from
-there. A spiral that ends without a drop lifts the part by `lift`, returns to the nominal line and
-tries again, `retries` times; then the insertion has failed: jammed at a depth with a force.
+Contact within `seat_window` of the target is a seat. Contact higher up is a jam. Before the
+part has entered its hole, keeping `press_force`, the tcp walks an Archimedean spiral (pitch
+`spiral_pitch`, out to `spiral_radius`) about where it jammed; when the part drops by `drop` it
+has entered and the descent goes on from there. A jam after it entered is a wedge: the lateral
+admittance is given `wedge_time` to centre it; then the part is lifted by `lift` and pressed
+again. A spiral or a wedge that does not give counts against `retries` (a failed spiral also
+returns to the nominal line); when they are spent the insertion has failed: jammed at a depth
+with a force.
 
 Units: [m], [s], [N]; poses 4x4 in the world.
 """
@@ -46,6 +49,7 @@ class InsertionConfig:
         spiral_speed: tcp speed along the spiral [m/s].
         drop: sinking this far below the jam depth during the search means the part found its way [m].
         lift: how far a failed search lifts the part before it retries [m].
+        wedge_time: time given to the lateral admittance to free a wedged part [s].
         retries: searches after the first.
         seat_hold: time pressed at the seat before release [s].
         control_dt: control period [s].
@@ -53,20 +57,21 @@ class InsertionConfig:
         timeout: give up after this long [s].
     """
 
-    speed: float = 0.015
-    contact_force: float = 4.0
-    press_force: float = 6.0
+    speed: float = 0.006
+    contact_force: float = 2.5
+    press_force: float = 3.5
     force_limit: float = 25.0
     overtravel: float = 0.0015
-    seat_window: float = 0.0012
-    lateral_gain: float = 2e-4
+    seat_window: float = 0.0008
+    lateral_gain: float = 1e-3
     backoff_gain: float = 1.5e-3
     spiral_pitch: float = 0.0003
     spiral_radius: float = 0.0016
     spiral_speed: float = 0.012
     drop: float = 0.0005
-    lift: float = 0.002
-    retries: int = 1
+    lift: float = 0.001
+    wedge_time: float = 0.4
+    retries: int = 3
     seat_hold: float = 0.15
     control_dt: float = 0.004
     filter_tau: float = 0.008
@@ -87,6 +92,8 @@ class InsertionResult:
         found: the lateral offset the part went in at [m] (xy, world).
         times: [s], forces: axial force [N], depths: depth_left [m]: the trace, one row per control period.
         wrench: the wrist wrench trace (N,6), [N], [N m].
+        offsets: the lateral command offset trace (N,2) [m].
+        slip: how far the part has moved in the hand since the start (N,) [m].
     """
 
     seated: bool
@@ -100,6 +107,8 @@ class InsertionResult:
     forces: np.ndarray = field(default_factory=lambda: np.zeros(0))
     depths: np.ndarray = field(default_factory=lambda: np.zeros(0))
     wrench: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    offsets: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    slip: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def insert(
@@ -130,7 +139,9 @@ def insert(
     f_filt = np.zeros(6)
     t0 = cell.data.time
     state, jam_height, theta, centre, searches, peak = "descend", np.inf, 0.0, np.zeros(3), 0, 0.0
-    times, forces, depths, wrenches = [], [], [], []
+    entered, t_jam = False, 0.0
+    times, forces, depths, wrenches, offsets, slips = [], [], [], [], [], []
+    T_tcp_part0 = np.linalg.inv(start) @ cell.part_pose(part)
     reason = None
     while True:
         T_cmd = T_goal.copy()
@@ -143,15 +154,20 @@ def insert(
             runner.tick("insert", part)
         w = cell.wrist_wrench() - tare
         f_filt = (1 - alpha) * f_filt + alpha * w
-        push = float(-a @ f_filt[:3]) * -1.0  # the part pushed back along -a (up) on the gripper
-        lateral = f_filt[:3] - (f_filt[:3] @ a) * a
-        depth = float(-a @ cell.tcp_pose()[:3, 3]) - z_goal
+        # The sensor reads the force on the arm side: a contact pushing the part up (along -a)
+        # reads along +a, one pushing it sideways reads the opposite way.
+        push = float(a @ f_filt[:3])
+        lateral = -(f_filt[:3] - (f_filt[:3] @ a) * a)  # the sideways force on the part
+        T_tcp = cell.tcp_pose()
+        depth = float(-a @ T_tcp[:3, 3]) - z_goal
         t = cell.data.time - t0
         peak = max(peak, push)
         times.append(t)
         forces.append(push)
         depths.append(depth)
         wrenches.append(w)
+        offsets.append(offset @ lateral_axes)
+        slips.append(float(np.linalg.norm((np.linalg.inv(T_tcp) @ cell.part_pose(part))[:3, 3] - T_tcp_part0[:3, 3])))
         if state == "descend":
             if push < cfg.contact_force:
                 height = max(height - cfg.speed * dt, -cfg.overtravel)
@@ -160,22 +176,23 @@ def insert(
             elif depth <= cfg.seat_window:
                 state, t_seat = "seat", t
             else:
-                state, jam_height, theta, centre = "search", depth, 0.0, offset.copy()
+                state, jam_height, theta, centre, t_jam = ("wedge" if entered else "search"), depth, 0.0, offset.copy(), t
                 searches += 1
-        if state == "search":
-            if depth < jam_height - cfg.drop:
-                state = "descend"
+        if state in ("search", "wedge") and depth < jam_height - cfg.drop:
+            state, entered = "descend", True
+        elif state == "search" or (state == "wedge" and t - t_jam > cfg.wedge_time):
+            r = cfg.spiral_pitch * theta / (2 * np.pi)
+            if state == "wedge" or r > cfg.spiral_radius:
+                if searches > cfg.retries:
+                    reason = f"jammed {1e3 * depth:.2f} mm above its target with {push:.1f} N ({searches} searches)"
+                    break
+                height, state = depth + cfg.lift, "descend"
+                if not entered:
+                    offset = np.zeros(3)
             else:
-                r = cfg.spiral_pitch * theta / (2 * np.pi)
-                if r > cfg.spiral_radius:
-                    if searches > cfg.retries:
-                        reason = f"jammed {1e3 * depth:.2f} mm above its target with {push:.1f} N after {searches} spiral search(es)"
-                        break
-                    height, offset, state = depth + cfg.lift, np.zeros(3), "descend"
-                else:
-                    theta += cfg.spiral_speed * dt / max(r, cfg.spiral_pitch)
-                    offset = centre + lateral_axes @ (r * np.array([np.cos(theta), np.sin(theta)]))
-        if state in ("search", "seat"):
+                theta += cfg.spiral_speed * dt / max(r, cfg.spiral_pitch)
+                offset = centre + lateral_axes @ (r * np.array([np.cos(theta), np.sin(theta)]))
+        if state in ("search", "wedge", "seat"):
             # hold press_force: sink while below it, back off above it
             height += (cfg.backoff_gain * (push - cfg.press_force)) * dt if push > cfg.contact_force else -cfg.speed * dt
             height = max(height, -cfg.overtravel)
@@ -203,5 +220,7 @@ def insert(
         forces=np.asarray(forces),
         depths=np.asarray(depths),
         wrench=np.asarray(wrenches).reshape(-1, 6),
+        offsets=np.asarray(offsets).reshape(-1, 2),
+        slip=np.asarray(slips),
     )
     return result, q

@@ -1,9 +1,10 @@
 """Pick and place as Cartesian waypoints of the tcp, turned into smooth joint trajectories by IK.
 
-A pick and place is: pre_grasp (above the part) -> grasp (straight down; attach, fingers close)
--> lift (straight up to the carry height) -> carry (straight across to above the target) ->
-turn (to the target orientation) -> pre_place -> place (straight down; settle) -> release
-(fingers open) -> retreat (straight up). The tool always points down: parts start in their
+A pick and place is: pre_grasp (above the part) -> grasp (straight down; the fingers close under
+their force limit) -> lift (straight up to the carry height) -> carry (straight across to above
+the target) -> turn (to the target orientation) -> pre_place -> pre_insert (straight down to
+where the part is about to meet its mate) -> [robot_sim.insertion: force-controlled, not planned
+here] -> release (fingers open) -> retreat (straight up). The tool always points down: parts start in their
 target orientation up to a yaw (robot_sim.layout), so a vertical grasp stays vertical at the
 place pose.
 
@@ -37,10 +38,12 @@ __all__ = [
     "Segment",
     "Trajectory",
     "Waypoint",
+    "insert_height",
     "pick_waypoints",
     "place_waypoints",
     "plan_grasp",
     "plan_trajectory",
+    "release_waypoints",
 ]
 
 
@@ -54,7 +57,7 @@ class Waypoint:
         opening: finger opening during the move [m].
         speed: "transit", "approach" (straight lines) or "joint" (joint space).
         hold: time to stay after arriving [s].
-        event: "attach" or "release" at the start of the hold, else None.
+        event: "grasp" or "release" at the start of the hold, else None.
         opening_after: finger opening reached during the hold [m] (None: unchanged).
         q: joint-space goal [rad] (speed "joint" only; None: IK of T_world_tcp).
     """
@@ -78,7 +81,7 @@ class Segment:
         t0, t1: start and end time [s].
         spline: q(t) [rad] on [t0, t1] (a CubicSpline; constant for a hold).
         opening0, opening1: finger opening at t0 and t1 [m] (linear in between).
-        event: "attach" / "release" at t0, else None.
+        event: "grasp" / "release" at t0, else None.
         T_world_tcp: the commanded tcp pose at t1 [m].
     """
 
@@ -147,12 +150,12 @@ def _at(T_pos: np.ndarray, T_rot: np.ndarray, z: float | None = None) -> np.ndar
 
 
 def pick_waypoints(grasp: Grasp, T_world_start: np.ndarray, config: PlannerConfig | None = None) -> list[Waypoint]:
-    """pre_grasp (joint-space approach) and grasp (straight down; attach and close)."""
+    """pre_grasp (joint-space approach) and grasp (straight down; the fingers close)."""
     cfg = config or PlannerConfig()
     G = T_world_start @ grasp.T_part_tcp
     return [
         Waypoint("pre_grasp", _up(G, cfg.approach_height), grasp.open_width, "joint"),
-        Waypoint("grasp", G, grasp.open_width, "approach", cfg.grasp_hold, "attach", grasp.width),
+        Waypoint("grasp", G, grasp.open_width, "approach", cfg.grasp_hold, "grasp", grasp.width),
     ]
 
 
@@ -165,11 +168,12 @@ def place_waypoints(
     part_mesh: trimesh.Trimesh,
     config: PlannerConfig | None = None,
 ) -> list[Waypoint]:
-    """lift, carry, turn, pre_place, place (settle, release) and retreat.
+    """lift, carry, turn, pre_place and pre_insert: the moves up to where the insertion starts.
 
     T_world_grasp: the tcp pose the part was grasped at [m]; T_world_place: the part's target
     [m]; placed: the placed parts (world meshes); z_top: the highest point of everything on the
-    table [m]; part_mesh: the carried part in its file frame [m].
+    table [m]; part_mesh: the carried part in its file frame [m]. pre_insert holds the part
+    insert_height() above its target.
     """
     cfg = config or PlannerConfig()
     P = T_world_place @ grasp.T_part_tcp
@@ -182,7 +186,7 @@ def place_waypoints(
         under = float(np.nanmax(np.r_[z, TABLE_Z]))
     pre_place_z = max(P[2, 3] + cfg.approach_height * 0.5, under + cfg.place_clearance + h)
     carry_z = max(T_world_grasp[2, 3] + cfg.approach_height, pre_place_z, z_top + cfg.carry_clearance + h)
-    w_open, w_closed = grasp.open_width, grasp.width
+    w_closed = grasp.width
     wps = [
         Waypoint("lift", _up(T_world_grasp, carry_z - T_world_grasp[2, 3]), w_closed, "approach"),
         Waypoint("carry", _at(P, T_world_grasp, carry_z), w_closed, "transit"),
@@ -190,12 +194,23 @@ def place_waypoints(
     ]
     if carry_z - pre_place_z > 1e-3:
         wps.append(Waypoint("pre_place", _at(P, P, pre_place_z), w_closed, "transit"))
-    wps += [
-        Waypoint("place", P, w_closed, "approach", cfg.settle),
-        Waypoint("release", P, w_closed, "approach", cfg.release_hold, "release", w_open),
-        Waypoint("retreat", _up(P, cfg.approach_height), w_open, "approach"),
-    ]
+    wps.append(Waypoint("pre_insert", _up(P, insert_height(V, under)), w_closed, "approach", cfg.settle))
     return wps
+
+
+def insert_height(V_world_target: np.ndarray, under: float, margin: float = 0.003) -> float:
+    """How far above its target the insertion starts [m]: the part's depth below the top of
+    what lies under it (V: its vertices at the target [m]; under: that top [m]) plus `margin`."""
+    return max(margin, under - float(V_world_target[:, 2].min()) + margin)
+
+
+def release_waypoints(grasp: Grasp, T_world_tcp: np.ndarray, config: PlannerConfig | None = None) -> list[Waypoint]:
+    """release (open the fingers where the tcp is) and retreat (straight up)."""
+    cfg = config or PlannerConfig()
+    return [
+        Waypoint("release", T_world_tcp, grasp.width, "approach", cfg.release_hold, "release", grasp.open_width),
+        Waypoint("retreat", _up(T_world_tcp, cfg.approach_height), grasp.open_width, "approach"),
+    ]
 
 
 # -- joint trajectories ---------------------------------------------------------------------

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +45,12 @@ class PartReport:
         failure_reason: why (None when planned).
         T_assembly_part: the achieved pose in the assembly frame [part units] (None if not placed).
         grasp_overlap: how far the pads reached over the part [m].
+        status: "assembled", "fixtured" (the base in the vise), "infeasible" (its target overlaps a
+            placed part or the insertion jammed), "failed" or "not attempted".
+        mate: the earlier part it touches at rest (None: none).
+        slip: how far it moved in the hand between the grasp and the insertion [m].
+        insertion: the force-controlled insertion (robot_sim.insertion.InsertionResult; None: none).
+        penetration: how deep its target overlaps a placed part [m] (0: not at all).
     """
 
     name: str
@@ -60,6 +67,11 @@ class PartReport:
     failure_reason: str | None = None
     T_assembly_part: np.ndarray | None = None
     grasp_overlap: float = float("nan")
+    status: str = "not attempted"
+    mate: str | None = None
+    slip: float = float("nan")
+    insertion: Any = None
+    penetration: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -77,6 +89,7 @@ class ExecutionReport:
         video_path: the MP4 written (None without video).
         frames: video frames written.
         home_contacts: arm contacts while going home after the last part.
+        active_welds: weld equalities on at the end (declared fastenings only).
     """
 
     parts: tuple[PartReport, ...]
@@ -89,24 +102,38 @@ class ExecutionReport:
     video_path: Path | None = None
     frames: int = 0
     home_contacts: tuple[Contact, ...] = ()
+    active_welds: tuple[str, ...] = ()
 
     @property
     def contacts(self) -> tuple[Contact, ...]:
         return tuple(c for p in self.parts for c in p.contacts) + self.home_contacts
 
+    @property
+    def success_rate(self) -> float:
+        """Assembled parts over the parts attempted (the base, held by the vise, not counted)."""
+        tried = [p for p in self.parts[1:] if p.status != "not attempted"]
+        return sum(p.status == "assembled" for p in tried) / len(tried) if tried else float("nan")
+
     def summary(self) -> str:
         """A plain-text table of the run."""
-        rows = [f"{'part':<12} {'placed':<6} {'pos [mm]':>9} {'pos [units]':>11} {'rot [deg]':>9} {'contacts':>8}  note"]
+        rows = [
+            f"{'part':<12} {'status':<11} {'pos [mm]':>9} {'rot [deg]':>9} {'peak [N]':>8} {'seat [s]':>8} {'slip [mm]':>9}  note"
+        ]
         for p in self.parts:
-            note = "" if p.failure_reason is None else f"{p.failure_waypoint}: {p.failure_reason}"
+            ins = p.insertion
+            peak = f"{ins.peak_force:8.1f}" if ins is not None else f"{'-':>8}"
+            seat = f"{ins.duration:8.2f}" if ins is not None and ins.seated else f"{'-':>8}"
+            note = p.failure_reason or (f"touches {p.mate}" if p.mate else "")
             rows.append(
-                f"{p.name:<12} {'yes' if p.placed else 'no':<6} {1e3 * p.error_pos:>9.3f} {p.error_pos_units:>8.3f} {p.units:<2} "
-                f"{p.error_rot_deg:>9.3f} {len(p.contacts):>8}  {note}"
+                f"{p.name:<12} {p.status:<11} {1e3 * p.error_pos:>9.3f} {p.error_rot_deg:>9.3f} {peak} {seat} "
+                f"{1e3 * p.slip:>9.3f}  {note}"
             )
         rows.append(
-            f"{'all placed within tolerance' if self.success else 'NOT all placed within tolerance'}; "
+            f"{'all assembled' if self.success else 'NOT all assembled'} ({self.success_rate:.0%} of the parts tried); "
             f"{'upside down' if self.flipped else 'upright'} at {np.round(self.T_world_assembly[:3, 3], 4).tolist()} m; "
-            f"sim {self.sim_time:.1f} s, wall {self.wall_time:.1f} s (planning {self.plan_time:.2f} s), {self.frames} frames"
+            f"sim {self.sim_time:.1f} s, wall {self.wall_time:.1f} s (planning {self.plan_time:.2f} s, "
+            f"real-time factor {self.sim_time / max(self.wall_time, 1e-9):.2f}), {self.frames} frames; "
+            f"welds on at the end: {list(self.active_welds) or 'none'}"
         )
         return "\n".join(rows)
 
@@ -114,30 +141,49 @@ class ExecutionReport:
         """JSON-ready summary."""
         return {
             "success": self.success,
+            "success_rate": self.success_rate,
             "flipped": self.flipped,
             "T_world_assembly": self.T_world_assembly.tolist(),
             "sim_time_s": self.sim_time,
             "wall_time_s": self.wall_time,
+            "real_time_factor": self.sim_time / max(self.wall_time, 1e-9),
             "plan_time_s": self.plan_time,
             "video": None if self.video_path is None else str(self.video_path),
             "frames": self.frames,
-            "parts": [
-                {
-                    "name": p.name,
-                    "placed": p.placed,
-                    "error_pos_m": p.error_pos,
-                    "error_pos_units": p.error_pos_units,
-                    "units": p.units,
-                    "error_rot_deg": p.error_rot_deg,
-                    "within_tolerance": p.within_tolerance,
-                    "contacts": [c.__dict__ for c in p.contacts],
-                    "sim_time_s": p.sim_time,
-                    "wall_time_s": p.wall_time,
-                    "failure_waypoint": p.failure_waypoint,
-                    "failure_reason": p.failure_reason,
-                    "grasp_overlap_m": p.grasp_overlap,
-                }
-                for p in self.parts
-            ],
+            "active_welds": list(self.active_welds),
+            "parts": [_part_dict(p) for p in self.parts],
             "home_contacts": [c.__dict__ for c in self.home_contacts],
         }
+
+
+def _part_dict(p: PartReport) -> dict:
+    ins = p.insertion
+    return {
+        "name": p.name,
+        "status": p.status,
+        "assembled": p.status == "assembled",
+        "reason": p.failure_reason,
+        "placed": p.placed,
+        "error_pos_m": p.error_pos,
+        "error_pos_units": p.error_pos_units,
+        "units": p.units,
+        "error_rot_deg": p.error_rot_deg,
+        "within_tolerance": p.within_tolerance,
+        "mate": p.mate,
+        "slip_m": p.slip,
+        "penetration_m": p.penetration,
+        "insertion": None
+        if ins is None
+        else {
+            "seated": ins.seated,
+            "peak_force_n": ins.peak_force,
+            "time_to_seat_s": ins.duration if ins.seated else None,
+            "searches": ins.searches,
+            "depth_left_m": ins.depth_left,
+        },
+        "contacts": [c.__dict__ for c in p.contacts],
+        "sim_time_s": p.sim_time,
+        "wall_time_s": p.wall_time,
+        "failure_waypoint": p.failure_waypoint,
+        "grasp_overlap_m": p.grasp_overlap,
+    }

@@ -12,6 +12,8 @@ from robot_sim.planner import Trajectory
 from robot_sim.reports import Contact
 from robot_sim.video import Video
 
+ON_THE_WAY = ("lift", "carry", "turn", "pre_place", "pre_insert")  # moves on which the held part should touch nothing
+
 
 class Runner:
     """Steps the physics along trajectories: servo commands, events, contacts, video, progress."""
@@ -22,13 +24,22 @@ class Runner:
         self.frame_dt = 1.0 / fps
         self.next_frame = 0.0
         self.contacts: dict[tuple[str, str, str], float] = {}
+        self.part_contacts: list[tuple[str, str]] = []
+        self.steps = 0
 
-    def _tick(self, name: str, held: str | None) -> None:
+    def tick(self, name: str, held: str | None) -> None:
+        """One physics step; `name` is the waypoint (or phase) it belongs to, `held` the part in the hand."""
         cell = self.cell
         mujoco.mj_step(cell.model, cell.data)
+        self.steps += 1
         if cell.data.ncon:
             for a, b in cell.arm_contacts(held):
                 self.contacts.setdefault((a, b, name), float(cell.data.time))
+            # The held part meeting another part before its insertion is a collision on the way.
+            if held is not None and name in ON_THE_WAY and self.steps % 5 == 0:
+                for other in cell.touching(held):
+                    if other not in ("arm", "table", "floor") and (name, other) not in self.part_contacts:
+                        self.part_contacts.append((name, other))
         if self.video is not None and cell.data.time + 1e-9 >= self.next_frame:
             self.video.frame(cell.data)
             self.next_frame += self.frame_dt
@@ -37,16 +48,14 @@ class Runner:
         self.cell.command(q, opening)
         n = round(duration / self.dt)
         for _ in range(n):
-            self._tick(name, None)
+            self.tick(name, None)
         self.bar.update(n * self.dt)
 
-    def run(self, traj: Trajectory, part: str | None, on_event) -> None:
+    def run(self, traj: Trajectory, part: str | None) -> None:
         """Follow the trajectory; `part` is the one being picked and placed (the gripper touching
         it is not a contact worth reporting)."""
         cell, lead = self.cell, self.cell.servo_lead
         for seg in traj.segments:
-            if seg.event is not None:
-                on_event(seg.event)
             t_now = cell.data.time
             n = round((seg.t1 - t_now) / self.dt)
             if n <= 0:
@@ -56,8 +65,13 @@ class Runner:
             w = seg.opening(ts)
             for k in range(n):
                 cell.command(u[k], w[k])
-                self._tick(seg.name, part)
+                self.tick(seg.name, part)
             self.bar.update(n * self.dt)
+
+    def take_part_contacts(self) -> list[tuple[str, str]]:
+        """(waypoint, other part) pairs the held part touched on the way since the last call."""
+        out, self.part_contacts = self.part_contacts, []
+        return out
 
     def take_contacts(self) -> tuple[Contact, ...]:
         out = tuple(Contact(a, b, w, t) for (a, b, w), t in sorted(self.contacts.items(), key=lambda kv: kv[1]))

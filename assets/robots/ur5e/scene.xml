@@ -10,6 +10,8 @@
   <include file="ur5e.xml"/>
 
   <statistic center="0.4 0 0.2" extent="1.0"/>
+  <!-- Parts are unions of many convex pieces: room for their contacts. -->
+  <size memory="64M"/>
 
   <visual>
     <global offwidth="640" offheight="480" azimuth="150" elevation="-25"/>

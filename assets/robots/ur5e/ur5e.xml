@@ -134,6 +134,14 @@
        compensated (gravcomp on every moving body), so the servos only fight inertia and payload;
        robot_sim.executor leads each command by (kv/kp) * reference velocity, which turns the
        servo's damping into a PD on the velocity error. -->
+  <!-- The fingers are coupled, as a parallel gripper's linkage couples them: they open and close
+       symmetrically about the tcp, so a grasped part is held in place sideways along the closing
+       axis; only the squeeze is force-limited. -->
+  <equality>
+    <joint name="finger_coupling" joint1="left_finger_joint" joint2="right_finger_joint" polycoef="0 1 0 0 0"
+           solref="0.002 1" solimp="0.99 0.999 0.001 0.5 2"/>
+  </equality>
+
   <actuator>
     <position name="shoulder_pan" joint="shoulder_pan_joint" kp="5000" kv="300" forcerange="-150 150" ctrlrange="-6.283185307179586 6.283185307179586"/>
     <position name="shoulder_lift" joint="shoulder_lift_joint" kp="5000" kv="300" forcerange="-150 150" ctrlrange="-6.283185307179586 6.283185307179586"/>
@@ -141,7 +149,7 @@
     <position name="wrist_1" joint="wrist_1_joint" kp="1000" kv="40" forcerange="-28 28" ctrlrange="-6.283185307179586 6.283185307179586"/>
     <position name="wrist_2" joint="wrist_2_joint" kp="1000" kv="40" forcerange="-28 28" ctrlrange="-6.283185307179586 6.283185307179586"/>
     <position name="wrist_3" joint="wrist_3_joint" kp="500" kv="20" forcerange="-28 28" ctrlrange="-6.283185307179586 6.283185307179586"/>
-    <position name="left_finger" joint="left_finger_joint" kp="2000" kv="40" forcerange="-20 20" ctrlrange="0 0.05"/>
-    <position name="right_finger" joint="right_finger_joint" kp="2000" kv="40" forcerange="-20 20" ctrlrange="0 0.05"/>
+    <position name="left_finger" joint="left_finger_joint" kp="10000" kv="100" forcerange="-40 40" ctrlrange="0 0.05"/>
+    <position name="right_finger" joint="right_finger_joint" kp="10000" kv="100" forcerange="-40 40" ctrlrange="0 0.05"/>
   </actuator>
 </mujoco>
