@@ -9,7 +9,8 @@ on the bore's radius:
    part's whole length along the axis) is cut out. From that piece the bore enlarged to
    R + WALL is removed and the rest split by planes square to the axis at the bore's ends and
    by planes through the axis (SECTORS pieces round); a sector's hull fills only the chord of
-   its arc, R (1 - cos(pi / SECTORS)) deep, less than WALL.
+   its arc, R (1 - cos(pi / SECTORS)) deep, less than WALL (a sector still concave elsewhere,
+   such as where a bushing's flange meets its body, is split further as in step 4).
 3. The ring: RING_BOXES boxes, WALL thick radially, each tangent to the circle of radius R:
    no point of a box lies nearer the axis than R, so a peg of radius r < R passes and one of
    r > R does not (tests/robot_sim/test_collision.py: 0.2 mm either way).
@@ -35,7 +36,7 @@ from manifold3d import Manifold, Mesh
 
 from sketch2pose.geometry.cylinders import find_cylinders
 
-VERSION = 1  # bump when the decomposition changes: old cache files are then ignored
+VERSION = 2  # bump when the decomposition changes: old cache files are then ignored
 BORE_COVERAGE = 0.9  # a hole cylinder covering this much of a turn is a bore [-]
 SECTORS = 12  # pieces round a bore (a hull fills R (1 - cos(pi/12)) = 0.034 R of it)
 RING_BOXES = 24  # boxes in a bore's ring
@@ -140,9 +141,7 @@ def decompose(mesh: trimesh.Trimesh) -> Collision:
     del lo, hi
     pieces = _split([rest], planes) if planes else [rest]
     hulls = []
-    for p in near:
-        hulls += [_hull_vertices(p)]
-    for p in pieces:
+    for p in near + pieces:
         hulls += _convex(p)
     hulls = [h for h in hulls if h is not None and len(h) >= 4]
     return Collision(tuple(hulls), tuple(rings), tuple((float(c.radius), float(c.length)) for c in bores))

@@ -3,13 +3,13 @@
 World frame: that of scene.xml, z up, the table's top face at z = 0, the robot base at the
 origin working towards +x. Lengths [m], angles [rad] unless a name says otherwise.
 
-The assembly frame is placed at ASSEMBLY_SPOT on the table, either upright or turned upside down
-(half a turn about the world x axis): the choice is the one in which every part after the base
-can be lowered onto the parts placed before it straight from above. A table's legs, for
-instance, go into sockets on the underside of its top, so the table is built upside down, as
-people build it. The assembly is then lifted so its lowest point is ASSEMBLY_GAP above the
-table (placed parts are welded where they are put, so a base that does not touch the table is
-fine).
+The assembly frame is placed at ASSEMBLY_SPOT on the table with one of its six axis directions
+up (UPS: upright first, then upside down, then on its sides): the choice is the one in which
+every part after the base can be lowered onto the parts placed before it straight from above.
+A table's legs, for instance, go into sockets on the underside of its top, so the table is built
+upside down, as people build it; a bushing that slides into a housing along the housing's y axis
+is built with y up. The assembly is then lifted so its lowest point is ASSEMBLY_GAP above the
+table (the vise of robot_sim.fixture holds the base at that height).
 
 The parts start lying in rows on the table in front of the robot, each in its target
 orientation turned about the vertical by a seeded yaw of 20-80 deg either way (never its target
@@ -33,6 +33,25 @@ START_X_RANGE = (0.28, 0.68)  # world x span of a row [m]
 START_GAP = 0.055  # free space between neighbouring parts in a row (room for open fingers) [m]
 YAW_OFFSET_DEG = (20.0, 80.0)  # |start yaw - target yaw| is drawn from this range [deg]
 _FLIP = np.diag([1.0, -1.0, -1.0, 1.0])  # half a turn about x
+
+
+def _turn(axis: str, deg: float) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler(axis, deg, degrees=True).as_matrix()
+    return T
+
+
+# assembly axis that points up -> T_world_assembly rotation that puts it up
+UPS: dict[str, np.ndarray] = {
+    "+z": np.eye(4),
+    "-z": _FLIP,
+    "+y": _turn("x", 90.0),
+    "-y": _turn("x", -90.0),
+    "+x": _turn("y", -90.0),
+    "-x": _turn("y", 90.0),
+}
 
 
 def transform(T: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -107,34 +126,42 @@ class AssemblyFrame:
 
     Attributes:
         T_world_assembly: pose of the assembly frame in the world [m].
-        flipped: built upside down (half a turn about world x).
+        flipped: not built upright (another axis than +z up).
         blocked_upright: blocked_depth() of the upright build [m].
         blocked_flipped: blocked_depth() of the upside-down build [m].
+        up: the assembly axis that points up ("+z", "-z", "+y", ...).
+        blocked: blocked_depth() of every direction tried [m].
     """
 
     T_world_assembly: np.ndarray
     flipped: bool
     blocked_upright: float
     blocked_flipped: float
+    up: str = "+z"
+    blocked: tuple[tuple[str, float], ...] = ()
 
 
 def choose_assembly_frame(
     meshes_m: Sequence[trimesh.Trimesh], T_assembly_part_m: Sequence[np.ndarray], spot: tuple[float, float] = ASSEMBLY_SPOT
 ) -> AssemblyFrame:
-    """Upright or upside down at `spot`, whichever lets each part be lowered from above onto the
-    parts before it (upright on a tie), lifted to rest ASSEMBLY_GAP above the table.
+    """The axis direction (UPS, in order) that lets each part be lowered from above onto the
+    parts before it (the least blocked; the first on a tie), at `spot`, lifted to rest
+    ASSEMBLY_GAP above the table.
 
     meshes_m and T_assembly_part_m are in metres, in assembly (step) order.
     """
     depth = {}
-    for flipped in (False, True):
-        R = _FLIP if flipped else np.eye(4)
-        depth[flipped] = blocked_depth([world_mesh(m, R @ T) for m, T in zip(meshes_m, T_assembly_part_m)])
-    flipped = depth[True] < depth[False]
-    T = (_FLIP if flipped else np.eye(4)).copy()
+    for up, R in UPS.items():
+        depth[up] = blocked_depth([world_mesh(m, R @ T) for m, T in zip(meshes_m, T_assembly_part_m)])
+        if depth[up] == 0.0:
+            break  # nothing is blocked: the later directions cannot do better
+    up = min(depth, key=depth.get)  # the first of the least blocked
+    T = UPS[up].copy()
     z_min = min(float(transform(T @ Tp, m.vertices)[:, 2].min()) for m, Tp in zip(meshes_m, T_assembly_part_m))
     T[:3, 3] = [spot[0], spot[1], ASSEMBLY_GAP - z_min]
-    return AssemblyFrame(T, flipped, depth[False], depth[True])
+    return AssemblyFrame(
+        T, up != "+z", depth["+z"], depth.get("-z", np.inf), up=up, blocked=tuple((k, float(v)) for k, v in depth.items())
+    )
 
 
 def start_poses(

@@ -81,7 +81,8 @@ class ExecutionReport:
     Attributes:
         parts: one report per part, in manual order.
         T_world_assembly: where the assembly frame was put [m].
-        flipped: the assembly was built upside down.
+        flipped: the assembly was not built upright.
+        up: the assembly axis that pointed up.
         success: every part placed within tolerance.
         sim_time: simulated time [s].
         wall_time: wall-clock time, planning and video included [s].

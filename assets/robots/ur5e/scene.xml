@@ -11,7 +11,7 @@
 
   <statistic center="0.4 0 0.2" extent="1.0"/>
   <!-- Parts are unions of many convex pieces: room for their contacts. -->
-  <size memory="64M"/>
+  <size memory="256M"/>
 
   <visual>
     <global offwidth="640" offheight="480" azimuth="150" elevation="-25"/>
