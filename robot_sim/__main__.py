@@ -1,8 +1,14 @@
-"""Assemble a bundled assembly (or an assembly file) at its true poses with the arm.
+"""Assemble a bundled assembly (or an assembly file) with the arm, in MuJoCo physics.
 
     python -m robot_sim table --video out/table.mp4 --json results/assemble_table.json
+    python -m robot_sim table --trials 20 --noise 0.3,0.5 --seed 0 --json results/trials/table.json
+    python -m robot_sim table --trials 20 --offset 3 --json results/trials/table_offset3.json
 
-Prints the per-part report; exits 1 when a part is not placed within tolerance.
+One run prints the per-part report (status, error, insertion force and time, why a part failed)
+and exits 1 when a part is not assembled. --trials runs N trials with the targets and grasps
+disturbed by --noise MM,DEG (RMS translation [mm], rotation [deg]) and every target moved --offset
+MM in the table plane, judged against the true poses; it prints the success rate and per-part
+reasons, and resumes from --json when that file holds trials of the same settings.
 """
 
 from __future__ import annotations
@@ -13,26 +19,68 @@ import logging
 import sys
 from pathlib import Path
 
+from robot_sim.errors import RobotError
 from robot_sim.executor import ExecutorConfig, assemble
+from robot_sim.trials import TrialSettings, run_trials
 from sketch2pose.cad.library import load_assembly
+from sketch2pose.errors import Sketch2PoseError
 
 
-def main(argv: list[str] | None = None) -> int:
+def _noise(text: str) -> tuple[float, float]:
+    try:
+        mm, deg = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected MM,DEG (e.g. 0.3,0.5), got {text!r}") from None
+    return mm, deg
+
+
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="python -m robot_sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("assembly", help="bundled assembly name (e.g. table, plate_peg) or assembly.yaml path")
-    ap.add_argument("--video", type=Path, help="write an MP4 of the overview camera here")
+    ap.add_argument("--video", type=Path, help="write an MP4 of the overview camera here (one run)")
     ap.add_argument("--camera", default="overview", help="scene camera to film (overview, top, closeup)")
     ap.add_argument("--size", type=int, nargs=2, default=(480, 360), metavar=("W", "H"), help="video size [px]")
     ap.add_argument("--fps", type=int, default=25)
-    ap.add_argument("--seed", type=int, default=0, help="start layout yaws and IK restarts")
-    ap.add_argument("--json", type=Path, help="write the report as JSON here")
+    ap.add_argument("--seed", type=int, default=0, help="start layout, IK restarts and the trials' noise")
+    ap.add_argument("--trials", type=int, help="run this many disturbed trials instead of one run")
+    ap.add_argument("--noise", type=_noise, default=(0.0, 0.0), metavar="MM,DEG", help="target and grasp noise of the trials")
+    ap.add_argument("--offset", type=float, default=0.0, metavar="MM", help="move every target this far in the table plane")
+    ap.add_argument("--json", type=Path, help="write the report (or the trials) as JSON here")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
-    args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return _run(args)
+    except (Sketch2PoseError, RobotError) as exc:
+        print(f"robot_sim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+
+
+def _run(args) -> int:
     a = load_assembly(args.assembly)
     cfg = ExecutorConfig(fps=args.fps, video_size=tuple(args.size), camera=args.camera)
+    if args.trials is not None:
+        settings = TrialSettings(args.trials, *args.noise, offset_mm=args.offset, seed=args.seed)
+
+        def show(k: int, row: dict) -> None:
+            bad = [f"{p['name']}: {p['reason']}" for p in row["parts"][1:] if not p["assembled"]]
+            print(
+                f"trial {k + 1}/{settings.trials}: {row['success_rate']:.0%} assembled" + (f" ({'; '.join(bad)})" if bad else "")
+            )
+
+        r = run_trials(a, settings, args.json, cfg, on_trial=None if args.quiet else show)
+        print(f"{a.name}: {r['assembled']}/{r['attempted']} parts assembled ({r['success_rate']:.1%}) over {r['trials']} trials")
+        for name, d in r["parts"].items():
+            print(f"  {name:<12} {d['assembled']:.0%}  {d['reasons'] or ''}")
+        if args.json is not None:
+            print(f"wrote {args.json}")
+        return 0
     report = assemble(list(a.parts), a.assembled, seed=args.seed, video_path=args.video, progress=not args.quiet, config=cfg)
     print(report.summary())
     if report.video_path is not None:

@@ -4,9 +4,9 @@ Two jaws hold the base across its narrowest horizontal direction at the assembly
 jaw against one side and a moving jaw on a slide joint, driven by a force-limited position servo
 (VISE_FORCE), against the other, as in a machinist's vise. The base is held by friction, not
 welded: a part pushed into it moves it only if the push beats the grip (two jaws pressing
-with equal servo forces would let it float along the clamping direction). Each jaw stands on a pedestal from the table (drawn, not colliding). The base is
-loaded into the open vise at its target pose before the arm starts (robot_sim.executor), as an
-operator or a feeder loads a jig.
+with equal servo forces would let it float along the clamping direction). Each jaw stands on a
+pedestal from the table (drawn, not colliding). The base is loaded into the vise at its target
+pose before the arm starts (robot_sim.executor), as an operator or a feeder loads a jig.
 
 Units: [m], [N].
 """

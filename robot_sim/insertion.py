@@ -71,11 +71,11 @@ class InsertionConfig:
     drop: float = 0.0005
     lift: float = 0.001
     wedge_time: float = 0.4
-    retries: int = 3
+    retries: int = 2
     seat_hold: float = 0.15
     control_dt: float = 0.004
     filter_tau: float = 0.008
-    timeout: float = 8.0
+    timeout: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -204,7 +204,8 @@ def insert(
         if state == "seat" and t - t_seat >= cfg.seat_hold:
             break
         if t > cfg.timeout:
-            reason = f"timed out {1e3 * depth:.2f} mm above its target ({push:.1f} N) after {cfg.timeout:.0f} s"
+            what = "jammed" if searches else "stopped"
+            reason = f"{what} {1e3 * depth:.2f} mm above its target with {push:.1f} N (timed out after {cfg.timeout:.0f} s)"
             break
     seated = reason is None
     found = np.asarray(offset @ lateral_axes, float)
