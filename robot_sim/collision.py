@@ -10,7 +10,8 @@ on the bore's radius:
    R + WALL is removed and the rest split by planes square to the axis at the bore's ends and
    by planes through the axis (SECTORS pieces round); a sector's hull fills only the chord of
    its arc, R (1 - cos(pi / SECTORS)) deep, less than WALL (a sector still concave elsewhere,
-   such as where a bushing's flange meets its body, is split further as in step 4).
+   such as where a bushing's flange meets its body, is cut further across the axis where its
+   outline changes).
 3. The ring: RING_BOXES boxes, WALL thick radially, each tangent to the circle of radius R:
    no point of a box lies nearer the axis than R, so a peg of radius r < R passes and one of
    r > R does not (tests/robot_sim/test_collision.py: 0.2 mm either way).
@@ -36,7 +37,7 @@ from manifold3d import Manifold, Mesh
 
 from sketch2pose.geometry.cylinders import find_cylinders
 
-VERSION = 2  # bump when the decomposition changes: old cache files are then ignored
+VERSION = 3  # bump when the decomposition changes: old cache files are then ignored
 BORE_COVERAGE = 0.9  # a hole cylinder covering this much of a turn is a bore [-]
 SECTORS = 12  # pieces round a bore (a hull fills R (1 - cos(pi/12)) = 0.034 R of it)
 RING_BOXES = 24  # boxes in a bore's ring
@@ -45,6 +46,7 @@ PRISM_MARGIN = 0.0005  # the cut-out prism reaches this far past the ring [m]
 CONCAVITY = 1e-4  # a piece whose hull lies this far outside it somewhere is split by CoACD [m]
 CONCAVITY_SAMPLES = 2000  # points of the hull's surface at which that is measured
 COACD_THRESHOLD = 0.02  # CoACD's concavity threshold [-] (relative to the piece's size)
+MAX_SLABS = 16  # most cuts across a concave sector
 MIN_PIECE = 1e-12  # pieces smaller than this [units^3] are slivers of the cuts, dropped
 
 
@@ -135,13 +137,15 @@ def decompose(mesh: trimesh.Trimesh) -> Collision:
             t = np.pi * k / (SECTORS // 2)
             n = np.cos(t) * u + np.sin(t) * v
             cuts.append((n, float(n @ c.point)))
-        near += _split([piece], cuts)
+        near += [(q, a) for q in _split([piece], cuts)]
         rings.append(_ring(c.point, a, u, v, R, wall, c.length))
         planes += [(n, float(n @ (c.point + sgn * half * n))) for n in (u, v) for sgn in (1.0, -1.0)]
     del lo, hi
     pieces = _split([rest], planes) if planes else [rest]
     hulls = []
-    for p in near + pieces:
+    for p, a in near:
+        hulls += _slabs(p, a)
+    for p in pieces:
         hulls += _convex(p)
     hulls = [h for h in hulls if h is not None and len(h) >= 4]
     return Collision(tuple(hulls), tuple(rings), tuple((float(c.radius), float(c.length)) for c in bores))
@@ -224,6 +228,17 @@ def _convex(solid: Manifold) -> list[np.ndarray | None]:
     if concavity(tm) <= CONCAVITY:
         return [_hull_vertices(solid)]
     return _coacd(tm)
+
+
+def _slabs(solid: Manifold, axis: np.ndarray) -> list[np.ndarray | None]:
+    """A sector by a bore: its hull, or where that is concave (a flange meeting a body) its slabs
+    between the levels along the bore's axis where its outline changes, each hulled."""
+    m = solid.to_mesh()
+    tm = trimesh.Trimesh(np.asarray(m.vert_properties, float)[:, :3], np.asarray(m.tri_verts), process=True)
+    if concavity(tm) <= CONCAVITY:
+        return [_hull_vertices(solid)]
+    levels = np.unique(np.round(tm.vertices @ axis, 6))[1:-1][:MAX_SLABS]
+    return [_hull_vertices(p) for p in _split([solid], [(axis, float(z)) for z in levels])]
 
 
 def concavity(mesh: trimesh.Trimesh) -> float:

@@ -36,7 +36,10 @@ class InsertionConfig:
     """How a part is pushed home. Units in the module docstring.
 
     Attributes:
-        speed: descent speed [m/s].
+        speed: descent speed near contact [m/s]: over the first `slow_zone` of the stroke, the last
+            `slow_zone` above the target, and after any contact.
+        fast_speed: descent speed elsewhere (the part sliding freely down its bore) [m/s].
+        slow_zone: [m].
         contact_force: axial force that means the part touches [N].
         press_force: axial force held while searching and seating [N].
         force_limit: the descent stops beyond this force [N].
@@ -52,12 +55,15 @@ class InsertionConfig:
         wedge_time: time given to the lateral admittance to free a wedged part [s].
         retries: searches after the first.
         seat_hold: time pressed at the seat before release [s].
+        jam_time: a contact above the seat window must last this long to count as a jam [s].
         control_dt: control period [s].
         filter_tau: time constant of the force filter [s].
         timeout: give up after this long [s].
     """
 
     speed: float = 0.006
+    fast_speed: float = 0.03
+    slow_zone: float = 0.006
     contact_force: float = 2.5
     press_force: float = 3.5
     force_limit: float = 25.0
@@ -73,6 +79,7 @@ class InsertionConfig:
     wedge_time: float = 0.4
     retries: int = 2
     seat_hold: float = 0.15
+    jam_time: float = 0.04
     control_dt: float = 0.004
     filter_tau: float = 0.008
     timeout: float = 10.0
@@ -94,6 +101,7 @@ class InsertionResult:
         wrench: the wrist wrench trace (N,6), [N], [N m].
         offsets: the lateral command offset trace (N,2) [m].
         slip: how far the part has moved in the hand since the start (N,) [m].
+        commands: the commanded tcp height above the target (N,) [m].
     """
 
     seated: bool
@@ -109,6 +117,7 @@ class InsertionResult:
     wrench: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
     offsets: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     slip: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    commands: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def insert(
@@ -133,14 +142,15 @@ def insert(
     z_goal = float(-a @ T_goal[:3, 3])  # "height" along -a
     start = cell.tcp_pose()
     height = float(-a @ start[:3, 3]) - z_goal  # command: height of the tcp above the target
+    stroke = height
     offset = np.zeros(3)  # lateral command offset [m]
     lateral_axes = np.linalg.svd(np.eye(3) - np.outer(a, a))[0][:, :2]
     q = np.asarray(q_start, float).copy()
     f_filt = np.zeros(6)
     t0 = cell.data.time
     state, jam_height, theta, centre, searches, peak = "descend", np.inf, 0.0, np.zeros(3), 0, 0.0
-    entered, t_jam = False, 0.0
-    times, forces, depths, wrenches, offsets, slips = [], [], [], [], [], []
+    entered, t_jam, t_free = False, 0.0, 0.0
+    times, forces, depths, wrenches, offsets, slips, commands = [], [], [], [], [], [], []
     T_tcp_part0 = np.linalg.inv(start) @ cell.part_pose(part)
     reason = None
     while True:
@@ -165,16 +175,22 @@ def insert(
         times.append(t)
         forces.append(push)
         depths.append(depth)
+        commands.append(height)
         wrenches.append(w)
         offsets.append(offset @ lateral_axes)
         slips.append(float(np.linalg.norm((np.linalg.inv(T_tcp) @ cell.part_pose(part))[:3, 3] - T_tcp_part0[:3, 3])))
         if state == "descend":
             if push < cfg.contact_force:
-                height = max(height - cfg.speed * dt, -cfg.overtravel)
+                t_free = t
+                past = (stroke - height if searches == 0 else jam_height - depth) > cfg.slow_zone
+                free = past and height > cfg.slow_zone
+                height = max(height - (cfg.fast_speed if free else cfg.speed) * dt, -cfg.overtravel)
                 if height <= -cfg.overtravel + 1e-9 and depth <= cfg.seat_window:
                     state, t_seat = "seat", t
             elif depth <= cfg.seat_window:
                 state, t_seat = "seat", t
+            elif t - t_free < cfg.jam_time:
+                pass  # a brush against the bore's wall: hold the command and see
             else:
                 state, jam_height, theta, centre, t_jam = ("wedge" if entered else "search"), depth, 0.0, offset.copy(), t
                 searches += 1
@@ -223,5 +239,6 @@ def insert(
         wrench=np.asarray(wrenches).reshape(-1, 6),
         offsets=np.asarray(offsets).reshape(-1, 2),
         slip=np.asarray(slips),
+        commands=np.asarray(commands),
     )
     return result, q
