@@ -10,14 +10,18 @@ on the bore's radius:
    R + WALL is removed and the rest split by planes square to the axis at the bore's ends and
    by planes through the axis (SECTORS pieces round); a sector's hull fills only the chord of
    its arc, R (1 - cos(pi / SECTORS)) deep, less than WALL (a sector still concave elsewhere,
-   such as where a bushing's flange meets its body, is cut further across the axis where its
-   outline changes).
+   such as where a bushing's flange meets its body, is cut further as in step 4).
 3. The ring: RING_BOXES boxes, WALL thick radially, each tangent to the circle of radius R:
    no point of a box lies nearer the axis than R, so a peg of radius r < R passes and one of
    r > R does not (tests/robot_sim/test_collision.py: 0.2 mm either way).
-4. The rest of the part is split by the prisms' side planes; a piece whose hull exceeds its
-   volume by more than CONCAVITY is split further by CoACD (Wei et al., SIGGRAPH 2022; the
-   `coacd` package, MIT), without its remeshing (which moves the surface, CoACD issue #67).
+4. The rest of the part is split by the prisms' side planes; a piece whose hull reaches more
+   than CONCAVITY outside it is cut, recursively, by the plane of its largest flat face that
+   passes through it (a pocket's wall or floor, a slot's side: exact for flat-faced concavities);
+   a piece with none such (a curved concavity) is halved across its longest extent, down to
+   MAX_CUT_DEPTH cuts, and hulled.
+5. A mesh that is not a closed solid (vendor meshes often are not) cannot be cut: it is split by
+   CoACD (Wei et al., SIGGRAPH 2022; the `coacd` package, MIT) without its remeshing (which moves
+   the surface, CoACD issue #67), and each piece, a solid hull, is cut about the bores as in 2.
 
 Decompositions are cached on disk by the mesh's digest (cache_dir()); the CoACD step is the
 slow one (seconds for a stepped shaft). Units: whatever the mesh is in (the cell uses metres);
@@ -33,20 +37,24 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from manifold3d import Manifold, Mesh
+from manifold3d import Manifold, Mesh, OpType
 
 from sketch2pose.geometry.cylinders import find_cylinders
 
-VERSION = 3  # bump when the decomposition changes: old cache files are then ignored
+VERSION = 10  # bump when the decomposition changes: old cache files are then ignored
 BORE_COVERAGE = 0.9  # a hole cylinder covering this much of a turn is a bore [-]
 SECTORS = 12  # pieces round a bore (a hull fills R (1 - cos(pi/12)) = 0.034 R of it)
 RING_BOXES = 24  # boxes in a bore's ring
 WALL_FRACTION, WALL_MIN = 0.15, 0.001  # radial thickness of the ring: max(0.15 R, 1 mm) [-, m]
 PRISM_MARGIN = 0.0005  # the cut-out prism reaches this far past the ring [m]
 CONCAVITY = 1e-4  # a piece whose hull lies this far outside it somewhere is split by CoACD [m]
-CONCAVITY_SAMPLES = 2000  # points of the hull's surface at which that is measured
+CONCAVITY_SAMPLES = 600  # points of the hull's surface at which that is measured
 COACD_THRESHOLD = 0.02  # CoACD's concavity threshold [-] (relative to the piece's size)
-MAX_SLABS = 16  # most cuts across a concave sector
+MAX_CUT_DEPTH = 10  # recursion of the face-plane cuts
+MAX_CUT_PLANES = 40  # face planes tried per piece, largest first
+MIN_FACE_AREA = 0.002  # a face plane covering less of the piece's area is not tried [-]
+CUT_EPS = 1e-5  # vertices nearer a plane than this lie on it [m]
+CUT_OFFSET = 1e-6  # a face-plane cut runs this far off the face, on its open side [m]
 MIN_PIECE = 1e-12  # pieces smaller than this [units^3] are slivers of the cuts, dropped
 
 
@@ -110,12 +118,12 @@ def collision_geometry(mesh: trimesh.Trimesh, *, cache: bool = True) -> Collisio
 
 def decompose(mesh: trimesh.Trimesh) -> Collision:
     """Convex pieces and bore rings of a mesh (see the module docstring)."""
-    if not mesh.is_watertight:  # no solid to cut: CoACD straight on the surface
-        return Collision(tuple(_coacd(mesh)), (), ())
-    solid = _manifold(mesh)
+    if mesh.is_watertight:
+        solid = _manifold(mesh)
+    else:  # no solid to cut: the union of CoACD's hulls is one (its bores are filled: made again below)
+        solid = Manifold.batch_boolean([Manifold.hull_points(h.tolist()) for h in _coacd(mesh)], OpType.Add)
     bores = _bores(mesh)
     rest, near, rings, planes = solid, [], [], []
-    lo, hi = mesh.bounds
     for c in bores:
         a = c.axis / np.linalg.norm(c.axis)
         u = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
@@ -137,14 +145,14 @@ def decompose(mesh: trimesh.Trimesh) -> Collision:
             t = np.pi * k / (SECTORS // 2)
             n = np.cos(t) * u + np.sin(t) * v
             cuts.append((n, float(n @ c.point)))
-        near += [(q, a) for q in _split([piece], cuts)]
+        # A sector's hull may fill the enlarged bore's arc (the ring keeps the bore), nothing else.
+        near += [(q, (c.point, a, R + wall)) for q in _split([piece], cuts)]
         rings.append(_ring(c.point, a, u, v, R, wall, c.length))
         planes += [(n, float(n @ (c.point + sgn * half * n))) for n in (u, v) for sgn in (1.0, -1.0)]
-    del lo, hi
     pieces = _split([rest], planes) if planes else [rest]
     hulls = []
-    for p, a in near:
-        hulls += _slabs(p, a)
+    for p, bore_region in near:
+        hulls += _convex(p, ignore=bore_region)
     for p in pieces:
         hulls += _convex(p)
     hulls = [h for h in hulls if h is not None and len(h) >= 4]
@@ -221,32 +229,59 @@ def _hull_vertices(solid: Manifold) -> np.ndarray | None:
         return None
 
 
-def _convex(solid: Manifold) -> list[np.ndarray | None]:
-    """The piece's hull, or CoACD's pieces where the hull is much larger than the piece."""
+def _convex(solid: Manifold, depth: int = 0, ignore: tuple | None = None) -> list[np.ndarray | None]:
+    """The piece's hull where it is convex enough; else the piece cut by the plane of its
+    largest flat face that passes through it, recursively; else CoACD's pieces."""
     m = solid.to_mesh()
     tm = trimesh.Trimesh(np.asarray(m.vert_properties, float)[:, :3], np.asarray(m.tri_verts), process=True)
-    if concavity(tm) <= CONCAVITY:
+    if concavity(tm, ignore) <= CONCAVITY:
         return [_hull_vertices(solid)]
-    return _coacd(tm)
+    if depth < MAX_CUT_DEPTH:
+        for n, d in _face_planes(tm):
+            side = tm.vertices @ n - d
+            if side.min() < -CUT_EPS and side.max() > CUT_EPS:
+                # Just off the face, on its open side: cut on the face's own plane, the face can
+                # stay on the far piece as a flap of no thickness, which its hull would fill out.
+                halves = _split([solid], [(n, d + CUT_OFFSET)])
+                if len(halves) > 1:
+                    return [h for piece in halves for h in _convex(piece, depth + 1, ignore)]
+        # A curved concavity: halve across the piece's longest extent and try again.
+        lo, hi = tm.bounds
+        k = int(np.argmax(hi - lo))
+        n = np.eye(3)[k]
+        halves = _split([solid], [(n, float(0.5 * (lo[k] + hi[k])))])
+        if len(halves) > 1:
+            return [h for piece in halves for h in _convex(piece, depth + 1, ignore)]
+    return [_hull_vertices(solid)]
 
 
-def _slabs(solid: Manifold, axis: np.ndarray) -> list[np.ndarray | None]:
-    """A sector by a bore: its hull, or where that is concave (a flange meeting a body) its slabs
-    between the levels along the bore's axis where its outline changes, each hulled."""
-    m = solid.to_mesh()
-    tm = trimesh.Trimesh(np.asarray(m.vert_properties, float)[:, :3], np.asarray(m.tri_verts), process=True)
-    if concavity(tm) <= CONCAVITY:
-        return [_hull_vertices(solid)]
-    levels = np.unique(np.round(tm.vertices @ axis, 6))[1:-1][:MAX_SLABS]
-    return [_hull_vertices(p) for p in _split([solid], [(axis, float(z)) for z in levels])]
+def _face_planes(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, float]]:
+    """(normal, offset) of the mesh's flat faces (coplanar facets merged), largest first."""
+    n = np.round(mesh.face_normals, 4)
+    d = np.round(np.einsum("ij,ij->i", mesh.face_normals, mesh.triangles_center) / CUT_EPS) * CUT_EPS
+    keys = np.column_stack([n, d])
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    area = np.bincount(inverse.ravel(), weights=mesh.area_faces, minlength=len(uniq))
+    order = np.argsort(-area)
+    keep = [k for k in order[:MAX_CUT_PLANES] if area[k] > MIN_FACE_AREA * mesh.area]
+    return [(uniq[k, :3] / np.linalg.norm(uniq[k, :3]), float(uniq[k, 3])) for k in keep]
 
 
-def concavity(mesh: trimesh.Trimesh) -> float:
+def concavity(mesh: trimesh.Trimesh, ignore: tuple | None = None) -> float:
     """How far the mesh's convex hull reaches outside the mesh [units]: the largest distance from
-    CONCAVITY_SAMPLES points of the hull's surface (seeded) to the mesh."""
+    CONCAVITY_SAMPLES points of the hull's surface (seeded) to the mesh; points within the
+    cylinder `ignore` = (point, unit axis, radius) do not count."""
     hull = mesh.convex_hull
+    if hull.volume <= mesh.volume * (1.0 + 1e-6):
+        return 0.0  # convex (to rounding): no hull point lies off the mesh
     pts, _ = trimesh.sample.sample_surface_even(hull, CONCAVITY_SAMPLES, seed=0)
     pts = np.vstack([pts, hull.vertices])
+    if ignore is not None:
+        c, a, r = ignore
+        w = pts - c
+        pts = pts[np.linalg.norm(w - np.outer(w @ a, a), axis=1) > r + CUT_EPS]
+        if len(pts) == 0:
+            return 0.0
     _, dist, _ = trimesh.proximity.closest_point(mesh, pts)
     return float(np.max(dist))
 
