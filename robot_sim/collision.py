@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +41,7 @@ from manifold3d import Manifold, Mesh, OpType
 
 from sketch2pose.geometry.cylinders import find_cylinders
 
-VERSION = 10  # bump when the decomposition changes: old cache files are then ignored
+VERSION = 12  # bump when the decomposition changes: old cache files are then ignored
 BORE_COVERAGE = 0.9  # a hole cylinder covering this much of a turn is a bore [-]
 SECTORS = 12  # pieces round a bore (a hull fills R (1 - cos(pi/12)) = 0.034 R of it)
 RING_BOXES = 24  # boxes in a bore's ring
@@ -138,7 +138,8 @@ def decompose(mesh: trimesh.Trimesh) -> Collision:
         prism = _box(mid, np.column_stack([u, v, a]), [half, half, 0.5 * length])
         piece = rest ^ prism
         rest = rest - prism
-        bore = _cylinder(c.point, a, R + wall, c.length)
+        # A hair longer than the bore: a cut flush with the part's faces can leave films of no thickness.
+        bore = _cylinder(c.point, a, R + wall, c.length + 2 * CUT_OFFSET)
         piece = piece - bore
         cuts = [(a, float(a @ c.point) + 0.5 * c.length), (a, float(a @ c.point) - 0.5 * c.length)]
         for k in range(SECTORS // 2):
@@ -160,14 +161,29 @@ def decompose(mesh: trimesh.Trimesh) -> Collision:
 
 
 def _bores(mesh: trimesh.Trimesh) -> list:
+    """The part's bores, each with its point and length measured again from the facets on it
+    (the finder's extent comes from its votes and can fall short of the bore's ends)."""
     out = []
     for c in find_cylinders(mesh):
         if not c.hole or c.coverage < BORE_COVERAGE:
             continue
+        c = _measured(mesh, c)
         if any(c.coaxial(o, 0.1 * o.radius) and abs(c.radius - o.radius) < 0.02 * o.radius and c.overlap(o) > 0 for o in out):
             continue
         out.append(c)
     return out
+
+
+def _measured(mesh: trimesh.Trimesh, c):
+    a = c.axis / np.linalg.norm(c.axis)
+    tri = mesh.triangles
+    w = tri.reshape(-1, 3) - c.point
+    radial = np.linalg.norm(w - np.outer(w @ a, a), axis=1).reshape(-1, 3)
+    on = (np.abs(mesh.face_normals @ a) < 0.1) & (np.abs(radial - c.radius) < 0.01 * c.radius).all(axis=1)
+    if not on.any():
+        return c
+    s = (tri[on].reshape(-1, 3) - c.point) @ a
+    return replace(c, point=c.point + a * 0.5 * (s.min() + s.max()), length=float(s.max() - s.min()))
 
 
 def _manifold(mesh: trimesh.Trimesh) -> Manifold:

@@ -1,4 +1,4 @@
-"""The work cell: robot files, part bodies in their file frames, welds, collision bits, layout."""
+"""The work cell: robot files, part bodies in their file frames, collision bits, the friction grasp, fastenings, layout."""
 
 import mujoco
 import numpy as np
@@ -39,7 +39,8 @@ def test_scene_loads_with_named_cameras_lights_and_home():
     assert model.nlight >= 1 and not model.light_castshadow.any()
     assert model.vis.quality.shadowsize == 0
     np.testing.assert_allclose(model.key("home").qpos[:6], assets.home_q())
-    assert model.nu == 8 and model.opt.timestep == 0.002
+    assert model.nu == 8 and model.opt.timestep == 0.001
+    assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and model.opt.impratio >= 10 and model.opt.noslip_iterations >= 1
 
 
 def test_gripper_constants_match_the_mjcf():
@@ -84,55 +85,85 @@ def test_body_pose_maps_file_frame_vertices_where_expected(plate_peg):
     cell.reset()
 
 
-def test_parts_rest_on_the_table_and_fixed_parts_stay_put(plate_peg):
+def test_parts_rest_on_the_table_and_nothing_is_welded(plate_peg):
     parts, T_wt, start, cell = plate_peg
     cell.reset()
-    for _ in range(250):
+    for _ in range(500):
         mujoco.mj_step(cell.model, cell.data)
     for p in parts:  # dropped the 0.5 mm gap and stayed there (not through the table)
         d = cell.part_pose(p.name)[:3, 3] - start[p.name][:3, 3]
         assert abs(d[2] + 5e-4) < 2e-4 and np.linalg.norm(d[:2]) < 1e-4
-    # Welded in mid-air, a part stays where it was fixed.
-    cell.set_part_pose("plate", T_wt["plate"])
-    cell.fix("plate")
-    for _ in range(250):
-        mujoco.mj_step(cell.model, cell.data)
-    assert np.linalg.norm(cell.part_pose("plate")[:3, 3] - T_wt["plate"][:3, 3]) < 1e-4
-    assert cell.is_fixed("plate") and not cell.is_attached("plate")
+    assert cell.active_welds() == []
+    # A fastening welds the part to the base where it is, until the cell is reset.
+    cell.fasten("peg")
+    assert cell.active_welds() == ["fasten_peg"]
+    with pytest.raises(RobotModelError, match="base"):
+        cell.fasten("plate")
     cell.reset()
-    assert not cell.is_fixed("plate")
+    assert cell.active_welds() == []
 
 
-def test_attach_holds_the_part_at_its_relative_pose_while_the_arm_moves(plate_peg):
-    _, _, _, cell = plate_peg
-    cell.reset()
-    T = cell.tcp_pose()
-    T[2, 3] -= 0.03  # the peg just below the tcp, where it is, not where the gripper would grab it
-    cell.set_part_pose("peg", T)
-    T_tcp_part = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose("peg")
-    cell.attach("peg")
+def _held_leg(lift: float = 0.0):
+    """A cell with a leg between the closed pads, 17 mm of it below the tcp."""
+    parts, _ = _metric("table")
+    leg = parts[1]
+    cell = Cell([leg], {leg.name: np.eye(4)})
+    tcp = cell.tcp_pose()
+    T = np.eye(4)
+    T[:3, :3] = tcp[:3, :3] @ np.diag([1.0, -1.0, -1.0])
+    T[:3, 3] = tcp[:3, 3] - tcp[:3, 2] * 0.017
+    cell.set_part_pose(leg.name, T)
     q = cell.q
-    for k in range(500):
-        cell.command(q + np.array([0.3, -0.2, 0.2, 0.0, 0.0, 0.5]) * min(1.0, k / 250), 0.1)
+    for _ in range(300):  # the fingers close on the leg under their force limit
+        cell.command(q, 0.0)
         mujoco.mj_step(cell.model, cell.data)
-    T_now = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose("peg")
-    assert np.linalg.norm(T_now[:3, 3] - T_tcp_part[:3, 3]) < 2e-4
-    assert np.linalg.norm(cell.q - q) > 0.3
-    cell.reset()
+    return cell, leg.name, q
 
 
-def test_parts_do_not_collide_with_each_other_but_with_table_and_arm(plate_peg):
+def test_the_grasp_holds_by_friction_and_the_fingers_are_coupled():
+    cell, leg, q = _held_leg()
+    assert abs(cell.opening - 0.012) < 2e-4  # closed on the 12 mm leg
+    fl, fr = cell.data.qpos[cell.qpos_fingers]
+    assert abs(fl - fr) < 1e-4
+    T0 = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(leg)
+    b = cell.part_body[leg]
+    for direction in (-cell.tcp_pose()[:3, 2], cell.tcp_pose()[:3, 1]):  # up into the hand, along the closing axis
+        for _ in range(500):
+            cell.data.xfrc_applied[b, :3] = 10.0 * direction
+            cell.command(q, 0.0)
+            mujoco.mj_step(cell.model, cell.data)
+        T1 = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(leg)
+        assert np.linalg.norm(T1[:3, 3] - T0[:3, 3]) < 1e-4  # measured 9 um and 18 um
+    assert cell.active_welds() == []
+
+
+def test_the_wrist_sensor_feels_a_push_on_the_held_part():
+    cell, leg, q = _held_leg()
+    tare = cell.wrist_wrench()
+    b = cell.part_body[leg]
+    up = -cell.tcp_pose()[:3, 2]
+    for _ in range(200):
+        cell.data.xfrc_applied[b, :3] = 5.0 * up
+        cell.command(q, 0.0)
+        mujoco.mj_step(cell.model, cell.data)
+    f = cell.wrist_wrench()[:3] - tare[:3]
+    assert abs(float(f @ -up) - 5.0) < 0.5  # the part pushed up reads along the tool axis
+
+
+def test_parts_collide_with_each_other_the_table_and_the_arm(plate_peg):
     _, _, _, cell = plate_peg
     m = cell.model
-    g_plate, g_peg, g_table = cell.part_geom["plate"], cell.part_geom["peg"], m.geom("table").id
-    g_arm = m.geom("left_pad_geom").id
+    g_plate = m.geom("part_plate_col0").id
+    g_peg = m.geom("part_peg_col0").id
+    g_table, g_arm = m.geom("table").id, m.geom("left_pad_geom").id
 
     def collide(a, b):
         return bool((m.geom_contype[a] & m.geom_conaffinity[b]) or (m.geom_contype[b] & m.geom_conaffinity[a]))
 
-    assert not collide(g_plate, g_peg)
-    assert collide(g_plate, g_table) and collide(g_peg, g_arm) and collide(g_arm, g_table)
+    assert collide(g_plate, g_peg) and collide(g_plate, g_table) and collide(g_peg, g_arm) and collide(g_arm, g_table)
     assert not collide(g_arm, m.geom("forearm_geom").id)
+    visual = cell.part_geom["plate"]
+    assert m.geom_contype[visual] == 0 and m.geom_conaffinity[visual] == 0
 
 
 def test_arm_contacts_are_reported_by_geom_name(plate_peg):
@@ -142,20 +173,21 @@ def test_arm_contacts_are_reported_by_geom_name(plate_peg):
     cell.data.qpos[cell.qpos_fingers] = 0.01  # pads 20 mm apart: inside the 40 mm wide plate
     mujoco.mj_forward(cell.model, cell.data)
     pairs = cell.arm_contacts()
-    assert pairs and {b for _, b in pairs} == {"part_plate_geom"}
+    assert pairs and all(b.startswith("part_plate_col") for _, b in pairs)
     assert {a for a, _ in pairs} <= {"left_pad_geom", "right_pad_geom", "left_finger_geom", "right_finger_geom"}
     assert cell.arm_contacts(held="plate") == []  # the gripper touching what it holds is no news
+    assert "arm" in cell.touching("plate")
     cell.reset()
 
 
-def test_layout_builds_the_table_upside_down_and_plate_peg_upright():
-    for name, flipped in (("table", True), ("plate_peg", False)):
+def test_layout_builds_the_table_upside_down_plate_peg_upright_and_the_bushing_along_y():
+    for name, up in (("table", "-z"), ("plate_peg", "+z"), ("housing_bushing", "+y")):
         parts, T_ap = _metric(name)
         f = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])
-        assert f.flipped is flipped
+        assert f.up == up and f.flipped is (up != "+z")
+        assert dict(f.blocked)[up] == 0.0
         low = min(transform(f.T_world_assembly @ T_ap[p.name], p.mesh.vertices)[:, 2].min() for p in parts)
         assert abs(low - 0.001) < 1e-9  # 1 mm above the table
-        assert (f.blocked_flipped if flipped else f.blocked_upright) == 0.0
 
 
 def test_start_poses_rest_on_the_table_at_a_different_yaw():
