@@ -290,6 +290,7 @@ class Cell:
         kp = m.actuator_gainprm[self.act_arm, 0]
         kv = -m.actuator_biasprm[self.act_arm, 2]
         self.servo_lead = kv / kp  # [s]: see robot_sim.executor, leading the command by lead * qdot_ref
+        self.noslip_held = int(m.opt.noslip_iterations)  # scene.xml's, used while a part is held
         self.reset()
 
     # -- state --------------------------------------------------------------------------------
@@ -353,6 +354,11 @@ class Cell:
         adr, n = self.model.mesh_vertadr[mid], self.model.mesh_vertnum[mid]
         v = self.model.mesh_vert[adr : adr + n].astype(float)
         return v @ self.data.geom_xmat[g].reshape(3, 3).T + self.data.geom_xpos[g]
+
+    def holding(self, held: bool) -> None:
+        """Noslip iterations on while a part is in the hand (against creep in the grasp), off
+        otherwise: they roughly double a step's cost and parts at rest do not need them."""
+        self.model.opt.noslip_iterations = self.noslip_held if held else 0
 
     # -- fixture and fastening ---------------------------------------------------------------
     def clamp(self) -> None:

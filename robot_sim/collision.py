@@ -41,10 +41,10 @@ from manifold3d import Manifold, Mesh, OpType
 
 from sketch2pose.geometry.cylinders import find_cylinders
 
-VERSION = 12  # bump when the decomposition changes: old cache files are then ignored
+VERSION = 13  # bump when the decomposition changes: old cache files are then ignored
 BORE_COVERAGE = 0.9  # a hole cylinder covering this much of a turn is a bore [-]
-SECTORS = 12  # pieces round a bore (a hull fills R (1 - cos(pi/12)) = 0.034 R of it)
-RING_BOXES = 24  # boxes in a bore's ring
+SECTORS = 8  # pieces round a bore (a hull fills (R + wall)(1 - cos(pi/8)) = 0.076 (R + wall) of it, < wall)
+RING_BOXES = 16  # boxes in a bore's ring
 WALL_FRACTION, WALL_MIN = 0.15, 0.001  # radial thickness of the ring: max(0.15 R, 1 mm) [-, m]
 PRISM_MARGIN = 0.0005  # the cut-out prism reaches this far past the ring [m]
 CONCAVITY = 1e-4  # a piece whose hull lies this far outside it somewhere is split by CoACD [m]
@@ -141,13 +141,25 @@ def decompose(mesh: trimesh.Trimesh) -> Collision:
         # A hair longer than the bore: a cut flush with the part's faces can leave films of no thickness.
         bore = _cylinder(c.point, a, R + wall, c.length + 2 * CUT_OFFSET)
         piece = piece - bore
-        cuts = [(a, float(a @ c.point) + 0.5 * c.length), (a, float(a @ c.point) - 0.5 * c.length)]
+        # Across the axis at the bore's ends first: what lies beyond them (a blind bore's floor)
+        # stays whole; only the wall beside the bore is cut into sectors.
+        ends = [(a, float(a @ c.point) + 0.5 * c.length), (-a, -float(a @ c.point) + 0.5 * c.length)]
+        beside, beyond = [piece], []
+        for n, d in ends:
+            nxt = []
+            for q in beside:
+                out_side, in_side = q.split_by_plane(list(map(float, n)), d)
+                nxt += [in_side] if not in_side.is_empty() else []
+                beyond += [p for p in out_side.decompose() if p.volume() > MIN_PIECE] if not out_side.is_empty() else []
+            beside = nxt
+        sectors = []
         for k in range(SECTORS // 2):
             t = np.pi * k / (SECTORS // 2)
             n = np.cos(t) * u + np.sin(t) * v
-            cuts.append((n, float(n @ c.point)))
+            sectors.append((n, float(n @ c.point)))
         # A sector's hull may fill the enlarged bore's arc (the ring keeps the bore), nothing else.
-        near += [(q, (c.point, a, R + wall)) for q in _split([piece], cuts)]
+        region = (c.point, a, R + wall)
+        near += [(q, region) for q in _split(beside, sectors)] + [(q, None) for q in beyond]
         rings.append(_ring(c.point, a, u, v, R, wall, c.length))
         planes += [(n, float(n @ (c.point + sgn * half * n))) for n in (u, v) for sgn in (1.0, -1.0)]
     pieces = _split([rest], planes) if planes else [rest]

@@ -146,6 +146,7 @@ def assemble(
     T_start = {base.name: T_wc[base.name]} | start_poses({p.name: p.mesh for p in mparts[1:]}, T_wt, rng)
     vise = Vise.around(transform(T_wc[base.name], base.mesh.vertices))
     cell = Cell(mparts, T_start, scene_xml, fixture=vise)
+    cell.holding(False)
     infeasible = overlaps(cell, [p.name for p in mparts], T_wt, INFEASIBLE_DEPTH)
     cell.reset()
     kin = ArmKinematics()
@@ -180,6 +181,7 @@ def assemble(
                 reports[p.name] = not_placed(p, getattr(exc, "waypoint", "grasp"), getattr(exc, "reason", str(exc)))
                 continue
             plan_time += time.perf_counter() - t0
+            cell.holding(True)
             runner.run(traj, p.name)
             q_cmd = traj.q_end
             T_tcp_part = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(p.name)
@@ -190,6 +192,7 @@ def assemble(
                 others = [world_mesh(m.mesh, cell.part_pose(m.name)) for m in mparts if m.name != p.name]
                 traj2 = plan_place(kin, p, measured, traj, T_wt[p.name], placed_meshes, others, cell.data.time, pcfg, seed)
             except PlanningError as exc:
+                cell.holding(False)
                 runner.hold(cfg.settle_after, q_cmd, grasp.open_width, "release")
                 reports[p.name] = not_placed(p, exc.waypoint, exc.reason)
                 continue
@@ -202,6 +205,7 @@ def assemble(
             if ins.seated and p.name in fastened:
                 cell.fasten(p.name)
             t_release = cell.data.time
+            cell.holding(False)
             t0 = time.perf_counter()
             try:
                 traj3 = plan_trajectory(
