@@ -29,7 +29,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 from robot_sim.arm import Cell, metric_part
@@ -40,6 +39,7 @@ from robot_sim.fixture import Vise
 from robot_sim.insertion import InsertionConfig, insert
 from robot_sim.kinematics import ArmKinematics
 from robot_sim.layout import choose_assembly_frame, start_poses, transform, world_mesh
+from robot_sim.outcome import disturbance, is_infeasible, judged, why_not
 from robot_sim.planner import (
     Grasp,
     PlannerConfig,
@@ -52,7 +52,7 @@ from robot_sim.planner import (
     release_waypoints,
 )
 from robot_sim.reports import Contact, ExecutionReport, PartReport
-from robot_sim.runner import Runner, pose_error
+from robot_sim.runner import Runner
 from robot_sim.video import Video
 from sketch2pose.cad.parts import Part
 from sketch2pose.geometry.poses import as_pose
@@ -60,7 +60,6 @@ from sketch2pose.geometry.poses import as_pose
 __all__ = ["Contact", "ExecutionReport", "ExecutorConfig", "PartReport", "assemble", "plan_all", "plan_pick", "plan_place"]
 log = logging.getLogger(__name__)
 INFEASIBLE_DEPTH = 0.0005  # a target overlapping a placed part by more than this is infeasible [m]
-SLIP_LIMIT = 0.001  # the part moving this far in the hand between grasp and insertion is a slip [m]
 
 
 @dataclass(frozen=True)
@@ -155,7 +154,7 @@ def assemble(
     bar = tqdm(total=None, unit="sim s", disable=not progress, desc="assembling", bar_format="{desc}: {n:.1f} sim s {postfix}")
     runner = Runner(cell, video, cfg.fps, bar)
     plan_time = 0.0
-    reports: dict[str, PartReport] = {base.name: _judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)}
+    reports: dict[str, PartReport] = {base.name: judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)}
     try:
         cell.clamp()
         runner.hold(cfg.settle_start, q_home, 0.1)
@@ -185,7 +184,7 @@ def assemble(
             runner.run(traj, p.name)
             q_cmd = traj.q_end
             T_tcp_part = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(p.name)
-            belief = T_tcp_part @ _disturbance(rng, *grasp_noise)
+            belief = T_tcp_part @ disturbance(rng, *grasp_noise)
             measured = replace(grasp, T_part_tcp=np.linalg.inv(belief))
             t0 = time.perf_counter()
             try:
@@ -218,11 +217,9 @@ def assemble(
                 log.warning("retreat after %s: %s", p.name, exc)
             plan_time += time.perf_counter() - t0
             runner.hold(max(0.0, t_release + cfg.settle_after - cell.data.time), q_cmd, grasp.open_width, "settle")
-            r = _judged(cell, p, T_wa, T_chk, cfg, placed_names)
-            reason = _why(r, ins, slip, collided, infeasible.get(p.name), cfg)
-            status = (
-                "assembled" if reason is None else ("infeasible" if _is_infeasible(ins, infeasible.get(p.name)) else "failed")
-            )
+            r = judged(cell, p, T_wa, T_chk, cfg, placed_names)
+            reason = why_not(r, ins, slip, collided, infeasible.get(p.name), cfg)
+            status = "assembled" if reason is None else ("infeasible" if is_infeasible(ins, infeasible.get(p.name)) else "failed")
             reports[p.name] = replace(
                 r,
                 placed=True,
@@ -248,7 +245,7 @@ def assemble(
             home_contacts = runner.take_contacts()
         runner.hold(0.2, q_home if cfg.return_home else q_cmd, 0.1, "home")
         # The base last: after everything went in, is it still where the vise was to hold it?
-        reports[base.name] = _judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)
+        reports[base.name] = judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)
     finally:
         bar.close()
         if video is not None:
@@ -273,59 +270,6 @@ def _metric(T, p, what: str) -> np.ndarray:
     T = as_pose(T, f"{what} pose of part '{p.name}'").copy()
     T[:3, 3] *= p.to_m
     return T
-
-
-def _disturbance(rng: np.random.Generator, sigma_pos: float, sigma_rot: float) -> np.ndarray:
-    """A random pose: translation N(0, sigma_pos) per axis [m], rotation about a random axis by
-    |N(0, sigma_rot)| [rad]."""
-    D = np.eye(4)
-    if sigma_pos > 0:
-        D[:3, 3] = rng.normal(0.0, sigma_pos, 3)
-    if sigma_rot > 0:
-        axis = rng.normal(size=3)
-        D[:3, :3] = Rotation.from_rotvec(axis / np.linalg.norm(axis) * abs(rng.normal(0.0, sigma_rot))).as_matrix()
-    return D
-
-
-def _judged(cell: Cell, p, T_wa, T_chk, cfg: ExecutorConfig, mates: list[str], fixtured: bool = False) -> PartReport:
-    """The part's report from where it rests now, against T_chk (assembly frame, m)."""
-    T_ach = np.linalg.inv(T_wa) @ cell.part_pose(p.name)
-    dp, dr = pose_error(T_ach, T_chk[p.name])
-    T_units = T_ach.copy()
-    T_units[:3, 3] /= p.to_m
-    touching = cell.touching(p.name)
-    mate = next((m for m in mates if m in touching), None)
-    ok = dp <= cfg.tol_pos and dr <= cfg.tol_rot_deg and (fixtured or mate is not None)
-    return PartReport(
-        p.name, True, dp, dp / p.to_m, p.units, dr, ok, T_assembly_part=T_units, mate=mate,
-        status=("fixtured" if ok else "failed") if fixtured else ("assembled" if ok else "failed"),
-        failure_reason=None if ok or not fixtured else f"moved in the vise: {1e3 * dp:.2f} mm, {dr:.2f} deg",
-    )  # fmt: skip
-
-
-def _is_infeasible(ins, overlap) -> bool:
-    return (overlap is not None) or (not ins.seated and "jammed" in (ins.reason or ""))
-
-
-def _why(r: PartReport, ins, slip: float, collided, overlap, cfg: ExecutorConfig) -> str | None:
-    """Why the part is not assembled (None when it is), most telling cause first."""
-    if r.within_tolerance:
-        return None
-    why = []
-    if not ins.seated:
-        why.append(ins.reason)
-    if overlap is not None:
-        why.append(f"its target overlaps {overlap[0]} by {1e3 * overlap[1]:.2f} mm")
-    if slip > SLIP_LIMIT:
-        why.append(f"slipped {1e3 * slip:.2f} mm in the grasp")
-    if collided:
-        w, other = collided[0]
-        why.append(f"collided with {other} on the way ({w})")
-    if r.mate is None and r.error_pos <= cfg.tol_pos:
-        why.append("rests at its target but touches no part placed before it")
-    else:
-        why.append(f"came to rest {1e3 * r.error_pos:.2f} mm, {r.error_rot_deg:.2f} deg off its target")
-    return "; ".join(why)
 
 
 def not_placed(p, waypoint: str | None, reason: str | None) -> PartReport:

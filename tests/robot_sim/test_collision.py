@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from robot_sim.arm import CellPart, add_collision
+from robot_sim.model import CellPart, add_collision
 from robot_sim.collision import Collision, collision_geometry, concavity, decompose
 from sketch2pose.cad.shapes import box, cylinder, difference, to_trimesh
 
@@ -34,7 +34,9 @@ def _push(peg_radius: float, plate: trimesh.Trimesh, seconds: float = 1.0) -> tu
         peg.add_joint(name=ax, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0 * (ax == "x"), 1.0 * (ax == "y"), 0], damping=5)
     mesh = to_trimesh(cylinder(peg_radius, 0.03, (0, 0, 0)))
     spec.add_mesh(name="peg", uservert=np.asarray(mesh.vertices).ravel().tolist())
-    peg.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="peg", density=1200, solref=[0.002, 1], solimp=[0.998, 0.999, 0.001, 0.5, 2])
+    peg.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_MESH, meshname="peg", density=1200, solref=[0.002, 1], solimp=[0.998, 0.999, 0.001, 0.5, 2]
+    )
     act = spec.add_actuator(name="z", target="z", trntype=mujoco.mjtTrn.mjTRN_JOINT)
     act.set_to_position(kp=2000, kv=50)
     act.forcelimited, act.forcerange = True, [-10, 10]

@@ -1,4 +1,4 @@
-"""Pick and place in MuJoCo physics: placement errors, contacts, failures, video."""
+"""Assembly by physics: parts gripped by friction, inserted under force control, judged by where they rest."""
 
 import json
 
@@ -9,6 +9,7 @@ import trimesh
 from robot_sim.errors import GraspError, RobotError
 from robot_sim.executor import ExecutorConfig, assemble
 from robot_sim.planner import plan_grasp
+from robot_sim.trials import TrialSettings, disturbed_targets, run_trials
 from sketch2pose.cad.library import load_assembly
 from sketch2pose.cad.parts import make_part
 
@@ -18,45 +19,102 @@ def plate_peg():
     return load_assembly("plate_peg")
 
 
-def test_one_part_is_placed_within_tolerance(plate_peg):
-    peg = plate_peg.part("peg")
-    r = assemble([peg], {"peg": plate_peg.assembled["peg"]}, progress=False)
-    (p,) = r.parts
-    assert r.success and p.placed and p.within_tolerance
-    assert p.error_pos < 0.0003 and p.error_pos_units == pytest.approx(p.error_pos * 1e3)
-    assert p.error_rot_deg < 0.5  # measured 0.06 mm, 0.15 deg
-    assert p.contacts == () and p.grasp_overlap > 0
-    np.testing.assert_allclose(p.T_assembly_part[:3, 3], plate_peg.assembled["peg"][:3, 3], atol=2.0)  # mm
-    assert r.video_path is None and r.frames == 0
+@pytest.fixture(scope="module")
+def plate_peg_run(plate_peg):
+    return assemble(list(plate_peg.parts), plate_peg.assembled, progress=False)
 
 
-def test_plate_and_peg_assembled_in_order_without_arm_contacts(plate_peg):
-    r = assemble(list(plate_peg.parts), plate_peg.assembled, progress=False)
+def test_the_peg_is_inserted_by_force_control_and_rests_in_its_hole(plate_peg_run):
+    r = plate_peg_run
     assert r.success, r.summary()
-    assert [p.name for p in r.parts] == ["plate", "peg"]
-    assert not r.flipped and r.contacts == ()
-    for p in r.parts:
-        assert p.error_pos < 0.0003 and p.error_rot_deg < 0.5 and p.sim_time > 1.0
-    json.dumps(r.to_dict())  # the report is JSON-ready
-    assert "plate" in r.summary()
-
-
-def test_unreachable_part_is_reported_and_earlier_parts_stay_placed(plate_peg):
-    targets = dict(plate_peg.assembled)
-    far = np.eye(4)
-    far[:3, 3] = [1200.0, 0.0, 4.0]  # 1.2 m beyond the plate: out of the arm's reach
-    targets["peg"] = far
-    r = assemble(list(plate_peg.parts), targets, progress=False)
     plate, peg = r.parts
-    assert plate.placed and plate.within_tolerance
-    assert not peg.placed and not r.success
-    assert peg.failure_waypoint in ("carry", "turn", "pre_place", "place") and "IK" in peg.failure_reason
+    assert plate.status == "fixtured" and peg.status == "assembled" and peg.mate == "plate"
+    assert peg.error_pos < 0.0005 and peg.error_rot_deg < 0.5  # measured 0.09 mm, 0.19 deg
+    ins = peg.insertion
+    assert ins.seated and 3.0 < ins.peak_force < 25.0 and 0.5 < ins.duration < 6.0  # measured 6.9 N, 3.1 s
+    assert len(ins.times) == len(ins.forces) == len(ins.depths) and abs(ins.depths[-1]) < 0.001
+    assert r.contacts == () and r.active_welds == ()
+    assert peg.slip < 0.001  # the grasp held through the carry (measured 0.16 mm)
+    d = r.to_dict()
+    json.dumps(d)
+    assert d["success_rate"] == 1.0 and d["parts"][1]["insertion"]["peak_force_n"] == pytest.approx(ins.peak_force)
+    assert "assembled" in r.summary() and "real-time factor" in r.summary()
+
+
+def test_a_target_3_mm_off_jams_and_is_reported_infeasible(plate_peg):
+    targets = dict(plate_peg.assembled)
+    T = targets["peg"].copy()
+    T[0, 3] += 3.0  # mm
+    targets["peg"] = T
+    r = assemble(list(plate_peg.parts), targets, progress=False)
+    peg = r.parts[1]
+    assert not r.success and peg.status == "infeasible"
+    assert "jammed" in peg.failure_reason and "overlaps plate" in peg.failure_reason
+    assert peg.penetration > 0.002 and not peg.insertion.seated
+    assert r.active_welds == ()
+
+
+def test_a_shaft_through_the_flanges_wall_is_infeasible():
+    a = load_assembly("flange_shaft")
+    targets = dict(a.assembled)
+    T = targets["shaft"].copy()
+    T[0, 3] += 12.0  # mm: into the flange's hub wall, a solve that read the wrong circle
+    targets["shaft"] = T
+    r = assemble(list(a.parts), targets, progress=False)
+    shaft = r.parts[1]
+    assert shaft.status == "infeasible" and shaft.penetration > 0.003
+    assert "overlaps flange" in shaft.failure_reason
+
+
+def test_only_declared_fastenings_stay_welded(plate_peg):
+    r = assemble(list(plate_peg.parts), plate_peg.assembled, fastened=["peg"], progress=False)
+    assert r.success and r.active_welds == ("fasten_peg",)
+    with pytest.raises(RobotError, match="fastened"):
+        assemble(list(plate_peg.parts), plate_peg.assembled, fastened=["plate"], progress=False)
+
+
+def test_noisy_trials_of_the_peg_succeed_and_resume(plate_peg, tmp_path):
+    s = TrialSettings(3, 0.3, 0.5, seed=0)
+    path = tmp_path / "trials.json"
+    r = run_trials(plate_peg, s, path)
+    assert r["trials"] == 3 and r["success_rate"] == 1.0 and r["active_welds"] == [[], [], []]
+    targets, noise = disturbed_targets(plate_peg, s, 0)
+    assert 0 < np.linalg.norm(targets["peg"][:3, 3] - plate_peg.assembled["peg"][:3, 3]) < 2.0  # mm
+    assert noise[0] == pytest.approx(0.3e-3 / np.sqrt(3))
+    seen = []
+    again = run_trials(plate_peg, s, path, on_trial=lambda k, row: seen.append(k))
+    assert seen == [] and again["trials"] == 3  # resumed: nothing left to run
+    with pytest.raises(RobotError, match="trials"):
+        TrialSettings(0)
+
+
+@pytest.mark.slow
+def test_a_leg_goes_into_its_socket_in_20_noisy_trials():
+    a = load_assembly("tabletop_leg")
+    r = run_trials(a, TrialSettings(20, 0.3, 0.5, seed=1), None)
+    assert r["success_rate"] >= 0.95, r["parts"]
+
+
+def test_a_leg_goes_into_its_socket_in_noisy_trials():
+    a = load_assembly("tabletop_leg")
+    r = run_trials(a, TrialSettings(2, 0.3, 0.5, seed=1), None)
+    assert r["success_rate"] == 1.0, r["parts"]
+
+
+@pytest.mark.slow
+def test_the_table_is_assembled_by_physics():
+    a = load_assembly("table")
+    r = assemble(list(a.parts), a.assembled, progress=False)
+    assert r.success, r.summary()
+    assert r.flipped and r.active_welds == ()
+    for p in r.parts[1:]:
+        assert p.status == "assembled" and p.mate == "top" and p.error_pos < 0.0005 and p.contacts == ()
 
 
 def test_video_is_written(plate_peg, tmp_path):
     peg = plate_peg.part("peg")
     cfg = ExecutorConfig(video_size=(160, 120), fps=10, return_home=False)
-    r = assemble([peg], {"peg": plate_peg.assembled["peg"]}, video_path=tmp_path / "v.mp4", progress=False, config=cfg)
+    r = assemble([plate_peg.part("plate"), peg], plate_peg.assembled, video_path=tmp_path / "v.mp4", progress=False, config=cfg)
     assert r.video_path.is_file() and r.video_path.stat().st_size > 1000
     assert abs(r.frames - r.sim_time * 10) <= 2
     import imageio.v2 as imageio
@@ -71,46 +129,18 @@ def test_bad_inputs_raise(plate_peg):
     with pytest.raises(RobotError, match="unique"):
         assemble([plate_peg.part("peg")] * 2, plate_peg.assembled, progress=False)
     with pytest.raises(RobotError, match="camera"):
-        assemble([plate_peg.part("peg")], plate_peg.assembled, video_path="/tmp/x.mp4", config=ExecutorConfig(camera="nope"))
+        assemble(list(plate_peg.parts), plate_peg.assembled, video_path="/tmp/x.mp4", config=ExecutorConfig(camera="nope"))
 
 
-def test_a_part_wider_than_the_gripper_is_reported_not_raised():
+def test_a_part_wider_than_the_gripper_is_reported_not_raised(plate_peg):
     disc = trimesh.creation.cylinder(radius=45.0, height=10.0, sections=48)
     slab = make_part("slab", disc, "mm")  # 90 mm across in every direction; the gripper takes 76 mm
-    r = assemble([slab], {"slab": np.eye(4)}, progress=False)
-    (p,) = r.parts
-    assert not p.placed and p.failure_waypoint == "grasp" and "wide" in p.failure_reason
+    T = np.eye(4)
+    T[:3, 3] = [0.0, 0.0, 40.0]
+    r = assemble([plate_peg.part("plate"), slab], {"plate": plate_peg.assembled["plate"], "slab": T}, progress=False)
+    p = r.parts[1]
+    assert not p.placed and p.status == "not attempted" and p.failure_waypoint == "grasp" and "wide" in p.failure_reason
     T = np.eye(4)
     T[:3, 3] = [0.4, -0.2, 0.005]
     with pytest.raises(GraspError, match="90.0 mm wide"):
         plan_grasp(slab.mesh.copy().apply_scale(1e-3), T, T, name="slab")
-
-
-@pytest.mark.slow
-def test_table_is_assembled_within_2_mm_and_2_deg():
-    a = load_assembly("table")
-    r = assemble(list(a.parts), a.assembled, progress=False)
-    assert r.success, r.summary()
-    assert r.flipped
-    for p in r.parts:
-        assert p.error_pos < 0.0003 and p.error_rot_deg < 0.5 and p.contacts == ()
-
-
-def test_gearbox_shaft_is_held_by_the_weld_without_touching_the_housing():
-    # The shaft sits in the housing's bore; closing the pads on it would hit the housing's convex
-    # hull, so the pads stay above it and the weld holds it (grasp_overlap < 0).
-    a = load_assembly("gearbox")
-    r = assemble(list(a.parts), a.assembled, progress=False)
-    assert r.success and r.contacts == (), r.summary()
-    shaft = next(p for p in r.parts if p.name == "shaft")
-    assert shaft.grasp_overlap < 0
-
-
-def test_parts_in_metres_give_the_same_placement(plate_peg):
-    peg = plate_peg.part("peg").in_units("m")
-    T = plate_peg.assembled["peg"].copy()
-    T[:3, 3] *= 1e-3
-    r = assemble([peg], {"peg": T}, progress=False)
-    (p,) = r.parts
-    assert p.within_tolerance and p.units == "m" and p.error_pos_units == p.error_pos
-    np.testing.assert_allclose(p.T_assembly_part[:3, 3], T[:3, 3], atol=2e-3)

@@ -9,7 +9,15 @@ from robot_sim.arm import metric_part
 from robot_sim.errors import PlanningError
 from robot_sim.kinematics import ArmKinematics
 from robot_sim.layout import rot_z, transform, world_mesh
-from robot_sim.planner import PlannerConfig, Waypoint, pick_waypoints, place_waypoints, plan_grasp, plan_trajectory
+from robot_sim.planner import (
+    PlannerConfig,
+    Waypoint,
+    pick_waypoints,
+    place_waypoints,
+    plan_grasp,
+    plan_trajectory,
+    release_waypoints,
+)
 from sketch2pose.cad.library import load_assembly
 
 
@@ -35,10 +43,12 @@ def test_grasp_of_a_leg_is_top_down_across_its_12_mm(leg):
     T = T_start @ g.T_part_tcp
     np.testing.assert_allclose(T[:3, 2], [0, 0, -1], atol=1e-12)  # tool down
     assert abs(T[2, 1]) < 1e-12  # fingers close horizontally
-    assert g.width == pytest.approx(0.012 - 0.0005, abs=1e-4) and g.open_width == pytest.approx(0.012 + 2 * 0.012)
-    assert g.overlap == pytest.approx(0.012)  # the whole pad on the leg, 12 mm below its top
+    # Closed 20 mm inside the leg's width (the finger servos then press with their force limit).
+    assert g.width == pytest.approx(0.0, abs=1e-9) and g.open_width == pytest.approx(0.012 + 2 * 0.012)
+    assert g.overlap == pytest.approx(0.012)  # the whole pad on the leg
     v = transform(T_start, part.mesh.vertices)
-    assert T[2, 3] == pytest.approx(v[:, 2].max() - 0.012)
+    # Low on the leg (grasp_low): fingertips 2 mm above the table, the pads near the end that mates.
+    assert T[2, 3] - 0.006 == pytest.approx(0.002, abs=1e-4)  # the table top is z = 0
     np.testing.assert_allclose(T[:2, 3], v[:, :2].min(0) / 2 + v[:, :2].max(0) / 2, atol=1e-4)
 
 
@@ -57,7 +67,7 @@ def test_grasp_rises_above_placed_parts_under_the_fingers():
     # Fingertips (6 mm below the tcp) clear the plate's top by the 2 mm clearance.
     tip = (T_peg @ held.T_part_tcp)[2, 3] - 0.006
     assert tip == pytest.approx(0.017 + 0.002, abs=1e-4)
-    assert held.overlap > 0 and held.width == pytest.approx(0.018 - 0.0005, abs=2e-4)  # on the head
+    assert held.overlap > 0 and held.width == pytest.approx(0.0, abs=1e-9)  # on the head: 18 mm - 20 mm squeeze, clipped
 
 
 def test_waypoints_follow_the_pick_and_place_sequence(leg):
@@ -67,10 +77,14 @@ def test_waypoints_follow_the_pick_and_place_sequence(leg):
     G = pick[-1].T_world_tcp
     place = place_waypoints(g, G, T_place, [], 0.06, part.mesh)
     names = [w.name for w in pick + place]
-    assert names == ["pre_grasp", "grasp", "lift", "carry", "turn", "pre_place", "place", "release", "retreat"]
-    assert pick[1].event == "attach" and place[-2].event == "release"
+    assert names == ["pre_grasp", "grasp", "lift", "carry", "turn", "pre_place", "pre_insert"]
+    assert pick[1].event == "grasp"
     P = T_place @ g.T_part_tcp
-    np.testing.assert_allclose(place[-3].T_world_tcp, P)
+    up = place[-1].T_world_tcp[2, 3] - P[2, 3]
+    np.testing.assert_allclose(place[-1].T_world_tcp[:3, :3], P[:3, :3])
+    assert up == pytest.approx(0.003)  # nothing under it: the insertion starts 3 mm above the target
+    rel = release_waypoints(g, P)
+    assert [w.name for w in rel] == ["release", "retreat"] and rel[0].event == "release"
     for w in place[:3]:  # carried above everything on the table
         assert w.T_world_tcp[2, 3] - g.height >= 0.06 + 0.03 - 1e-9
 
@@ -81,6 +95,7 @@ def test_trajectory_is_continuous_within_speed_limits_and_reaches_the_waypoints(
     g = plan_grasp(part.mesh, T_start, T_place, name="leg")
     wps = pick_waypoints(g, T_start, cfg)
     wps += place_waypoints(g, wps[-1].T_world_tcp, T_place, [], 0.06, part.mesh, cfg)
+    wps += release_waypoints(g, wps[-1].T_world_tcp, cfg)
     traj = plan_trajectory(kin, wps, kin.q_home, part="leg", t_start=1.0, config=cfg)
     segs = traj.segments
     assert segs[0].t0 == 1.0
