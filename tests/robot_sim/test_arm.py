@@ -86,7 +86,7 @@ def test_body_pose_maps_file_frame_vertices_where_expected(plate_peg):
 
 
 def test_parts_rest_on_the_table_and_nothing_is_welded(plate_peg):
-    parts, T_wt, start, cell = plate_peg
+    parts, _, start, cell = plate_peg
     cell.reset()
     for _ in range(500):
         mujoco.mj_step(cell.model, cell.data)

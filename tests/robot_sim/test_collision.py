@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from robot_sim.model import CellPart, add_collision
 from robot_sim.collision import Collision, collision_geometry, concavity, decompose
+from robot_sim.model import CellPart, add_collision
 from sketch2pose.cad.shapes import box, cylinder, difference, to_trimesh
 
 R = 0.005  # bore radius [m]
