@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--assemblies", nargs="+", default=list(ASSEMBLIES))
     ap.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS))
-    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--trials", type=int, default=20, help="trials per assembly and setting")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "assembly_trials.json")
     args = ap.parse_args(argv)
@@ -61,10 +61,17 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [(a, s, args.trials, str(folder)) for a in args.assemblies for s in args.settings]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        rows = list(pool.map(one, jobs))
+        list(pool.map(one, jobs))
+    # The summary covers every run in the folder, so runs of several invocations add up.
+    rows = []
+    for f in sorted(folder.glob("*.json")):
+        r = json.loads(f.read_text())
+        setting = next((k for k, v in SETTINGS.items() if r["settings"]["noise_mm"] == v[0] and r["settings"]["noise_deg"] == v[1]
+                        and r["settings"]["offset_mm"] == v[2]), "custom")  # fmt: skip
+        r = {k: v for k, v in r.items() if k != "trials_detail"}
+        rows.append({**r, "setting": setting, "file": str(f.relative_to(ROOT))})
     out = {
         "command": "python benchmarks/assembly_trials.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-        "trials": args.trials,
         "cpu_count": os.cpu_count(),
         "wall_s": time.perf_counter() - t0,
         "rows": rows,
