@@ -51,6 +51,7 @@ from robot_sim.planner import (
     plan_trajectory,
     release_waypoints,
 )
+from robot_sim.plots import plot_insertions
 from robot_sim.reports import Contact, ExecutionReport, PartReport
 from robot_sim.runner import Runner
 from robot_sim.video import Video
@@ -73,6 +74,8 @@ class ExecutorConfig:
         settle_after: time after a release before the part is judged [s].
         fps: video frame rate [1/s].
         video_size: video width and height [px].
+        close_size: the close-up video's width and height [px] (it follows the part in the hand,
+            with the insertion force drawn as a strip chart).
         camera: the scene camera filmed.
         return_home: move the arm home after the last part.
         planner: pick-and-place settings.
@@ -85,6 +88,7 @@ class ExecutorConfig:
     settle_after: float = 1.0
     fps: int = 25
     video_size: tuple[int, int] = (480, 360)
+    close_size: tuple[int, int] = (320, 240)
     camera: str = "overview"
     return_home: bool = True
     planner: PlannerConfig = field(default_factory=PlannerConfig)
@@ -150,9 +154,14 @@ def assemble(
     cell.reset()
     kin = ArmKinematics()
     q_home = home_q(Path(scene_xml))
-    video = None if video_path is None else Video(cell.model, Path(video_path), cfg.video_size, cfg.fps, cfg.camera)
+    video = close = None
+    if video_path is not None:
+        video = Video(cell.model, Path(video_path), cfg.video_size, cfg.fps, cfg.camera)
+        close = Video(
+            cell.model, close_up_path(video_path), cfg.close_size, cfg.fps, cfg.camera, follow=lambda d: _look_at(cell, runner)
+        )
     bar = tqdm(total=None, unit="sim s", disable=not progress, desc="assembling", bar_format="{desc}: {n:.1f} sim s {postfix}")
-    runner = Runner(cell, video, cfg.fps, bar)
+    runner = Runner(cell, video, cfg.fps, bar, close)
     plan_time = 0.0
     reports: dict[str, PartReport] = {base.name: judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)}
     try:
@@ -248,10 +257,11 @@ def assemble(
         reports[base.name] = judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)
     finally:
         bar.close()
-        if video is not None:
-            video.close()
+        for v in (video, close):
+            if v is not None:
+                v.close()
     out = tuple(reports[n] for n in names)
-    return ExecutionReport(
+    report = ExecutionReport(
         parts=out,
         T_world_assembly=T_wa,
         flipped=flipped,
@@ -260,10 +270,26 @@ def assemble(
         wall_time=time.perf_counter() - wall0,
         plan_time=plan_time,
         video_path=None if video is None else video.path,
+        close_up_path=None if close is None else close.path,
         frames=0 if video is None else video.frames,
         home_contacts=home_contacts,
         active_welds=tuple(cell.active_welds()),
     )
+    if video_path is not None:
+        plot_insertions(report, Path(video_path).with_name(f"{Path(video_path).stem}_forces.png"))
+    return report
+
+
+def close_up_path(video_path: str | Path) -> Path:
+    """Where the close-up of the insertions goes: beside the video, `<name>_insertion.mp4`."""
+    p = Path(video_path)
+    return p.with_name(f"{p.stem}_insertion{p.suffix or '.mp4'}")
+
+
+def _look_at(cell: Cell, runner: Runner) -> np.ndarray:
+    """The close-up camera's target: the part in the hand (or last inserted), else the base."""
+    name = runner.held or cell.part_names[0]
+    return cell.data.xipos[cell.part_body[name]].copy()
 
 
 def _metric(T, p, what: str) -> np.ndarray:

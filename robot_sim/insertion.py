@@ -174,6 +174,7 @@ def insert(
         peak = max(peak, push)
         times.append(t)
         forces.append(push)
+        runner.forces.append((cell.data.time, push))
         depths.append(depth)
         commands.append(height)
         wrenches.append(w)

@@ -91,6 +91,7 @@ class ExecutionReport:
         frames: video frames written.
         home_contacts: arm contacts while going home after the last part.
         active_welds: weld equalities on at the end (declared fastenings only).
+        close_up_path: the close-up MP4 of the insertions (None without video).
     """
 
     parts: tuple[PartReport, ...]
@@ -104,6 +105,7 @@ class ExecutionReport:
     frames: int = 0
     home_contacts: tuple[Contact, ...] = ()
     active_welds: tuple[str, ...] = ()
+    close_up_path: Path | None = None
 
     @property
     def contacts(self) -> tuple[Contact, ...]:
@@ -150,6 +152,7 @@ class ExecutionReport:
             "real_time_factor": self.sim_time / max(self.wall_time, 1e-9),
             "plan_time_s": self.plan_time,
             "video": None if self.video_path is None else str(self.video_path),
+            "close_up_video": None if self.close_up_path is None else str(self.close_up_path),
             "frames": self.frames,
             "active_welds": list(self.active_welds),
             "parts": [_part_dict(p) for p in self.parts],

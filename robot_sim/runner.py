@@ -18,11 +18,13 @@ ON_THE_WAY = ("lift", "carry", "turn", "pre_place", "pre_insert")  # moves on wh
 class Runner:
     """Steps the physics along trajectories: servo commands, events, contacts, video, progress."""
 
-    def __init__(self, cell: Cell, video: Video | None, fps: int, bar: tqdm) -> None:
-        self.cell, self.video, self.bar = cell, video, bar
+    def __init__(self, cell: Cell, video: Video | None, fps: int, bar: tqdm, close_video: Video | None = None) -> None:
+        self.cell, self.video, self.bar, self.close_video = cell, video, bar, close_video
         self.dt = cell.model.opt.timestep
         self.frame_dt = 1.0 / fps
         self.next_frame = 0.0
+        self.held: str | None = None  # the close-up camera follows it
+        self.forces: list[tuple[float, float]] = []  # (time [s], axial force [N]) while inserting
         self.contacts: dict[tuple[str, str, str], float] = {}
         self.part_contacts: list[tuple[str, str]] = []
         self.steps = 0
@@ -40,8 +42,12 @@ class Runner:
                 for other in cell.touching(held):
                     if other not in ("arm", "table", "floor") and (name, other) not in self.part_contacts:
                         self.part_contacts.append((name, other))
+        if held is not None:
+            self.held = held
         if self.video is not None and cell.data.time + 1e-9 >= self.next_frame:
             self.video.frame(cell.data)
+            if self.close_video is not None:
+                self.close_video.frame(cell.data, force_strip(self.forces, cell.data.time, self.held, name))
             self.next_frame += self.frame_dt
 
     def hold(self, duration: float, q: np.ndarray, opening: float, name: str = "settle") -> None:
@@ -77,6 +83,32 @@ class Runner:
         out = tuple(Contact(a, b, w, t) for (a, b, w), t in sorted(self.contacts.items(), key=lambda kv: kv[1]))
         self.contacts = {}
         return out
+
+
+def force_strip(
+    forces: list[tuple[float, float]], now: float, part: str | None, phase: str, span: float = 4.0, top: float = 25.0
+):
+    """An annotate(image) for the close-up video: the axial insertion force of the last `span`
+    seconds as a strip chart along the bottom (0 to `top` N), with the part, phase and force."""
+    recent = [(t, f) for t, f in forces[-2000:] if t > now - span]
+    label = f"{part or '-'}: {phase}" + (f"  {recent[-1][1]:5.1f} N" if recent and phase == "insert" else "")
+
+    def annotate(image: np.ndarray) -> None:
+        from PIL import Image, ImageDraw
+
+        h, w = image.shape[:2]
+        strip = max(30, h // 4)
+        pil = Image.fromarray(image)
+        draw = ImageDraw.Draw(pil)
+        draw.rectangle([0, h - strip, w, h], fill=(20, 22, 26))
+        draw.text((4, 2), label, fill=(255, 255, 255))
+        draw.text((4, h - strip + 2), f"{top:.0f} N", fill=(150, 150, 150))
+        if len(recent) > 1:
+            pts = [(w * (t - now + span) / span, h - 2 - (strip - 4) * min(max(f, 0.0), top) / top) for t, f in recent]
+            draw.line(pts, fill=(255, 170, 60), width=2)
+        image[:] = np.asarray(pil)
+
+    return annotate
 
 
 def pose_error(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:

@@ -55,9 +55,23 @@ class Video:
         camera: the scene camera filmed.
         composite: render the static background once and only the moving geoms per frame (the
             same pixels, cheaper); False renders everything every frame.
+        follow: None for the fixed `camera`; else a free camera that looks at follow(data) (a
+            world point [m], from `distance` [m] at `azimuth` / `elevation` [deg]), rendered whole.
     """
 
-    def __init__(self, model: mujoco.MjModel, path: Path, size: tuple[int, int], fps: int, camera: str, composite: bool = True):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        path: Path,
+        size: tuple[int, int],
+        fps: int,
+        camera: str,
+        composite: bool = True,
+        follow=None,
+        distance: float = 0.16,
+        azimuth: float = 135.0,
+        elevation: float = -20.0,
+    ):
         import imageio.v2 as imageio
 
         names = [model.camera(i).name for i in range(model.ncam)]
@@ -74,9 +88,14 @@ class Video:
         self.rect = mujoco.MjrRect(0, 0, w, h)
         self.option = mujoco.MjvOption()
         self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self.camera.fixedcamid = model.camera(camera).id
-        self.composite = composite and scene_is_opaque(model)
+        self.follow = follow
+        if follow is None:
+            self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            self.camera.fixedcamid = model.camera(camera).id
+        else:
+            self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+            self.camera.distance, self.camera.azimuth, self.camera.elevation = distance, azimuth, elevation
+        self.composite = composite and scene_is_opaque(model) and follow is None
         self.static_geoms = np.flatnonzero(model.body_weldid[model.geom_bodyid] == 0)
         self.bg_key: np.ndarray | None = None
         self.scenes = [mujoco.MjvScene(model, maxgeom=10000) for _ in range(SCENES)]
@@ -105,9 +124,12 @@ class Video:
             self.worker.shutdown()
             raise
 
-    def frame(self, data: mujoco.MjData) -> None:
-        """Take a frame of `data` now and append it to the video (rendered and written in the background)."""
-        self._submit(data, write=True)
+    def frame(self, data: mujoco.MjData, annotate=None) -> None:
+        """Take a frame of `data` now and append it to the video (rendered and written in the
+        background); annotate(image) may draw on the (h, w, 3) image before it is written."""
+        if self.follow is not None:
+            self.camera.lookat[:] = self.follow(data)
+        self._submit(data, write=True, annotate=annotate)
         self.frames += 1
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
@@ -133,16 +155,16 @@ class Video:
             raise error
 
     # -- the caller's thread -----------------------------------------------------------------
-    def _submit(self, data: mujoco.MjData, write: bool) -> Future:
+    def _submit(self, data: mujoco.MjData, write: bool, annotate=None) -> Future:
         if self.closed:
             raise RobotError(f"video {self.path} is closed")
         if not self.composite:
-            return self._job(data, _ALL, self._draw_all, write)
+            return self._job(data, _ALL, self._draw_all, write, annotate)
         key = self._background_key(data)
         if self.bg_key is None or not np.array_equal(key, self.bg_key):
             self._job(data, _STATIC, self._draw_background)
             self.bg_key = key
-        return self._job(data, _MOVING, self._draw_composite, write)
+        return self._job(data, _MOVING, self._draw_composite, write, annotate)
 
     def _job(self, data: mujoco.MjData, catmask: int, fn, *args) -> Future:
         """Copy `data` into the next free scene and queue fn(scene, *args) on the worker."""
@@ -177,12 +199,12 @@ class Video:
         mujoco.mjr_render(self.rect, scn, self.context)
         mujoco.mjr_readPixels(self.bg_rgb, self.bg_depth, self.rect, self.context)
 
-    def _draw_all(self, scn: mujoco.MjvScene, write: bool) -> np.ndarray:
+    def _draw_all(self, scn: mujoco.MjvScene, write: bool, annotate=None) -> np.ndarray:
         mujoco.mjr_render(self.rect, scn, self.context)
         mujoco.mjr_readPixels(self.rgb, None, self.rect, self.context)
-        return self._emit(self.rgb, write)
+        return self._emit(self.rgb, write, annotate)
 
-    def _draw_composite(self, scn: mujoco.MjvScene, write: bool) -> np.ndarray:
+    def _draw_composite(self, scn: mujoco.MjvScene, write: bool, annotate=None) -> np.ndarray:
         mujoco.mjr_render(self.rect, scn, self.context)
         mujoco.mjr_readPixels(self.rgb, self.depth, self.rect, self.context)
         # A moving geom's pixel wins where it is drawn and not behind the background (ties go to
@@ -192,10 +214,12 @@ class Video:
         out = self.out.view(_RGB)[..., 0]
         np.copyto(out, self.bg_rgb.view(_RGB)[..., 0])
         np.copyto(out, self.rgb.view(_RGB)[..., 0], where=mask)
-        return self._emit(self.out, write)
+        return self._emit(self.out, write, annotate)
 
-    def _emit(self, bottom_up: np.ndarray, write: bool) -> np.ndarray:
+    def _emit(self, bottom_up: np.ndarray, write: bool, annotate=None) -> np.ndarray:
         image = np.ascontiguousarray(bottom_up[::-1])  # OpenGL's rows run bottom up
+        if annotate is not None:
+            annotate(image)
         if write:
             self.writer.append_data(image)
         return image

@@ -67,9 +67,14 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
         for row in rows:
             r = arm.get(row["part"])
             if r is not None:
+                row["arm_status"] = r.status  # assembled / fixtured / infeasible / failed / not attempted
+                row["arm_reason"] = r.failure_reason
                 row["arm_error_mm"] = r.error_pos_units
                 row["arm_error_deg"] = r.error_rot_deg
                 row["arm_contacts"] = len(r.contacts)
+                if r.insertion is not None:
+                    row["insert_peak_n"] = r.insertion.peak_force
+                    row["insert_seconds"] = r.insertion.duration if r.insertion.seated else None
                 if r.T_assembly_part is not None and row["part"] in truth:
                     # Where the arm left the part, against the truth: the solve's error plus the arm's.
                     part = problem.part(row["part"])
@@ -96,11 +101,11 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
         f"Solved from the drawings in {t_solve:.1f} s; whole demo {seconds:.1f} s.",
         "",
         f"| step | part | status | agent steps | renders | drawing dist [px] | rot err [deg] | plane err [{units}] "
-        f"| depth err [{units}] | ADD-S ok | depth rule | arm vs solved [mm / deg] | placed vs truth [mm / deg] |",
+        f"| depth err [{units}] | ADD-S ok | depth rule | arm: status, rest vs solved [mm / deg] | placed vs truth [mm / deg] |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        arm = f"{r['arm_error_mm']:.2f} / {r['arm_error_deg']:.2f}" if "arm_error_mm" in r else "-"
+        arm = f"{r['arm_status']}: {r['arm_error_mm']:.2f} / {r['arm_error_deg']:.2f}" if "arm_status" in r else "-"
         placed = f"{r['placed_vs_truth_mm']:.2f} / {r['placed_vs_truth_deg']:.2f}" if "placed_vs_truth_mm" in r else "-"
         if "rotation_deg" in r:
             ok = "yes" if r["adds_ok"] else "no"
@@ -116,8 +121,14 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
     if report is not None:
         contacts = sum(len(p.contacts) for p in report.parts)
         lines.append(
-            f"Arm: video {report.video_path}; every part within 2 mm / 2 deg of its solved pose: {report.success}; "
-            f"arm contacts with the table or placed parts: {contacts}."
+            f"Arm (MuJoCo physics: friction grasp, force-controlled insertion, judged 1 s after release): "
+            f"video {report.video_path}, close-up of the insertions {report.close_up_path}, wrist forces "
+            f"{Path(report.video_path).with_name('assembly_forces.png')}; {report.success_rate:.0%} of the parts assembled at their solved poses; "
+            f"arm contacts with the table or placed parts: {contacts}; real-time factor "
+            f"{report.sim_time / max(report.wall_time, 1e-9):.1f}; welds on at the end: {list(report.active_welds) or 'none'}."
         )
+        for p in report.parts:
+            if p.status not in ("assembled", "fixtured"):
+                lines.append(f"- {p.name}: {p.status}: {p.failure_reason}")
     lines.extend(notes)
     return "\n".join(lines) + "\n"
