@@ -123,7 +123,8 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
         lines.append(
             f"Arm (MuJoCo physics: friction grasp, force-controlled insertion, judged 1 s after release): "
             f"video {report.video_path}, close-up of the insertions {report.close_up_path}, wrist forces "
-            f"{Path(report.video_path).with_name('assembly_forces.png')}; {report.success_rate:.0%} of the parts assembled at their solved poses; "
+            f"{Path(report.video_path).with_name('assembly_forces.png')}; "
+            f"{report.success_rate:.0%} of the parts assembled at their solved poses; "
             f"arm contacts with the table or placed parts: {contacts}; real-time factor "
             f"{report.sim_time / max(report.wall_time, 1e-9):.1f}; welds on at the end: {list(report.active_welds) or 'none'}."
         )
