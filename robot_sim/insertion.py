@@ -6,7 +6,9 @@ control period the wrist force is read (tared at the start), and the commanded t
 - down at `speed` while the part pushes back less than `contact_force`; once it pushes more,
   the command backs off in proportion to the excess over `press_force` (never harder than
   `force_limit`: the descent stops);
-- sideways along the lateral force (`lateral_gain`), so a chamfer or a bore's edge steers it.
+- sideways along the lateral force (`lateral_gain`), so a chamfer or a bore's edge steers it;
+- turned about the tcp along the contact moment (`tilt_gain`, at most `tilt_max_deg`), so a
+  part tilted in its bore (a wedge: two-point contact) straightens.
 
 Contact within `seat_window` of the target is a seat. Contact higher up is a jam. Before the
 part has entered its hole, keeping `press_force`, the tcp walks an Archimedean spiral (pitch
@@ -25,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from robot_sim.arm import Cell
 from robot_sim.kinematics import ArmKinematics, IKConfig
@@ -46,6 +49,8 @@ class InsertionConfig:
         overtravel: the goal lies this far below the target, to press the part home [m].
         seat_window: contact within this of the target is a seat [m].
         lateral_gain: sideways admittance [m/s per N].
+        tilt_gain: rotational admittance about the tcp, square to the tool axis [rad/s per N m].
+        tilt_max_deg: the command turns at most this far from the target's orientation [deg].
         backoff_gain: axial admittance above press_force [m/s per N].
         spiral_pitch: distance between the spiral's turns [m].
         spiral_radius: the search's reach about the jam point [m].
@@ -70,6 +75,8 @@ class InsertionConfig:
     overtravel: float = 0.0015
     seat_window: float = 0.0008
     lateral_gain: float = 1e-3
+    tilt_gain: float = 2.0
+    tilt_max_deg: float = 2.0
     backoff_gain: float = 1.5e-3
     spiral_pitch: float = 0.0003
     spiral_radius: float = 0.0016
@@ -144,6 +151,7 @@ def insert(
     height = float(-a @ start[:3, 3]) - z_goal  # command: height of the tcp above the target
     stroke = height
     offset = np.zeros(3)  # lateral command offset [m]
+    tilt = np.zeros(3)  # rotation of the command about the tcp [rad, as a rotation vector]
     lateral_axes = np.linalg.svd(np.eye(3) - np.outer(a, a))[0][:, :2]
     q = np.asarray(q_start, float).copy()
     f_filt = np.zeros(6)
@@ -155,6 +163,7 @@ def insert(
     reason = None
     while True:
         T_cmd = T_goal.copy()
+        T_cmd[:3, :3] = Rotation.from_rotvec(tilt).as_matrix() @ T_goal[:3, :3]
         T_cmd[:3, 3] = T_goal[:3, 3] - a * height + offset
         res = kin.ik(T_cmd, q, config=ik_cfg)
         if res.success or res.error_pos < 1e-4:
@@ -168,7 +177,12 @@ def insert(
         # reads along +a, one pushing it sideways reads the opposite way.
         push = float(a @ f_filt[:3])
         lateral = -(f_filt[:3] - (f_filt[:3] @ a) * a)  # the sideways force on the part
+        # The moment of the contact forces about the tcp (the sensor sits above it), square to the
+        # tool axis: turning the part along it frees a wedge.
         T_tcp = cell.tcp_pose()
+        r_tcp = T_tcp[:3, 3] - cell.data.site_xpos[cell.ft_site]
+        moment = -(f_filt[3:] - np.cross(r_tcp, f_filt[:3]))
+        moment -= (moment @ a) * a
         depth = float(-a @ T_tcp[:3, 3]) - z_goal
         t = cell.data.time - t0
         peak = max(peak, push)
@@ -218,6 +232,10 @@ def insert(
         if push > cfg.force_limit:
             height = max(height, depth)
         offset = offset + cfg.lateral_gain * lateral * dt
+        tilt = tilt + cfg.tilt_gain * moment * dt
+        angle = float(np.linalg.norm(tilt))
+        if angle > np.radians(cfg.tilt_max_deg):
+            tilt *= np.radians(cfg.tilt_max_deg) / angle
         if state == "seat" and t - t_seat >= cfg.seat_hold:
             break
         if t > cfg.timeout:
