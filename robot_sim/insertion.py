@@ -51,6 +51,8 @@ class InsertionConfig:
         lateral_gain: sideways admittance [m/s per N].
         tilt_gain: rotational admittance about the tcp, square to the tool axis [rad/s per N m].
         tilt_max_deg: the command turns at most this far from the target's orientation [deg].
+        tilt_before_entry: comply in rotation before the part has entered its hole too (else only
+            after: the moments at a rim and of the search's drag then turn nothing).
         backoff_gain: axial admittance above press_force [m/s per N].
         spiral_pitch: distance between the spiral's turns [m].
         spiral_radius: the search's reach about the jam point [m].
@@ -77,6 +79,7 @@ class InsertionConfig:
     lateral_gain: float = 1e-3
     tilt_gain: float = 2.0
     tilt_max_deg: float = 2.0
+    tilt_before_entry: bool = False
     backoff_gain: float = 1.5e-3
     spiral_pitch: float = 0.0003
     spiral_radius: float = 0.0016
@@ -232,7 +235,8 @@ def insert(
         if push > cfg.force_limit:
             height = max(height, depth)
         offset = offset + cfg.lateral_gain * lateral * dt
-        tilt = tilt + cfg.tilt_gain * moment * dt
+        if entered or cfg.tilt_before_entry:
+            tilt = tilt + cfg.tilt_gain * moment * dt
         angle = float(np.linalg.norm(tilt))
         if angle > np.radians(cfg.tilt_max_deg):
             tilt *= np.radians(cfg.tilt_max_deg) / angle
