@@ -34,8 +34,14 @@ def _noise(text: str) -> tuple[float, float]:
     return mm, deg
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line and exit status 2, as for every other bad input
+        print(f"robot_sim: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="python -m robot_sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("assembly", help="bundled assembly name (e.g. table, plate_peg) or assembly.yaml path")

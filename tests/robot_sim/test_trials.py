@@ -62,3 +62,14 @@ def test_the_summary_counts_attempted_parts_only():
     assert s["real_time_factor"] == 2.0 and s["time_to_seat_s_median"] == 2.0
     with pytest.raises(RobotError, match="noise"):
         TrialSettings(1, noise_mm=-1.0)
+
+
+def test_the_command_line_rejects_bad_input_in_one_line(capsys):
+    from robot_sim.__main__ import main
+
+    for argv in (["nope"], ["table", "--trials", "0"], ["table", "--trials", "2", "--noise", "x"]):
+        with pytest.raises(SystemExit) as e:
+            raise SystemExit(main(argv))
+        assert e.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("robot_sim: error:")
