@@ -41,9 +41,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(
-        prog="python -m robot_sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = _Parser(prog="python -m robot_sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("assembly", help="bundled assembly name (e.g. table, plate_peg) or assembly.yaml path")
     ap.add_argument("--video", type=Path, help="write an MP4 of the overview camera here (one run)")
     ap.add_argument("--camera", default="overview", help="scene camera to film (overview, top, closeup)")
