@@ -67,6 +67,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args) -> int:
+    if args.trials is None and (args.noise != (0.0, 0.0) or args.offset):
+        raise RobotError("--noise and --offset disturb trials: give --trials N with them")
+    if args.trials is not None and args.video is not None:
+        raise RobotError("--video films one run; leave it out with --trials")
     a = load_assembly(args.assembly)
     cfg = ExecutorConfig(fps=args.fps, video_size=tuple(args.size), camera=args.camera)
     if args.trials is not None:

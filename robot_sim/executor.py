@@ -131,6 +131,8 @@ def assemble(
     missing = [n for n in names if n not in T_target]
     if missing:
         raise RobotError(f"no target pose for parts {missing}; T_target has {sorted(T_target)}")
+    if T_check is not None and any(n not in T_check for n in names):
+        raise RobotError(f"no pose to judge parts {[n for n in names if n not in T_check]} by; T_check has {sorted(T_check)}")
     unknown = sorted(set(fastened) - set(names[1:]))
     if unknown:
         raise RobotError(f"fastened names parts that are not assembled after the base: {unknown}; the parts are {names}")

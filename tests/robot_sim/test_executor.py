@@ -128,6 +128,8 @@ def test_bad_inputs_raise(plate_peg):
         assemble(list(plate_peg.parts), {"plate": np.eye(4)}, progress=False)
     with pytest.raises(RobotError, match="unique"):
         assemble([plate_peg.part("peg")] * 2, plate_peg.assembled, progress=False)
+    with pytest.raises(RobotError, match="judge"):
+        assemble(list(plate_peg.parts), plate_peg.assembled, T_check={"plate": np.eye(4)}, progress=False)
     with pytest.raises(RobotError, match="camera"):
         assemble(list(plate_peg.parts), plate_peg.assembled, video_path="/tmp/x.mp4", config=ExecutorConfig(camera="nope"))
 

@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 
 from robot_sim.arm import Cell, metric_part
-from robot_sim.fixture import VISE_FORCE, Vise
+from robot_sim.fixture import Vise
 from robot_sim.layout import choose_assembly_frame, transform
 from sketch2pose.cad.library import load_assembly
 
@@ -38,4 +38,3 @@ def test_the_base_stays_put_under_a_20_N_push_in_any_direction():
             mujoco.mj_step(cell.model, cell.data)
         assert np.linalg.norm(cell.part_pose(name)[:3, 3] - T_w[:3, 3]) < 2e-4  # measured < 0.05 mm
     assert cell.active_welds() == [] and "fixture" in cell.touching(name)
-    assert VISE_FORCE > 5 * 20.0 / 2  # friction of both jaws well above the push

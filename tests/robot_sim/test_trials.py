@@ -67,7 +67,8 @@ def test_the_summary_counts_attempted_parts_only():
 def test_the_command_line_rejects_bad_input_in_one_line(capsys):
     from robot_sim.__main__ import main
 
-    for argv in (["nope"], ["table", "--trials", "0"], ["table", "--trials", "2", "--noise", "x"]):
+    bad = (["nope"], ["table", "--trials", "0"], ["table", "--trials", "2", "--noise", "x"], ["table", "--offset", "3"])
+    for argv in bad:
         with pytest.raises(SystemExit) as e:
             raise SystemExit(main(argv))
         assert e.value.code == 2
