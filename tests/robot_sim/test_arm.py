@@ -133,7 +133,7 @@ def test_the_grasp_holds_by_friction_and_the_fingers_are_coupled():
             cell.command(q, 0.0)
             mujoco.mj_step(cell.model, cell.data)
         T1 = np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(leg)
-        assert np.linalg.norm(T1[:3, 3] - T0[:3, 3]) < 1e-4  # measured 9 um and 18 um
+        assert np.linalg.norm(T1[:3, 3] - T0[:3, 3]) < 1e-4  # measured 25 um along the closing axis, < 1 um up into the hand
     assert cell.active_welds() == []
 
 

@@ -72,7 +72,7 @@ def test_a_peg_0_2_mm_under_the_bore_passes_and_0_2_mm_over_jams():
 def test_a_peg_rests_on_a_blind_bores_floor_with_micrometres_of_penetration():
     tip, pen = _push(R - 0.0001, _plate(blind=True), seconds=1.2)
     assert abs(tip - 0.004) < 5e-5  # the floor is 4 mm up
-    assert pen < 2e-5  # measured 10 um under the 10 N push (README: robot_sim)
+    assert pen < 2e-5  # measured 5.8 um under the 10 N push (README: robot_sim)
 
 
 def test_a_stepped_shaft_is_cut_at_its_shoulder_not_hulled_over_it():
