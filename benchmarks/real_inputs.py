@@ -98,7 +98,7 @@ def _bundled(split: str, name: str) -> Source:
 
     parts = []
     for i, p in enumerate(a.parts):
-        entry = {"name": p.name, "mesh": str(Path(p.source).resolve()), "symmetry": p.symmetry.to_dict()}
+        entry = {"name": p.name, "mesh": str(Path(p.source).resolve()), "symmetry": p.symmetry.to_dict()} | p.cad_keys()
         if i == 0:
             entry["pose"] = np.asarray(a.assembled[p.name]).tolist()
         parts.append(entry)

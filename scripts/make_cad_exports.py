@@ -8,6 +8,9 @@ python3, not the venv): CAD exports by another program for the STEP reader's tes
   wedge_edges.json points sampled along every sharp edge of the wedge (FreeCAD's own BREP: the
                    two faces' normals differ at the edge) [mm]
   face.step        a lone rectangular face, no solid: must be refused
+  shaft_support.step  three loose solids (no App::Part): a block with a 12.4 mm bore, a 12 mm
+                   shaft through it and a collar on top, turned 30 deg: the CAD flow
+                   import -> render -> solve -> demo on one multi-solid file
 
 Run: python3 scripts/make_cad_exports.py
 """
@@ -70,6 +73,21 @@ def main() -> None:
     wedge_shape = wedge_shape.cut(hole)
     wedge = doc.addObject("Part::Feature", "wedge")
     wedge.Shape = wedge_shape
+    support = []
+    shapes = {
+        "block": Part.makeBox(60, 40, 20).cut(Part.makeCylinder(6.2, 20, FreeCAD.Vector(30, 20, 0))),
+        "shaft": Part.makeCylinder(6, 60),
+        "collar": Part.makeCylinder(12, 8).cut(Part.makeCylinder(6.1, 8)),
+    }
+    placements = {
+        "block": FreeCAD.Placement(),
+        "shaft": FreeCAD.Placement(FreeCAD.Vector(30, 20, -10), FreeCAD.Rotation()),
+        "collar": FreeCAD.Placement(FreeCAD.Vector(30, 20, 20), FreeCAD.Rotation(FreeCAD.Vector(0, 0, 1), 30)),
+    }
+    for name, shape in shapes.items():
+        obj = doc.addObject("Part::Feature", name)
+        obj.Shape, obj.Placement = shape, placements[name]
+        support.append(obj)
     face = doc.addObject("Part::Feature", "face")
     face.Shape = Part.makePlane(10, 20)
     doc.recompute()
@@ -77,6 +95,7 @@ def main() -> None:
     Import.export([assembly], str(OUT / "plate_peg.step"))
     Import.export([wedge], str(OUT / "wedge.step"))
     Import.export([face], str(OUT / "face.step"))
+    Import.export(support, str(OUT / "shaft_support.step"))
     mesh = Mesh.Mesh(wedge_shape.tessellate(0.01))
     mesh.write(str(OUT / "wedge.stl"))
     (OUT / "wedge_edges.json").write_text(json.dumps({"units": "mm", "points": sharp_edge_points(wedge_shape)}))

@@ -61,6 +61,8 @@ class Part:
         feature_angle_deg: dihedral angle above which an edge of a mesh is drawn [deg].
         cad_edges: a CAD solid's drawable edges (its BREP's sharp face boundaries); None for a
             mesh, whose edges come from the dihedral angle test.
+        solid: a CAD part's solid name in its file (None for a mesh): with `source`, where it came from.
+        tolerance: a CAD part's tessellation tolerance [units] (None: the default).
     """
 
     name: str
@@ -70,6 +72,14 @@ class Part:
     source: Path | None = None
     feature_angle_deg: float = 30.0
     cad_edges: EdgeSet | None = None
+    solid: str | None = None
+    tolerance: float | None = None
+
+    def cad_keys(self) -> dict:
+        """The problem-file keys that find this part again in its CAD file (`solid`, `tolerance`),
+        those that are set."""
+        keys = {"solid": self.solid, "tolerance": self.tolerance}
+        return {k: v for k, v in keys.items() if v is not None}
 
     @cached_property
     def edges(self) -> EdgeSet:
@@ -240,7 +250,7 @@ def load_part(
     if path.suffix.lower() in CAD_FORMATS:
         cad = _read_cad_cached(path, units, tolerance)
         found = cad.solid(solid)
-        return cad_part(found, units, name or found.name, symmetry, path)
+        return replace(cad_part(found, units, name or found.name, symmetry, path), tolerance=tolerance)
     if solid is not None:
         raise MeshError(f"part file {path} is a mesh, which holds one body: 'solid' is for STEP files")
     mesh = _read_mesh(path)
@@ -264,7 +274,7 @@ def cad_part(solid: CadSolid, units: str, name: str, symmetry: Symmetry | None =
     """A CAD solid as a Part in the solid's own frame, drawn by its BREP edges."""
     mesh = trimesh.Trimesh(solid.vertices, solid.faces, process=False)
     edges = brep_edges(mesh, solid.face_ids, solid.normals)
-    return replace(make_part(name, mesh, units, symmetry, source), cad_edges=edges)
+    return replace(make_part(name, mesh, units, symmetry, source), cad_edges=edges, solid=solid.name)
 
 
 def cad_parts(path: str | Path, units: str, tolerance: float | None = None) -> list[tuple[Part, np.ndarray]]:
@@ -274,7 +284,7 @@ def cad_parts(path: str | Path, units: str, tolerance: float | None = None) -> l
     if path.suffix.lower() not in CAD_FORMATS:
         raise MeshError(choices_message("CAD file format", path.suffix, CAD_FORMATS) + f" (file {path}){_export_hint(path)}")
     cad = _read_cad_cached(path, check_units(units), tolerance)
-    return [(cad_part(s, units, s.name, None, path), s.T_file_solid) for s in cad.solids]
+    return [(replace(cad_part(s, units, s.name, None, path), tolerance=tolerance), s.T_file_solid) for s in cad.solids]
 
 
 def _read_cad_cached(path: Path, units: str, tolerance: float | None):

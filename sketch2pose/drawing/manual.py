@@ -40,6 +40,7 @@ def write_manual(assembly: Assembly, out_dir: str | Path, camera: CameraSpec | N
     parts = []
     for part in assembly.parts:
         entry = {"name": part.name, "mesh": os.path.relpath(part.source, out), "symmetry": part.symmetry.to_dict()}
+        entry |= part.cad_keys()
         if part is base:
             entry["pose"] = assembly.assembled[part.name].tolist()
         parts.append(entry)
