@@ -203,6 +203,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="RUNG",
         help="rungs climbed where a step's drawing does not explain its sketch (default: wide agent; none: --ladder)",
     )
+    so.add_argument(
+        "--no-export", action="store_true", help="skip assembly.step and assembly.glb beside the result (report.html stays)"
+    )
     so.add_argument("--force", action="store_true", help=FORCE_HELP)
     so.set_defaults(func=cmd_solve)
     ev = sub.add_parser("evaluate", help="the thesis's experiments: JSON, markdown and plots under --out")

@@ -14,6 +14,7 @@ def problem_inputs(problem) -> list[Path]:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    from sketch2pose.export import export_files, write_exports
     from sketch2pose.outputs import Outputs
     from sketch2pose.problem import load_poses, load_problem
     from sketch2pose.solver.solve import SolverConfig, solve, write_result
@@ -39,8 +40,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
     out = outputs.claim(Path(args.out))
     for k in range(len(problem.steps)):
         outputs.claim(out.parent / f"{out.stem}_overlay_step_{k:02d}.png")
+    cad = not args.no_export
+    for path in export_files(out, cad):
+        outputs.claim(path)
     result = solve(problem, config)
-    write_result(result, problem, out)
+    images: list[dict] = []
+    write_result(result, problem, out, images=images)
+    written = write_exports(problem, result, out, images, cad=cad)
     outputs.record()
     for s in result.steps:
         print(
@@ -52,7 +58,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if args.truth:
         cameras = {s.part: s.camera for s in result.steps if s.camera is not None}
         print_errors(problem, result.poses, truth, cameras)
-    print(f"wrote {out}")
+    print(f"wrote {out}, " + ", ".join(str(p) for p in written.values()))
     return 0 if all(s.status == "ok" for s in result.steps) and len(result.steps) == len(problem.steps) else 1
 
 

@@ -287,6 +287,11 @@ def cad_parts(path: str | Path, units: str, tolerance: float | None = None) -> l
     return [(replace(cad_part(s, units, s.name, None, path), tolerance=tolerance), s.T_file_solid) for s in cad.solids]
 
 
+def cad_solid_placement(part: Part) -> np.ndarray:
+    """T_file_solid [units]: where the CAD file the part came from places its solid."""
+    return _read_cad_cached(Path(part.source), part.units, part.tolerance).solid(part.solid).T_file_solid
+
+
 def _read_cad_cached(path: Path, units: str, tolerance: float | None):
     stat = path.stat() if path.is_file() else None
     key = (str(path.resolve()), stat and (stat.st_mtime_ns, stat.st_size), units, tolerance)

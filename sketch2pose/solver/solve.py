@@ -198,10 +198,11 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     return result
 
 
-def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True) -> Path:
+def write_result(result: SolveResult, problem: Problem, out: Path, overlays: bool = True, images: list | None = None) -> Path:
     """RESULT.json and, beside it, RESULT_overlay_step_NN.png (sketch blue, found red, both black;
     a doubtful step's unexplained regions framed: magenta sketch lines no part explains, orange
-    drawn lines the sketch lacks)."""
+    drawn lines the sketch lacks). `images`, where given, gets one dict a step drawn: the
+    sketch as read, the solved drawing and the overlay (uint8 arrays), for the report."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result.to_json(problem.units), indent=1, default=float))
@@ -228,6 +229,10 @@ def write_result(result: SolveResult, problem: Problem, out: Path, overlays: boo
                     # Where the drawing does not explain the sketch, framed: what a person should check.
                     image = mark_regions(image, [(g.kind, g.box) for g in s.evidence.regions])
                 cv2.imwrite(str(path), image[..., ::-1])
+                if images is not None:
+                    images.append(
+                        {"sketch": np.where(sketch.lines, 0, 255).astype(np.uint8), "drawing": d.image, "overlay": image}
+                    )
         finally:
             if scene is not None:
                 scene.close()
