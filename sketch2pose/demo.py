@@ -4,7 +4,8 @@
 2. Solve it from the drawings with the shipped agent (Algorithm 1): poses, overlays.
 3. Compare with the true poses (the demo knows them; the solver never reads them).
 4. The arm assembles the parts at the solved poses in MuJoCo physics; a video is written.
-5. A summary table (summary.md) with the figures of every step.
+5. A summary table (summary.md) with the figures of every step; the assembly as CAD
+   (assembly.step, assembly.glb) and report.html, to look at it all in a browser.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 
 from sketch2pose.cad.library import load_assembly
 from sketch2pose.drawing.manual import write_manual
+from sketch2pose.export import ArmSection, write_exports
 from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.solver.solve import SolverConfig, solve, write_result
@@ -31,7 +33,8 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
     problem = load_problem(paths["problem"])
     print(f"[2/4] solving {len(problem.steps)} steps from the drawings ({method})")
     result = solve(problem, SolverConfig(method=method))
-    write_result(result, problem, out / "result.json")
+    images: list[dict] = []
+    write_result(result, problem, out / "result.json", images=images)
     truth = load_poses(paths["truth"])
     cam = problem.camera
     rows = []
@@ -83,14 +86,31 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
                     )
                     row["placed_vs_truth_mm"] = e.translation
                     row["placed_vs_truth_deg"] = e.rotation_deg
-    print("[4/4] summary")
+    print("[4/4] summary, the assembly as CAD, the report")
     md = _summary_md(asm.name, rows, result.notes, time.perf_counter() - t0, t_solve, report)
+    arm_section = None
+    if report is not None:
+        arm_rows = [{"part": p.name, "status": p.status, "reason": p.failure_reason} for p in report.parts]
+        arm_section = ArmSection(
+            arm_rows, "assembly.mp4", "assembly_insertion.mp4", out / "assembly_forces.png", _arm_line(report)
+        )
+    written = write_exports(problem, result, out / "result.json", images, arm=arm_section, title=asm.name)
     (out / "summary.md").write_text(md)
     (out / "summary.json").write_text(
         json.dumps({"assembly": asm.name, "steps": rows, "seconds": time.perf_counter() - t0}, indent=1, default=float)
     )
     print(md)
-    return {"rows": rows, "out": out}
+    print("wrote " + ", ".join(str(p) for p in written.values()) + f" (open {written['report']} in a browser)")
+    return {"rows": rows, "out": out, "written": written}
+
+
+def _arm_line(report) -> str:
+    contacts = sum(len(p.contacts) for p in report.parts)
+    return (
+        f"{report.success_rate:.0%} of the parts assembled at their solved poses; "
+        f"arm contacts with the table or placed parts: {contacts}; real-time factor "
+        f"{report.sim_time / max(report.wall_time, 1e-9):.1f}; welds on at the end: {list(report.active_welds) or 'none'}."
+    )
 
 
 def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t_solve: float, report) -> str:
@@ -119,14 +139,10 @@ def _summary_md(name: str, rows: list[dict], notes: list[str], seconds: float, t
             lines.append(f"| {r['step']} | {r['part']} | {r['status']} | | | | | | | | | | |")
     lines.append("")
     if report is not None:
-        contacts = sum(len(p.contacts) for p in report.parts)
         lines.append(
             f"Arm (MuJoCo physics: friction grasp, force-controlled insertion, judged 1 s after release): "
             f"video {report.video_path}, close-up of the insertions {report.close_up_path}, wrist forces "
-            f"{Path(report.video_path).with_name('assembly_forces.png')}; "
-            f"{report.success_rate:.0%} of the parts assembled at their solved poses; "
-            f"arm contacts with the table or placed parts: {contacts}; real-time factor "
-            f"{report.sim_time / max(report.wall_time, 1e-9):.1f}; welds on at the end: {list(report.active_welds) or 'none'}."
+            f"{Path(report.video_path).with_name('assembly_forces.png')}; {_arm_line(report)}"
         )
         for p in report.parts:
             if p.status not in ("assembled", "fixtured"):
