@@ -5,8 +5,11 @@ import json
 import shutil
 
 import numpy as np
+import trimesh
 
 from sketch2pose.cli import main
+from sketch2pose.export import read_step_placements
+from sketch2pose.export.gltf import T_GLTF_WORLD
 from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
 from tests.datasets import CAD_EXPORTS
@@ -32,6 +35,16 @@ def test_import_render_solve_demo_on_a_multi_solid_step(tmp_path, capsys):
         mesh = parts.part(name).mesh
         e = pose_errors(solved[name], true[name], mesh.vertices, surface=mesh)
         assert e.adds < 0.02 * e.diameter, (name, e)
+    # The solved assembly back as CAD: every part where result.json puts it (the base where the problem does).
+    placed = {"block": np.eye(4), **solved}
+    step = read_step_placements(result.parent / "assembly.step")
+    scene = trimesh.load(result.parent / "assembly.glb", force="scene")
+    for name, T in placed.items():
+        assert np.abs(step[name] - T).max() < 1e-6, name
+        T_glb = np.linalg.inv(T_GLTF_WORLD) @ scene.graph.get(name)[0]
+        T_glb[:3, 3] *= 1000.0
+        assert np.abs(T_glb - T).max() < 1e-6, name
     assert main(["demo", str(assembly), "--out", str(tmp_path / "demo"), "--no-video"]) == 0
+    assert (tmp_path / "demo" / "report.html").is_file() and (tmp_path / "demo" / "assembly.step").is_file()
     out = capsys.readouterr().out
     assert "| 0 | shaft | ok |" in out and "| 1 | collar | ok |" in out
