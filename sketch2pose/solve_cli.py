@@ -71,7 +71,12 @@ def cmd_solve_many(args: argparse.Namespace, config) -> int:
     kw = {"method": args.method, "refiner": args.refiner, "seed": args.seed, "agent_lookahead": args.lookahead, "grid": args.grid}
     cfg = config(**kw, **({} if args.ladder is None else {"ladder": tuple(args.ladder)}))
     rows, info = solve_many(
-        args.problem, Path(args.out), cfg, Pool(args.workers, args.address, warm=WARM_MODULES), force=args.force
+        args.problem,
+        Path(args.out),
+        cfg,
+        Pool(args.workers, args.address, warm=WARM_MODULES),
+        force=args.force,
+        cad=not args.no_export,
     )
     print(summary_markdown(rows, info), end="")
     print(f"wrote {Path(args.out) / 'summary.md'} and a folder per problem under {args.out}")

@@ -11,8 +11,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("sketch2pose", "robot_sim")
 # Pipeline order: a layer imports only the layers before it (and itself).
 LAYERS = (
-    "errors", "schema", "outputs", "distributed", "geometry", "cad", "drawing", "problem", "envs", "agents", "training",
-    "solver", "export", "experiments",
+    "errors", "schema", "outputs", "distributed", "geometry", "cad", "drawing", "problem", "export", "envs", "agents",
+    "training", "solver", "experiments",
 )  # fmt: skip
 TOP_LEVEL = ("cli", "solve_cli", "demo", "__init__", "__main__")  # orchestration: may import any layer
 MAX_LINES = 400

@@ -100,8 +100,10 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig) -> dict:
-    """Solve one problem into `out` (a worker's task); returns its summary row (also row.json)."""
+def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig, cad: bool = True) -> dict:
+    """Solve one problem into `out` (a worker's task): result.json, overlays, report.html and,
+    with `cad`, assembly.step and assembly.glb; returns its summary row (also row.json)."""
+    from sketch2pose.export import export_files, write_exports
     from sketch2pose.outputs import Outputs
     from sketch2pose.problem import load_problem
     from sketch2pose.solver.solve import solve, write_result
@@ -122,8 +124,12 @@ def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig) -> 
         result_path = outputs.claim(out_dir / RESULT)
         for k in range(len(p.steps)):
             outputs.claim(out_dir / f"result_overlay_step_{k:02d}.png")
+        for path in export_files(result_path, cad):
+            outputs.claim(path)
         result = solve(p, cfg, progress=False)
-        write_result(result, p, result_path)
+        images: list[dict] = []
+        write_result(result, p, result_path, images=images)
+        write_exports(p, result, result_path, images, cad=cad)
         solved = [s for s in result.steps if s.pose is not None]
         row.update(parts=len(solved), drawings=sum(s.renders for s in result.steps))
         failed = next((s for s in result.steps if s.status == "failed"), None)
@@ -182,7 +188,9 @@ def done_row(item: BatchItem) -> dict | None:
     return row if row.get("status") in ("ok", "doubtful", "failed") else None
 
 
-def solve_batch(items: list[BatchItem], cfg: SolverConfig, pool: Pool, progress: bool = True) -> tuple[list[dict], dict]:
+def solve_batch(
+    items: list[BatchItem], cfg: SolverConfig, pool: Pool, progress: bool = True, cad: bool = True
+) -> tuple[list[dict], dict]:
     """Solve every item not done yet on `pool`; returns (rows in item order, run info)."""
     rows: dict[int, dict] = {}
     todo = []
@@ -197,7 +205,7 @@ def solve_batch(items: list[BatchItem], cfg: SolverConfig, pool: Pool, progress:
         todo.sort(key=lambda i: -estimated_cost(items[i]))
     t0 = time.perf_counter()
     with pool, tqdm(total=len(items), initial=len(items) - len(todo), desc="solve", disable=not progress) as bar:
-        args = [(str(items[i].problem), items[i].truth and str(items[i].truth), str(items[i].out), cfg) for i in todo]
+        args = [(str(items[i].problem), items[i].truth and str(items[i].truth), str(items[i].out), cfg, cad) for i in todo]
         for j, result in pool.run(solve_task, args):
             i = todo[j]
             if isinstance(result, TaskFailure):
@@ -239,7 +247,9 @@ def summary_markdown(rows: list[dict], info: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def solve_many(target: str, out: Path, cfg: SolverConfig, pool: Pool, *, force: bool = False, progress: bool = True):
+def solve_many(
+    target: str, out: Path, cfg: SolverConfig, pool: Pool, *, force: bool = False, progress: bool = True, cad: bool = True
+):
     """`sketch2pose solve DIR_OR_GLOB --out OUT`: find the problems, check OUT (new, empty, or
     written by an earlier batch: then the problems done there are skipped), solve the rest,
     write OUT/summary.json and OUT/summary.md; returns (rows, info)."""
@@ -253,7 +263,7 @@ def solve_many(target: str, out: Path, cfg: SolverConfig, pool: Pool, *, force: 
         item.out.mkdir(parents=True, exist_ok=True)
     summary_json, summary_md = outputs.claim(out / "summary.json"), outputs.claim(out / "summary.md")
     outputs.record()  # the problem folders are this command's from now on: a killed run resumes here
-    rows, info = solve_batch(items, cfg, pool, progress)
+    rows, info = solve_batch(items, cfg, pool, progress, cad)
     _write_atomic(summary_json, json.dumps({"run": info, "problems": rows}, indent=1, default=float))
     _write_atomic(summary_md, summary_markdown(rows, info))
     outputs.record()
