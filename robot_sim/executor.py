@@ -29,7 +29,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from robot_sim.arm import Cell, metric_part
 from robot_sim.assets import SCENE_XML, home_q
@@ -57,6 +56,7 @@ from robot_sim.runner import Runner
 from robot_sim.video import Video
 from sketch2pose.cad.parts import Part
 from sketch2pose.geometry.poses import as_pose
+from sketch2pose.progress import Bar
 
 __all__ = ["Contact", "ExecutionReport", "ExecutorConfig", "PartReport", "assemble", "plan_all", "plan_pick", "plan_place"]
 log = logging.getLogger(__name__)
@@ -162,7 +162,7 @@ def assemble(
         close = Video(
             cell.model, close_up_path(video_path), cfg.close_size, cfg.fps, cfg.camera, follow=lambda d: _look_at(cell, runner)
         )
-    bar = tqdm(total=None, unit="sim s", disable=not progress, desc="assembling", bar_format="{desc}: {n:.1f} sim s {postfix}")
+    bar = Bar(total=None, unit="sim s", enabled=progress, desc="assembling", bar_format="{desc}: {n:.1f} sim s {postfix}")
     runner = Runner(cell, video, cfg.fps, bar, close)
     plan_time = 0.0
     reports: dict[str, PartReport] = {base.name: judged(cell, base, T_wa, T_chk, cfg, [], fixtured=True)}
@@ -172,9 +172,11 @@ def assemble(
         t0 = time.perf_counter()
         dry = plan_all(kin, cell, mparts, T_wt, q_home, pcfg, seed)
         plan_time += time.perf_counter() - t0
-        bar.total = round(cell.data.time + sum(d[1] for d in dry if d[1] is not None) + 4.0 * len(mparts), 1)
         # {total} without a format spec: tqdm sets total to None once n passes it.
-        bar.bar_format = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total} sim s [{elapsed}<{remaining}]{postfix}"
+        bar.set_total(
+            round(cell.data.time + sum(d[1] for d in dry if d[1] is not None) + 4.0 * len(mparts), 1),
+            "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total} sim s [{elapsed}<{remaining}]{postfix}",
+        )
         placed_meshes = [world_mesh(base.mesh, T_wc[base.name])]
         placed_names = [base.name]
         q_cmd = q_home.copy()
@@ -182,7 +184,7 @@ def assemble(
             if err is not None:
                 reports[p.name] = not_placed(p, err.waypoint, err.reason)
                 continue
-            bar.set_postfix_str(p.name)
+            bar.note(p.name)
             t_part, w_part = cell.data.time, time.perf_counter()
             t0 = time.perf_counter()
             try:

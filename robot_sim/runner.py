@@ -5,12 +5,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
-from tqdm import tqdm
 
 from robot_sim.arm import Cell
 from robot_sim.planner import Trajectory
 from robot_sim.reports import Contact
 from robot_sim.video import Video
+from sketch2pose.progress import Bar
 
 ON_THE_WAY = ("lift", "carry", "turn", "pre_place", "pre_insert")  # moves on which the held part should touch nothing
 
@@ -18,7 +18,7 @@ ON_THE_WAY = ("lift", "carry", "turn", "pre_place", "pre_insert")  # moves on wh
 class Runner:
     """Steps the physics along trajectories: servo commands, events, contacts, video, progress."""
 
-    def __init__(self, cell: Cell, video: Video | None, fps: int, bar: tqdm, close_video: Video | None = None) -> None:
+    def __init__(self, cell: Cell, video: Video | None, fps: int, bar: Bar, close_video: Video | None = None) -> None:
         self.cell, self.video, self.bar, self.close_video = cell, video, bar, close_video
         self.dt = cell.model.opt.timestep
         self.frame_dt = 1.0 / fps

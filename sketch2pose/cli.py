@@ -149,8 +149,10 @@ def bounded(lo: int, hi: int):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from sketch2pose import progress
+
     ap = argparse.ArgumentParser(prog="sketch2pose", description="Read ISO assembly drawings into part poses.")
-    ap.add_argument("-v", "--verbose", action="store_true")
+    progress.add_arguments(ap)
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="draw a problem's steps with given poses, or a bundled assembly's manual")
     r.add_argument("target", help="PROBLEM.json, or an assembly name (see `sketch2pose list`) or assembly.yaml")
@@ -243,6 +245,8 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--method", default="refine", help="refine (default: no agent), agent+refine, or agent")
     de.add_argument("--force", action="store_true", help=FORCE_HELP)
     de.set_defaults(func=cmd_demo)
+    for command in dict.fromkeys(sub.choices.values()):
+        progress.add_arguments(command, suppress=True)  # -q, -v, --json after the command as well as before
     return ap
 
 
@@ -338,17 +342,25 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from sketch2pose import progress
+
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s")
+    progress.start(f"sketch2pose {args.command}", args, argv)
     try:
-        return args.func(args)
+        return progress.finish(args.func(args))
     except Sketch2PoseError as exc:
         # One line, whatever a library put in the message (YAML errors quote the file over lines).
-        print(f"sketch2pose: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
+        return _error(progress, " ".join(str(exc).split()))
     except MemoryError:
-        print("sketch2pose: error: out of memory (an input far larger than a manual's: a mesh, image or run)", file=sys.stderr)
-        return 2
+        return _error(progress, "out of memory (an input far larger than a manual's: a mesh, image or run)")
+    except BaseException:
+        progress.restore()  # a bug's traceback, or ^C, reaches the terminal as it would without the log
+        raise
+
+
+def _error(progress, message: str) -> int:
+    print(f"sketch2pose: error: {message}", file=sys.stderr)
+    return progress.finish(2, message)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("sketch2pose", "robot_sim")
 # Pipeline order: a layer imports only the layers before it (and itself).
 LAYERS = (
-    "errors", "schema", "outputs", "distributed", "geometry", "cad", "drawing", "problem", "export", "envs", "agents",
+    "errors", "progress", "schema", "outputs", "distributed", "geometry", "cad", "drawing", "problem", "export", "envs", "agents",
     "training", "solver", "experiments",
 )  # fmt: skip
 TOP_LEVEL = ("cli", "solve_cli", "demo", "__init__", "__main__")  # orchestration: may import any layer
@@ -115,7 +115,7 @@ def test_robot_sim_reads_sketch2pose_never_the_reverse_below_the_cli():
 
 def test_every_layer_is_a_subpackage_and_modules_stay_small():
     for sub in LAYERS:
-        if sub not in ("errors", "schema", "outputs", "problem"):
+        if sub not in ("errors", "progress", "schema", "outputs", "problem"):
             assert (ROOT / "sketch2pose" / sub / "__init__.py").is_file(), sub
     big = {n: len(p.read_text().splitlines()) for n, p in modules().items() if len(p.read_text().splitlines()) > MAX_LINES}
     assert not big, f"modules over {MAX_LINES} lines: {big}"

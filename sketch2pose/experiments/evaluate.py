@@ -28,8 +28,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from tqdm import tqdm
-
 from sketch2pose.agents.fine_stage import FineStage, TwoStage
 from sketch2pose.agents.lookahead import Lookahead
 from sketch2pose.agents.models import load_model, read_config, sha256
@@ -51,6 +49,7 @@ from sketch2pose.experiments.protocol import (
 from sketch2pose.experiments.report import bar_plot, markdown, plt_agg, sweep_label, sweep_plot
 from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.progress import Bar
 
 log = logging.getLogger(__name__)
 SWEEP_GOALS = ("1", "4", "16", "all")
@@ -386,7 +385,9 @@ def evaluate(
     pool = pool or Pool()
     run = Run(model, Path(model_path), Path(runs_dir), n, out, freecad_dir, pool)
     with pool:
-        for exp in tqdm(experiments, desc="evaluate"):
+        bar = Bar(experiments, desc="evaluate", unit="experiment")
+        for exp in bar:
+            bar.note(exp)
             rows = EXPERIMENTS[exp](run)
             if rows is not None:
                 results[exp] = rows

@@ -18,10 +18,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from tqdm import tqdm
-
 from sketch2pose.distributed import Pool, TaskFailure
 from sketch2pose.errors import ProblemError, Sketch2PoseError
+from sketch2pose.progress import Bar
 from sketch2pose.solver.config import SolverConfig
 
 PROBLEM_SUFFIXES = (".json", ".yaml", ".yml")
@@ -204,7 +203,7 @@ def solve_batch(
         # Longest first: a long problem started last would leave the other workers idle at the end.
         todo.sort(key=lambda i: -estimated_cost(items[i]))
     t0 = time.perf_counter()
-    with pool, tqdm(total=len(items), initial=len(items) - len(todo), desc="solve", disable=not progress) as bar:
+    with pool, Bar(total=len(items), initial=len(items) - len(todo), desc="solve", unit="problem", enabled=progress) as bar:
         args = [(str(items[i].problem), items[i].truth and str(items[i].truth), str(items[i].out), cfg, cad) for i in todo]
         for j, result in pool.run(solve_task, args):
             i = todo[j]
@@ -218,6 +217,7 @@ def solve_batch(
                 result.update(parts=0, steps=0, seconds=0.0, drawings=0, errors=[])
             rows[i] = result
             bar.update(1)
+            bar.note(f"{Path(items[i].problem).name}: {result['status']}")
     info = {"problems": len(items), "solved_now": len(todo), "skipped": len(items) - len(todo)}
     info.update(wall_s=time.perf_counter() - t0, startup_s=pool.startup_s, shutdown_s=pool.shutdown_s)
     info.update(workers=pool.workers, address=pool.address)

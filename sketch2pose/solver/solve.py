@@ -20,7 +20,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from tqdm import tqdm
 
 from sketch2pose.drawing.distance import chamfer_distance
 from sketch2pose.drawing.render import LineRenderer, LineStyle
@@ -29,6 +28,7 @@ from sketch2pose.drawing.sketch import Sketch, canonical_lines
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.problem import Problem
+from sketch2pose.progress import Bar
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
 from sketch2pose.solver.ladder import TRAIN_AGENT, Agents, climb
 
@@ -157,7 +157,9 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     # A full camera is one for every step; a fitted one is each step's own (step_scene).
     scene = Scene(list(problem.parts), problem.camera, problem.units) if full else None
     try:
-        for k, step in enumerate(tqdm(problem.steps, desc="solve", disable=not progress)):
+        bar = Bar(problem.steps, desc="solve", unit="step", enabled=progress)
+        for k, step in enumerate(bar):
+            bar.note(f"step {k}: {step.adds}")
             t0 = time.perf_counter()
             sr = StepResult(index=k, part=step.adds)
             try:
