@@ -22,6 +22,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from sketch2pose import progress
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "osmesa")
@@ -55,7 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=20, help="trials per assembly and setting")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "assembly_trials.json")
+    progress.add_arguments(ap)
     args = ap.parse_args(argv)
+    progress.start("benchmarks/assembly_trials.py", args, argv, at_exit=True)
     folder = args.out.parent / "assembly_trials"
     folder.mkdir(parents=True, exist_ok=True)
     jobs = [(a, s, args.trials, str(folder)) for a in args.assemblies for s in args.settings]

@@ -29,6 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from scale import make_problems  # noqa: E402  (a sibling script)
 
+from sketch2pose import progress  # noqa: E402  (after the sibling-script path)
+
 RAY = str(Path(sys.executable).with_name("ray"))
 ROW_KEYS = ("problem", "status", "seconds", "worker", "attempts")
 
@@ -124,7 +126,9 @@ def main() -> None:
     ap.add_argument("--kill-after", type=int, default=2)
     ap.add_argument("--port", type=int, default=6390)
     ap.add_argument("--out", default=str(ROOT / "results" / "cluster.json"))
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/cluster.py", args, None, at_exit=True)
     with tempfile.TemporaryDirectory(prefix="s2p_cluster_") as tmp:
         rec = run(args.problems, args.kill_after, args.port, Path(tmp))
     print(f"2-node cluster up in {rec['cluster_startup_s']:.1f} s; second node killed after {rec['killed_at']['rows_done']} rows "

@@ -19,11 +19,12 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
-from tqdm import tqdm
 
 import sketch2pose  # noqa: F401
+from sketch2pose import progress
 from sketch2pose.envs.config import EnvConfig
 from sketch2pose.envs.match_sketch import MatchSketchEnv
+from sketch2pose.progress import Bar
 
 
 def rss_mb() -> float:
@@ -41,7 +42,7 @@ def one_process(cfg: EnvConfig, steps: int, seed: int = 0) -> dict:
     rss0, resets = rss_mb(), 0
     trace = [(0, rss0)]
     t0 = time.perf_counter()
-    for i in tqdm(range(1, steps + 1), desc="one process", mininterval=5):
+    for i in Bar(range(1, steps + 1), desc="one process", mininterval=5):
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         if term or trunc:
             env.reset()
@@ -97,7 +98,9 @@ def main() -> None:
     ap.add_argument(
         "--pool", type=int, default=20, help="procedural pairs (with the 10 seen: few enough that the caches fill early)"
     )
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/env.py", args, None, at_exit=True)
     cfg = EnvConfig(
         sources=("seen", "procedural"),
         procedural_pool=args.pool,

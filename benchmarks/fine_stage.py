@@ -23,6 +23,7 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 import numpy as np
 
 import sketch2pose  # noqa: F401
+from sketch2pose import progress
 from sketch2pose.agents.fine_stage import FineStage, TwoStage
 from sketch2pose.agents.lookahead import Lookahead
 from sketch2pose.agents.models import DEFAULT_MODEL, FINE_MODEL, load_model
@@ -64,7 +65,9 @@ def main() -> None:
     ap.add_argument("--lookahead", type=int, default=8, help="the coarse agent's candidates per step (1: its policy)")
     ap.add_argument("--fine", type=Path, default=FINE_MODEL, help="the fine stage's model.zip")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "fine_stage.json")
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/fine_stage.py", args, None, at_exit=True)
     if args.lookahead < 1:
         raise SystemExit(f"--lookahead must be >= 1, got {args.lookahead}")
     if not args.fine.is_file():

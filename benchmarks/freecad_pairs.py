@@ -48,13 +48,14 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import cv2
 import numpy as np
-from tqdm import tqdm
 
+from sketch2pose import progress
 from sketch2pose.drawing.perturb import PERTURBATIONS
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.geometry.symmetry import Symmetry
 from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.progress import Bar
 from sketch2pose.solver.solve import SolverConfig, solve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -281,7 +282,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--fresh", action="store_true", help="solve again what --out already holds")
     ap.add_argument("--data", type=Path, default=DATA, help=argparse.SUPPRESS)
     ap.add_argument("--out", type=Path, default=None, help="default results/freecad_pairs.json (--quick: ..._quick.json)")
+    progress.add_arguments(ap)
     args = ap.parse_args(argv)
+    progress.start("benchmarks/freecad_pairs.py", args, argv, at_exit=True)
     out = args.out or ROOT / "results" / ("freecad_pairs_quick.json" if args.quick else "freecad_pairs.json")
     import torch
 
@@ -306,10 +309,10 @@ def main(argv: list[str] | None = None) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
     report = {"data": str(args.data), "rows": rows}
     with tempfile.TemporaryDirectory() as tmp:
-        for entry, pert, method in (bar := tqdm(todo, desc="freecad_pairs", unit="problem")):
+        for entry, pert, method in (bar := Bar(todo, desc="freecad_pairs", unit="problem")):
             new = solve_entry(entry, args.data, method, pert, args.seed, Path(tmp))
             rows += new
-            bar.set_postfix_str(f"{entry['id']} {pert}: " + " ".join(f"{r['adds_d']:.3f}d {r['status']}" for r in new))
+            bar.note(f"{entry['id']} {pert}: " + " ".join(f"{r['adds_d']:.3f}d {r['status']}" for r in new))
             report.update({"runs": [*runs, run], "summary": summarise(rows)})
             _write(out, report)
     run["loadavg_after"] = list(os.getloadavg())

@@ -39,6 +39,9 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
+from sketch2pose import progress
+from sketch2pose.progress import Bar
+
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -245,7 +248,6 @@ def print_table(table: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tqdm import tqdm
 
     from tests.fuzz.case import CASE_TIMEOUT_S, SLOW_S
     from tests.fuzz.families import FAMILIES, KNOWN
@@ -257,7 +259,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=CASE_TIMEOUT_S, help="seconds before a case counts as a hang (solve: 3 x)")
     ap.add_argument("--families", default=",".join(WEIGHTS), help="comma-separated subset of: " + ", ".join(FAMILIES))
     ap.add_argument("--out", default=str(ROOT / "results" / "fuzz.json"))
+    progress.add_arguments(ap)
     args = ap.parse_args(argv)
+    progress.start("benchmarks/fuzz.py", args, argv, at_exit=True)
     families = [f for f in args.families.split(",") if f]
     unknown = [f for f in families if f not in FAMILIES]
     if unknown:
@@ -281,11 +285,11 @@ def main(argv: list[str] | None = None) -> int:
     results: list[dict | None] = [None] * len(cases)
     bad = 0
     try:
-        with tqdm(total=len(cases), desc="fuzz", unit="case", dynamic_ncols=True) as bar:
+        with Bar(total=len(cases), desc="fuzz", unit="case", dynamic_ncols=True) as bar:
             for i, res in run_all(cases, args.workers, args.timeout):
                 results[i] = res
                 bad += res["kind"] in ("traceback", "hang", "crash")
-                bar.set_postfix_str(f"failures {bad}", refresh=False)
+                bar.note(f"failures {bad}")
                 bar.update()
     finally:
         if old_tmp is None:

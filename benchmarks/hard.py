@@ -54,6 +54,7 @@ import yaml
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial.transform import Rotation
 
+from sketch2pose import progress
 from sketch2pose.cad.hard import HARD_DIR, quarter_turn_distance_deg
 from sketch2pose.cad.library import Assembly, load_assembly_file
 from sketch2pose.drawing.manual import write_manual
@@ -431,7 +432,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--quick", action="store_true", help="one 8-part manual at 128 px, step-wise (the test's subset)")
     ap.add_argument("--keep", type=Path, help="keep the drawn manuals and problems in this folder")
     ap.add_argument("--out", type=Path, default=None, help="default: results/hard.json (--quick: results/hard_quick.json)")
+    progress.add_arguments(ap)
     args = ap.parse_args(argv)
+    progress.start("benchmarks/hard.py", args, argv, at_exit=True)
     full = {"assemblies": hard_assemblies(), "seeds": [0, 1, 2, 3], "size": 448, "modes": ["step", "whole"]}
     base = QUICK if args.quick else full
     for key, value in base.items():

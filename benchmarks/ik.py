@@ -19,10 +19,11 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
-from tqdm import tqdm
 
 import robot_sim  # noqa: F401  (sets MUJOCO_GL)
 from robot_sim.kinematics import ArmKinematics
+from sketch2pose import progress
+from sketch2pose.progress import Bar
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 
@@ -31,7 +32,7 @@ def bench(kin: ArmKinematics, n: int, warm: bool, seed: int) -> dict:
     rng = np.random.default_rng(seed)
     times, iters, starts, err_p, err_r = [], [], [], [], []
     ok = 0
-    for i in tqdm(range(n), desc=f"IK {'warm' if warm else 'cold'}", leave=False):
+    for i in Bar(range(n), desc=f"IK {'warm' if warm else 'cold'}", leave=False):
         q = kin.random_q(rng)
         T = kin.fk(q)
         q_seed = kin.clip(q + rng.uniform(-0.05, 0.05, 6)) if warm else None
@@ -64,7 +65,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--n", type=int, default=2000, help="random targets per case")
     ap.add_argument("--seed", type=int, default=0)
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/ik.py", args, None, at_exit=True)
     with contextlib.suppress(AttributeError, OSError):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
     kin = ArmKinematics()

@@ -29,15 +29,16 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
-from tqdm import tqdm
 
 import sketch2pose  # noqa: F401
+from sketch2pose import progress
 from sketch2pose.agents.lookahead import Lookahead, actor_for, random_search_actor
 from sketch2pose.agents.models import DEFAULT_MODEL, load_model
 from sketch2pose.agents.rollout import model_actor, run_episode, summarise, summary_line
 from sketch2pose.envs.match_sketch import MatchSketchEnv
 from sketch2pose.experiments.protocol import BENCH_START, NEW_GOALS, env_config
 from sketch2pose.experiments.report import bar_plot
+from sketch2pose.progress import Bar
 
 ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = {"seen, new goals": {"sources": ("seen",), **NEW_GOALS}, "unseen": {"sources": ("unseen",)}}
@@ -82,7 +83,9 @@ def main() -> None:
     ap.add_argument("--model", type=Path, default=DEFAULT_MODEL)
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "lookahead.json")
     ap.add_argument("--plot", type=Path, help="only redraw the plots of this saved results file")
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/lookahead.py", args, None, at_exit=True)
     if args.plot:
         for path in plot(json.loads(args.plot.read_text())["rows"], args.plot):
             print(f"wrote {path}")
@@ -98,7 +101,7 @@ def main() -> None:
             cfg = env_config(args.model, **BENCH_START, **spec, success_px=stop_px, max_steps=args.max_steps)
             env = MatchSketchEnv(cfg)
             t0, results = time.perf_counter(), []
-            for i in tqdm(range(args.episodes), desc=f"{variant} {stop_px} {setting}", leave=False):
+            for i in Bar(range(args.episodes), desc=f"{variant} {stop_px} {setting}", leave=False):
                 seed = 50_000 + i  # the evaluation's episodes (sketch2pose evaluate --only sec45)
                 results.append(run_episode(env, actor(variant, model, env, seed), seed))
             env.close()

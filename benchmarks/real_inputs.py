@@ -48,6 +48,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from pages import Figure, PageSet, deskewed, lay_out
 
+from sketch2pose import progress
 from sketch2pose.cad.library import list_assemblies, load_assembly
 from sketch2pose.drawing.manual import draw_manual
 from sketch2pose.errors import Sketch2PoseError
@@ -327,7 +328,9 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help=f"{' and '.join(QUICK)} at 150 dpi only (a test)")
     ap.add_argument("--pages", type=Path, help="write the pages and problems here (default: a temporary folder)")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "real_inputs.json")
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/real_inputs.py", args, None, at_exit=True)
     import torch
 
     torch.set_num_threads(1)

@@ -31,14 +31,15 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import cv2
 import numpy as np
-from tqdm import tqdm
 
 import sketch2pose  # noqa: F401
+from sketch2pose import progress
 from sketch2pose.cad.library import load_assembly
 from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.geometry.poses import pose_from_euler
 from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.progress import Bar
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
@@ -292,7 +293,9 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=300, help="drawings per case, and per renderer in the FreeCAD comparison")
     ap.add_argument("--only-freecad", action="store_true", help="only the FreeCAD comparison (other results kept)")
     ap.add_argument("--combine", choices=("compound", "fuse"), default="compound", help="how TechDraw's scene joins the parts")
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/render.py", args, None, at_exit=True)
     with contextlib.suppress(AttributeError, OSError):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core, as the target says
     out_path = RESULTS / "render.json"
@@ -301,7 +304,7 @@ def main() -> None:
     else:
         rng = np.random.default_rng(0)
         cases = [(a, s, h) for a in ("plate_peg", "table") for s in (64, 128, 224) for h in (True, False)]
-        rows = [bench_case(a, s, h, args.n, rng) for a, s, h in tqdm(cases, desc="render benchmark")]
+        rows = [bench_case(a, s, h, args.n, rng) for a, s, h in Bar(cases, desc="render benchmark")]
         print(f"{'assembly':10s} {'px':>4s} {'hidden':>6s} {'draw/s':>8s} {'ms':>6s} {'mujoco':>7s} {'edges':>6s} {'raster':>7s}")
         for r in rows:
             s = r["ms_split"]

@@ -16,6 +16,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import sketch2pose  # noqa: F401
+from sketch2pose import progress
 from sketch2pose.envs.match_sketch import MatchSketchEnv
 
 MIX = {"sources": ["procedural", "seen"], "procedural_pool": 20000, "procedural_weight": 0.6, "goal_mode": "sampled"}
@@ -39,7 +40,9 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, nargs="+", default=[1, 4, 8])
     ap.add_argument("--n", type=int, default=80)
     ap.add_argument("--out", type=Path, default=Path("results/reset_cost.json"))
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/reset_cost.py", args, None, at_exit=True)
     if args.n < 1 or min(args.repeats) < 1:
         ap.error("--n and every --repeats value must be at least 1")
     res = {f"task_repeats {k}": reset_ms(k, args.n) for k in args.repeats}

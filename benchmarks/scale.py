@@ -31,6 +31,7 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("LP_NUM_THREADS", "1")  # Mesa's render threads too: the serial run is one core's
 
+from sketch2pose import progress
 from sketch2pose.cad.library import list_assemblies, load_assembly
 from sketch2pose.distributed import Pool
 from sketch2pose.drawing.manual import write_manual
@@ -140,7 +141,9 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--episodes", type=int, default=64)
     ap.add_argument("--out", default=str(ROOT / "results" / "scale.json"))
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/scale.py", args, None, at_exit=True)
     load0 = os.getloadavg()
     ceiling = cpu_ceiling(args.workers)
     with tempfile.TemporaryDirectory() as tmp:

@@ -41,14 +41,15 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
-from tqdm import tqdm
 
+from sketch2pose import progress
 from sketch2pose.cad.designs import fine_peg
 from sketch2pose.cad.library import list_assemblies, load_assembly, turned
 from sketch2pose.cad.shapes import to_trimesh
 from sketch2pose.drawing.manual import write_manual
 from sketch2pose.geometry.poses import ADDS_STRICT, pose_errors
 from sketch2pose.problem import load_poses, load_problem
+from sketch2pose.progress import Bar
 from sketch2pose.solver.scoring import Scorer
 from sketch2pose.solver.solve import SolverConfig, solve
 
@@ -121,7 +122,7 @@ class Trace:
 
 def run_method(method: str, todo: list, args) -> list[dict]:
     rows = []
-    for name, path, truth_path in tqdm(todo, desc=method):
+    for name, path, truth_path in Bar(todo, desc=method):
         t0 = time.perf_counter()
         problem = load_problem(path)
         truth = load_poses(truth_path)
@@ -299,7 +300,9 @@ def main() -> None:
     ap.add_argument("--turn", type=float, default=0.0, help="turn each bundled assembly by this [deg] (see above)")
     ap.add_argument("--baseline", metavar="REV", help="also run this benchmark at git revision REV and print ratios")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "solve.json")
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/solve.py", args, None, at_exit=True)
     import torch
 
     torch.set_num_threads(1)

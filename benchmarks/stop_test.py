@@ -20,11 +20,12 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
 from scipy.spatial.transform import Rotation
-from tqdm import tqdm
 
 import sketch2pose  # noqa: F401
+from sketch2pose import progress
 from sketch2pose.envs.config import EnvConfig
 from sketch2pose.envs.match_sketch import MatchSketchEnv
+from sketch2pose.progress import Bar
 
 ROTATIONS_DEG = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0)
 SHIFTS_FRAC = (0.01, 0.02, 0.03, 0.05, 0.08)
@@ -73,7 +74,9 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[64, 128])
     ap.add_argument("--n", type=int, default=40, help="episodes per magnitude and split")
     ap.add_argument("--out", type=Path, default=Path("results/stop_test.json"))
+    progress.add_arguments(ap)
     args = ap.parse_args()
+    progress.start("benchmarks/stop_test.py", args, None, at_exit=True)
     results: dict = {"episodes": args.n, "rows": []}
     jobs = [
         (s, split, k, m)
@@ -82,7 +85,7 @@ def main() -> None:
         for k, ms in (("rotation", ROTATIONS_DEG), ("shift", SHIFTS_FRAC))
         for m in ms
     ]
-    for size, split, kind, mag in tqdm(jobs, desc="stop test"):
+    for size, split, kind, mag in Bar(jobs, desc="stop test"):
         cfg = EnvConfig(sources=(split,), image_size=size)
         d = distances(cfg, args.n, kind, mag)
         row = {

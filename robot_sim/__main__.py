@@ -1,27 +1,28 @@
 """Assemble a bundled assembly (or an assembly file) with the arm, in MuJoCo physics.
 
-    python -m robot_sim table --video out/table.mp4 --json results/assemble_table.json
-    python -m robot_sim table --trials 20 --noise 0.3,0.5 --seed 0 --json results/trials/table.json
-    python -m robot_sim table --trials 20 --offset 3 --json results/trials/table_offset3.json
+    python -m robot_sim table --video out/table.mp4 --out results/assemble_table.json
+    python -m robot_sim table --trials 20 --noise 0.3,0.5 --seed 0 --out results/trials/table.json
+    python -m robot_sim table --trials 20 --offset 3 --out results/trials/table_offset3.json
 
 One run prints the per-part report (status, error, insertion force and time, why a part failed)
 and exits 1 when a part is not assembled. --trials runs N trials with the targets and grasps
 disturbed by --noise MM,DEG (RMS translation [mm], rotation [deg]) and every target moved --offset
 MM in the table plane, judged against the true poses; it prints the success rate and per-part
-reasons, and resumes from --json when that file holds trials of the same settings.
+reasons, and resumes from --out when that file holds trials of the same settings. -q, -v and
+--json (events on stdout) as for every sketch2pose command (docs/events.md).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import logging
 import sys
 from pathlib import Path
 
 from robot_sim.errors import RobotError
 from robot_sim.executor import ExecutorConfig, assemble
 from robot_sim.trials import TrialSettings, run_trials
+from sketch2pose import progress
 from sketch2pose.cad.library import load_assembly
 from sketch2pose.errors import Sketch2PoseError
 
@@ -51,19 +52,23 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--trials", type=int, help="run this many disturbed trials instead of one run")
     ap.add_argument("--noise", type=_noise, default=(0.0, 0.0), metavar="MM,DEG", help="target and grasp noise of the trials")
     ap.add_argument("--offset", type=float, default=0.0, metavar="MM", help="move every target this far in the table plane")
-    ap.add_argument("--json", type=Path, help="write the report (or the trials) as JSON here")
-    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--out", type=Path, help="write the report (or the trials) as JSON here")
+    progress.add_arguments(ap)
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    progress.start("robot_sim", args, argv)
     try:
-        return _run(args)
+        return progress.finish(_run(args))
     except (Sketch2PoseError, RobotError) as exc:
-        print(f"robot_sim: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
+        message = " ".join(str(exc).split())
+        print(f"robot_sim: error: {message}", file=sys.stderr)
+        return progress.finish(2, message)
+    except BaseException:
+        progress.restore()
+        raise
 
 
 def _run(args) -> int:
@@ -82,21 +87,21 @@ def _run(args) -> int:
                 f"trial {k + 1}/{settings.trials}: {row['success_rate']:.0%} assembled" + (f" ({'; '.join(bad)})" if bad else "")
             )
 
-        r = run_trials(a, settings, args.json, cfg, on_trial=None if args.quiet else show)
+        r = run_trials(a, settings, args.out, cfg, on_trial=show)
         print(f"{a.name}: {r['assembled']}/{r['attempted']} parts assembled ({r['success_rate']:.1%}) over {r['trials']} trials")
         for name, d in r["parts"].items():
             print(f"  {name:<12} {d['assembled']:.0%}  {d['reasons'] or ''}")
-        if args.json is not None:
-            print(f"wrote {args.json}")
+        if args.out is not None:
+            print(f"wrote {args.out}")
         return 0
-    report = assemble(list(a.parts), a.assembled, seed=args.seed, video_path=args.video, progress=not args.quiet, config=cfg)
+    report = assemble(list(a.parts), a.assembled, seed=args.seed, video_path=args.video, progress=True, config=cfg)
     print(report.summary())
     if report.video_path is not None:
         print(f"video: {report.video_path}")
-    if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"assembly": a.name, **report.to_dict()}, indent=1))
-        print(f"wrote {args.json}")
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"assembly": a.name, **report.to_dict()}, indent=1))
+        print(f"wrote {args.out}")
     return 0 if report.success else 1
 
 

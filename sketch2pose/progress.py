@@ -104,8 +104,9 @@ def add_arguments(parser: argparse.ArgumentParser, suppress: bool = False) -> No
     )
 
 
-def start(command: str, args: argparse.Namespace | None = None, argv: list[str] | None = None) -> None:
-    """Set the mode from the parsed switches and start the command's event log."""
+def start(command: str, args: argparse.Namespace | None = None, argv: list[str] | None = None, at_exit: bool = False) -> None:
+    """Set the mode from the parsed switches and start the command's event log; with `at_exit`
+    (a script that ends where it ends), the `end` event is sent when the process exits."""
     quiet, verbose, events = (bool(getattr(args, k, False)) for k in ("quiet", "verbose", "json_events"))
     root = logging.getLogger()
     _session.saved = (sys.stdout, warnings.showwarning, list(warnings.filters), list(root.handlers), root.level)
@@ -116,22 +117,25 @@ def start(command: str, args: argparse.Namespace | None = None, argv: list[str] 
         sys.stdout = open(_devnull(), "w")  # noqa: SIM115 (stdout for the rest of the process)
     _session.mode = "events" if events else "quiet" if quiet else "people"
     _session.command, _session.t0 = command, time.perf_counter()
-    for h in list(root.handlers):
-        root.removeHandler(h)
     if events:
-        root.addHandler(_EventLog())
+        root.handlers[:] = [_EventLog()]
         warnings.showwarning = lambda message, category, *a, **k: emit("warning", text=str(message), category=category.__name__)
     else:
-        handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
-        root.addHandler(handler)
+        if not root.handlers:  # as logging.basicConfig: a host's own handlers (pytest's) stay
+            handler = logging.StreamHandler(sys.stderr)
+            handler.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
+            root.addHandler(handler)
         if quiet:
             warnings.simplefilter("ignore")
     root.setLevel(logging.INFO if verbose else logging.ERROR if quiet else logging.WARNING)
     emit("start", argv=list(sys.argv[1:] if argv is None else argv))
+    if at_exit:
+        import atexit
+
+        atexit.register(lambda: _session.saved is not None and finish(None))
 
 
-def finish(exit_status: int, error: str | None = None) -> int:
+def finish(exit_status: int | None, error: str | None = None) -> int | None:
     """End the command's event log (an `error` event first where it failed); returns `exit_status`."""
     if error is not None:
         emit("error", text=error, exit_status=exit_status)
