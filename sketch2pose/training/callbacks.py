@@ -65,14 +65,14 @@ def make_callbacks(cfg: TrainConfig, run: Path, log_file: Path, resumed: dict | 
             return True
 
     class Progress(BaseCallback):
-        """A tqdm bar over the run's steps (SB3's own bar needs `rich`)."""
+        """A bar over the run's steps (sketch2pose.progress: tqdm, or events with --json; SB3's own bar needs `rich`)."""
 
         def _on_training_start(self) -> None:
-            from tqdm import tqdm
+            from sketch2pose.progress import Bar
 
-            self.bar = tqdm(
-                total=self.locals["total_timesteps"], initial=self.model.num_timesteps, desc=cfg.name, unit="step", mininterval=5
-            )
+            total = self.locals["total_timesteps"]
+            self.bar = Bar(total=total, initial=self.model.num_timesteps, desc=cfg.name, unit="step", mininterval=5)
+            self.bar.n = self.model.num_timesteps
 
         def _on_step(self) -> bool:
             self.bar.update(self.num_timesteps - self.bar.n)

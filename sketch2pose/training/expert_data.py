@@ -11,11 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from tqdm import tqdm
 
 from sketch2pose.distributed import DistributedError, Pool, TaskFailure
 from sketch2pose.envs.config import EnvConfig
 from sketch2pose.envs.match_sketch import MatchSketchEnv
+from sketch2pose.progress import Bar
 
 
 @dataclass
@@ -71,7 +71,7 @@ def rollouts(
     acts, starts, rewards, ends = [], [], [], []
     obs, _ = env.reset(seed=seed)
     state, start, t = None, True, 0
-    for _ in tqdm(range(n_steps), desc="collect", leave=False, mininterval=2.0):
+    for _ in Bar(range(n_steps), desc="collect", leave=False, mininterval=2.0):
         expert = np.asarray(env.expert_action(), np.float32)
         for k in keys:
             obs_buf[k].append(obs[k])
@@ -105,7 +105,7 @@ def independent(env: MatchSketchEnv, n: int, seed: int, bar: bool = True) -> Exp
     keys = list(env.observation_space.spaces)
     obs_buf: dict[str, list] = {k: [] for k in keys}
     acts = []
-    for i in tqdm(range(n), desc="collect independent", leave=False, mininterval=2.0, disable=not bar):
+    for i in Bar(range(n), desc="collect independent", leave=False, mininterval=2.0, enabled=bar):
         obs, _ = env.reset(seed=seed if i == 0 else None)
         for k in keys:
             obs_buf[k].append(obs[k])

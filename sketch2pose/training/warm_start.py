@@ -24,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from sketch2pose import schema
 from sketch2pose.distributed import Pool
 from sketch2pose.envs.match_sketch import MatchSketchEnv
 from sketch2pose.errors import Sketch2PoseError, choices_message
+from sketch2pose.progress import Bar
 from sketch2pose.training.expert_data import ExpertData, collect_independent, concat, rollouts, sharded
 
 log = logging.getLogger(__name__)
@@ -192,7 +192,7 @@ def fit(model, data: ExpertData, cfg: BCConfig, rng: np.random.Generator) -> dic
     for epoch in range(cfg.epochs):
         order = rng.permutation(n_chunks)
         losses = []
-        for b in tqdm(range(0, n_chunks, per_batch), desc=f"bc epoch {epoch + 1}/{cfg.epochs}", leave=False, mininterval=2.0):
+        for b in Bar(range(0, n_chunks, per_batch), desc=f"bc epoch {epoch + 1}/{cfg.epochs}", leave=False, mininterval=2.0):
             idx = (order[b : b + per_batch, None] * L + np.arange(L)[None]).ravel()
             dev = policy.device
             obs = batch_obs(data.obs, idx, dev)
