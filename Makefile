@@ -33,6 +33,7 @@ bench: setup
 	$(PY) benchmarks/freecad_pairs.py --formats stl --perturb
 	$(PY) benchmarks/scale.py
 	$(PY) benchmarks/cluster.py
+	$(PY) benchmarks/exports.py
 
 fuzz: setup
 	$(PY) benchmarks/fuzz.py --cases 2000
