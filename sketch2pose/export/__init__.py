@@ -21,6 +21,9 @@ __all__ = ["ArmSection", "export_files", "read_step_placements", "write_exports"
 
 CAD_FILES = ("assembly.step", "assembly.glb")
 REPORT = "report.html"
+# The report's own GLB (for its view) holds at most this many triangles a part: a vendor's
+# 300k-triangle mesh would make the page tens of MB.
+REPORT_MAX_TRIANGLES = 40_000
 
 
 def export_files(out: str | Path, cad: bool = True) -> list[Path]:
@@ -51,9 +54,10 @@ def write_exports(problem, result, out: str | Path, images: list[dict], cad: boo
         written["step"] = folder / CAD_FILES[0]
         write_assembly_step(parts, poses, written["step"], name)
         written["glb"] = write_assembly_glb(parts, poses, steps, folder / CAD_FILES[1], name)
+    if "glb" in written and all(len(p.mesh.faces) <= REPORT_MAX_TRIANGLES for p in parts):
         glb = written["glb"].read_bytes()
     else:
-        glb = assembly_glb(parts, poses, steps, name)
+        glb = assembly_glb(parts, poses, steps, name, max_triangles=REPORT_MAX_TRIANGLES)
     data = json.loads(out.read_text()) if out.is_file() else result.to_json(problem.units)
     subtitle = f"{problem.path} - {len(problem.parts)} parts, units {problem.units}"
     written["report"] = write_report(folder / REPORT, data, images, glb, f"{name}: {out.name}", subtitle, arm=arm)

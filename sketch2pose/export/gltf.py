@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sketch2pose.cad.decimate import decimate
 from sketch2pose.cad.parts import Part
 
 # The world's +Z up onto glTF's +Y up: x -> x, y -> -z, z -> y.
@@ -33,7 +34,10 @@ def _column_major(T: np.ndarray) -> list[float]:
     return [float(x) for x in np.asarray(T, float).T.reshape(-1)]
 
 
-def assembly_glb(parts: list[Part], T_world_parts: dict[str, np.ndarray], steps: dict[str, int], name: str = "assembly") -> bytes:
+def assembly_glb(
+    parts: list[Part], T_world_parts: dict[str, np.ndarray], steps: dict[str, int], name: str = "assembly",
+    max_triangles: int | None = None,
+) -> bytes:  # fmt: skip
     """The GLB bytes of the parts at their poses.
 
     Args:
@@ -41,6 +45,7 @@ def assembly_glb(parts: list[Part], T_world_parts: dict[str, np.ndarray], steps:
         T_world_parts: part name -> (4, 4) pose [the part's units].
         steps: part name -> the step that placed it (-1: given), kept in each node's extras.
         name: the scene's name.
+        max_triangles: a finer part's mesh coarsened to about this many (for a view; None: as is).
     """
     blob = bytearray()
     views, accessors, meshes, materials, nodes = [], [], [], [], []
@@ -54,8 +59,11 @@ def assembly_glb(parts: list[Part], T_world_parts: dict[str, np.ndarray], steps:
 
     for k, part in enumerate(parts):
         m = METRES_PER_UNIT[part.units]
-        v = (np.asarray(part.mesh.vertices, float) * m).astype("<f4")
-        f = np.asarray(part.mesh.faces).astype("<u4")
+        mesh = part.mesh
+        if max_triangles is not None and len(mesh.faces) > max_triangles:
+            mesh = decimate(mesh, max_triangles)
+        v = (np.asarray(mesh.vertices, float) * m).astype("<f4")
+        f = np.asarray(mesh.faces).astype("<u4")
         positions, indices = view(v.tobytes(), ARRAY_BUFFER), view(f.tobytes(), ELEMENT_ARRAY_BUFFER)
         accessors.append(
             {

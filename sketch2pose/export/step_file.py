@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sketch2pose.cad.decimate import decimate
 from sketch2pose.cad.parts import Part, cad_solid_placement
 from sketch2pose.cad.step import CAD_FORMATS
 from sketch2pose.errors import MeshError, Sketch2PoseError
@@ -25,6 +26,9 @@ MM_PER_UNIT = {"mm": 1.0, "m": 1000.0}
 BOX_TOLERANCE = 0.01
 # Above this many triangles a faceted part keeps one face a triangle (merging costs seconds).
 UNIFY_MAX_TRIANGLES = 50_000
+# A finer mesh goes in coarsened to about this many (vertex clustering, `cad.decimate`): a
+# vendor's 300k-triangle part would make a STEP file of hundreds of MB.
+FACETED_MAX_TRIANGLES = 20_000
 
 
 @dataclass(frozen=True)
@@ -193,7 +197,8 @@ def exact_shape(part: Part, leaves_of: dict[Path, list[Leaf]]):
 
 
 def faceted_shape(part: Part):
-    """The part's mesh as a solid of planar triangular faces in its own frame [mm]."""
+    """The part's mesh as a solid of planar triangular faces in its own frame [mm] (coarsened to
+    about FACETED_MAX_TRIANGLES where finer)."""
     from OCP.BRep import BRep_Builder
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeShapeOnMesh
     from OCP.gp import gp_Pnt
@@ -203,8 +208,9 @@ def faceted_shape(part: Part):
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS, TopoDS_Shell, TopoDS_Solid
 
-    v = np.asarray(part.mesh.vertices, float) * MM_PER_UNIT[part.units]
-    f = np.asarray(part.mesh.faces, int) + 1
+    mesh = part.mesh if len(part.mesh.faces) <= FACETED_MAX_TRIANGLES else decimate(part.mesh, FACETED_MAX_TRIANGLES)
+    v = np.asarray(mesh.vertices, float) * MM_PER_UNIT[part.units]
+    f = np.asarray(mesh.faces, int) + 1
     tri = Poly_Triangulation(len(v), len(f), False)
     for i, p in enumerate(v.tolist(), 1):
         tri.SetNode(i, gp_Pnt(*p))

@@ -119,3 +119,21 @@ print(json.dumps(found))
     for name, T in poses.items():
         assert name in found, (name, sorted(found))
         assert np.abs(np.array(found[name]) - T).max() < 1e-6, name
+
+
+def test_a_fine_mesh_goes_in_coarsened_and_still_where_it_was(tmp_path, monkeypatch):
+    import trimesh
+
+    from sketch2pose.cad.parts import make_part
+    from sketch2pose.export import step_file
+
+    monkeypatch.setattr(step_file, "FACETED_MAX_TRIANGLES", 500)
+    ball = make_part("ball", trimesh.creation.icosphere(4, radius=20.0), "mm")  # 5120 triangles
+    T = np.eye(4)
+    T[:3, 3] = [10.0, 20.0, 30.0]
+    out = tmp_path / "ball.step"
+    assert write_assembly_step([ball], {"ball": T}, out) == {"ball": "faceted"}
+    solid = read_cad(out, 1000.0).solids[0]
+    assert len(solid.faces) <= 1000  # coarsened (each planar face may be split again when read)
+    world = solid.vertices @ solid.T_file_solid[:3, :3].T + solid.T_file_solid[:3, 3]
+    assert np.abs(np.linalg.norm(world - T[:3, 3], axis=1) - 20.0).max() < 1.5  # on the sphere still
