@@ -62,8 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     progress.start("robot_sim", args, argv)
     try:
         return progress.finish(_run(args))
-    except (Sketch2PoseError, RobotError) as exc:
-        message = " ".join(str(exc).split())
+    except (Sketch2PoseError, RobotError, OSError) as exc:
+        message = " ".join(str(exc).split())[:300]
         print(f"robot_sim: error: {message}", file=sys.stderr)
         return progress.finish(2, message)
     except BaseException:

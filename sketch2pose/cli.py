@@ -353,6 +353,10 @@ def main(argv: list[str] | None = None) -> int:
         return _error(progress, " ".join(str(exc).split()))
     except MemoryError:
         return _error(progress, "out of memory (an input far larger than a manual's: a mesh, image or run)")
+    except OSError as exc:  # the file system's own refusal (a name too long, no permission, a full disk)
+        name = str(exc.filename or "")
+        where = f"{name[:100]}{'...' if len(name) > 100 else ''}: " if name else ""
+        return _error(progress, f"{where}{exc.strerror or exc}; expected a path this machine can read and write")
     except BaseException:
         progress.restore()  # a bug's traceback, or ^C, reaches the terminal as it would without the log
         raise

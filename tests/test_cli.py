@@ -1,3 +1,4 @@
+import json
 import subprocess
 import sys
 
@@ -93,3 +94,27 @@ def test_help_answers_without_the_heavy_imports():
     assert r.stdout.strip().splitlines()[-1] == "[]"
     r = subprocess.run([sys.executable, "-m", "sketch2pose", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "solve" in r.stdout
+
+
+def test_the_file_system_refusing_a_path_is_one_line_and_a_cut_short_png_leaves_no_file_open(tmp_path, capsys):
+    import gc
+    import warnings
+
+    from tests.datasets import FREECAD
+
+    assert main(["solve", str(tmp_path / ("a" * 300 + ".json")), "--out", str(tmp_path / "r.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "File name too long" in err and "..." in err
+    png = (FREECAD / "sketches" / "goal_00.png").read_bytes()
+    (tmp_path / "cut.png").write_bytes(png[: len(png) // 2])
+    data = json.loads((FREECAD / "problems" / "goal_00.json").read_text())
+    for p in data["parts"]:
+        p["mesh"] = str((FREECAD / "problems" / p["mesh"]).resolve())
+    data["steps"][0]["sketch"] = str(tmp_path / "cut.png")
+    (tmp_path / "cut.json").write_text(json.dumps(data))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["solve", str(tmp_path / "cut.json"), "--out", str(tmp_path / "out" / "r.json")]) == 2
+        gc.collect()
+    assert not [w for w in caught if issubclass(w.category, ResourceWarning)]
+    assert "not a readable image" in capsys.readouterr().err

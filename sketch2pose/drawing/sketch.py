@@ -222,7 +222,8 @@ def load_sketch(
                 from PIL import Image, UnidentifiedImageError
 
                 try:
-                    img = np.asarray(Image.open(path))
+                    with Image.open(path) as opened:  # closed even when decoding a cut-short file fails
+                        img = np.asarray(opened)
                 except (UnidentifiedImageError, OSError, ValueError, SyntaxError, Image.DecompressionBombError):
                     raise SketchError(f"{label} is not a readable image; expected {', '.join(FORMATS)}") from None
             elif img.ndim == 3 and img.shape[2] >= 3:

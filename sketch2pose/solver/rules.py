@@ -213,6 +213,8 @@ class MirrorTwins(Rule):
             tw = settle_depth(s, Tw, ctx.part, ctx.placed, ctx.cam, ctx.cfg, hover=not depth.seated)
             options.append((s.line_type_mismatch(Tw), tw, True))
         chosen, was_twin, why = choose_twin(options, ctx.cfg.twin_margin)
+        if not s.evidence_hidden and why == "hidden lines":
+            why = "line types, the sketch drawing no hidden lines (twins without hidden lines draw alike)"
         return chosen.noted(f"; mirror twin {'chosen' if was_twin else 'rejected'} by {why} ({len(twins)} twin(s))")
 
 
