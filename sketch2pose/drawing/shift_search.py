@@ -13,6 +13,8 @@ import numpy as np
 from sketch2pose.drawing.distance import distance_to_lines
 from sketch2pose.errors import Sketch2PoseError
 
+AT_CHUNK_PIXELS = 4_000_000  # `ShiftSearch.at` evaluates shifts x pixels in blocks of about this many
+
 
 def _correlate(
     image: np.ndarray, mask: np.ndarray, row0: int, col0: int, n_rows: int, n_cols: int, k: int, blocks=None
@@ -134,7 +136,7 @@ class ShiftSearch:
         n_r, n_c = (hi_r - lo_r) // k + 1, (hi_c - lo_c) // k + 1
         # F[a, b] = sum_m DT_G(m + s), s = (lo_r + k a, lo_c + k b).
         approx = _correlate(g_pad, m, h + lo_r, w + lo_c, n_r, n_c, k, self.g_blocks)
-        dm, a0, b0, exact = self._exact(m, lo_r, hi_r, lo_c, hi_c)
+        dm, a0, b0, exact, _ = self._exact(m, lo_r, hi_r, lo_c, hi_c)
         if dm is not None:
             # Correlating gives sum_u DT_M(u + (h, w) - s) at index (hi - s); the flip maps it to s - lo.
             approx += _correlate(dm, self.u, h - hi_r - a0, w - hi_c - b0, n_r, n_c, k)[::-1, ::-1]
@@ -186,15 +188,17 @@ class ShiftSearch:
         m = np.asarray(moved_lines, bool)
         if m.shape != self.shape or not m.any():
             raise Sketch2PoseError(f"the moved lines must be a non-empty {self.shape} mask")
-        s = np.asarray(shifts, int).reshape(-1, 2)
         h, w = self.shape
-        lo_r, hi_r = max(-h, int(s[:, 0].min())), min(h, int(s[:, 0].max()))
-        lo_c, hi_c = max(-w, int(s[:, 1].min())), min(w, int(s[:, 1].max()))
-        exact = self._exact(m, lo_r, hi_r, lo_c, hi_c)[3]
-        return [exact(int(np.clip(r, -h, h)), int(np.clip(c, -w, w))) for r, c in s]
+        s = np.clip(np.asarray(shifts, np.int64).reshape(-1, 2), (-h, -w), (h, w))
+        if len(s) == 0:
+            return []
+        lo_r, hi_r, lo_c, hi_c = int(s[:, 0].min()), int(s[:, 0].max()), int(s[:, 1].min()), int(s[:, 1].max())
+        many = self._exact(m, lo_r, hi_r, lo_c, hi_c)[4]
+        return many(s[:, 0], s[:, 1]).tolist()
 
     def _exact(self, m: np.ndarray, lo_r: int, hi_r: int, lo_c: int, hi_c: int):
-        """(DT_M's box or None, its row and column offsets, d(s) for whole-pixel s in the range)."""
+        """(DT_M's box or None, its row and column offsets, d(s) for one whole-pixel s in the
+        range, and d at many: arrays of rows and columns in the range -> array of d)."""
         (h, w), k, g_pad = self.shape, self.k, self.g_pad
         mr, mc = np.nonzero(m)
         # DT_M on the padded canvas (M at (h, w)), held as its box [a0:a1, b0:b1] only
@@ -222,7 +226,18 @@ class ShiftSearch:
                 rev = np.minimum(rev, self.u_placed_dt)
             return float((g_flat.take(m_at + (dr * g_w + dc)).sum() + rev.sum()) / count)
 
-        return dm, a0, b0, exact
+        def many(dr: np.ndarray, dc: np.ndarray) -> np.ndarray:
+            out = np.empty(len(dr))
+            chunk = max(1, AT_CHUNK_PIXELS // max(1, count))  # shifts at a time: a bounded (shifts, pixels) block
+            for i in range(0, len(dr), chunk):
+                r, c = dr[i : i + chunk, None], dc[i : i + chunk, None]
+                rev = dm_flat.take(u_at[None, :] - (r * dm_w + c))
+                if self.u_placed_dt is not None:
+                    rev = np.minimum(rev, self.u_placed_dt[None, :])
+                out[i : i + chunk] = (g_flat.take(m_at[None, :] + (r * g_w + c)).sum(1) + rev.sum(1)) / count
+            return out
+
+        return dm, a0, b0, exact, many
 
 
 def shifted_moved_distance(

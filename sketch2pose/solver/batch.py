@@ -99,6 +99,12 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+# A local batch runs on Ray only when it holds more solving than this (steps x parts, about
+# SECONDS_PER_PART_STEP each): below, Ray's start-up costs more than its second worker saves.
+RAY_WORTH_S = 30.0
+SECONDS_PER_PART_STEP = 1.0
+
+
 def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig, cad: bool = True) -> dict:
     """Solve one problem into `out` (a worker's task): result.json, overlays, report.html and,
     with `cad`, assembly.step and assembly.glb; returns its summary row (also row.json)."""
@@ -229,6 +235,7 @@ def summary_markdown(rows: list[dict], info: dict) -> str:
     lines = [
         f"{info['problems']} problems: {sum(r['status'] == 'ok' for r in rows)} ok; solved now {info['solved_now']}, "
         f"skipped (done before) {info['skipped']}; {info['wall_s']:.1f} s wall ({info['workers']} workers"
+        + (f"; {info['in_process']}" if info.get("in_process") else "")
         + (f" on {info['address']}" if info["address"] else "")
         + f", Ray start-up {info['startup_s']:.1f} s, shut-down {info.get('shutdown_s', 0.0):.1f} s)",
         "",
@@ -263,7 +270,14 @@ def solve_many(
         item.out.mkdir(parents=True, exist_ok=True)
     summary_json, summary_md = outputs.claim(out / "summary.json"), outputs.claim(out / "summary.md")
     outputs.record()  # the problem folders are this command's from now on: a killed run resumes here
+    todo = [i for i in items if done_row(i) is None]
+    estimate = SECONDS_PER_PART_STEP * sum(estimated_cost(i) for i in todo)
+    local = pool.uses_ray and pool.address is None and estimate < RAY_WORTH_S
+    if local:
+        # Ray's start-up (~6 s here) would cost more than the second worker saves.
+        pool = Pool(1)
     rows, info = solve_batch(items, cfg, pool, progress, cad)
+    info["in_process"] = f"about {estimate:.0f} s of solving, under {RAY_WORTH_S:.0f} s: one process, no Ray" if local else ""
     _write_atomic(summary_json, json.dumps({"run": info, "problems": rows}, indent=1, default=float))
     _write_atomic(summary_md, summary_markdown(rows, info))
     outputs.record()

@@ -76,3 +76,19 @@ def test_subpixel_shifts_find_the_bottom_of_a_v_between_pixels():
     ((d, (dr, dc)),) = ShiftSearch(goal_dt, np.zeros_like(moved)).search(moved, top=1, subpixel=True)
     assert whole[0][1] == (6, 10) and d == pytest.approx(whole[0][0])
     assert (dr, dc) == (pytest.approx(5.8, abs=1e-9), pytest.approx(10.3, abs=1e-9))
+
+
+def test_at_many_shifts_is_the_exact_distance_at_each(rng):
+    g_dt, residual, moved, p_dt, placed = _case(rng)
+    search = ShiftSearch(g_dt, residual, p_dt)
+    shifts = [(int(a), int(b)) for a, b in rng.integers(-40, 40, (50, 2))] + [(500, -500)]  # the last: clipped
+    got = search.at(moved, shifts)
+    for (dr, dc), d in zip(shifts[:-1], got):
+        shifted = np.zeros_like(moved)
+        src = moved[max(0, -dr) : moved.shape[0] - max(0, dr), max(0, -dc) : moved.shape[1] - max(0, dc)]
+        shifted[max(0, dr) : max(0, dr) + src.shape[0], max(0, dc) : max(0, dc) + src.shape[1]] = src
+        if shifted.sum() == moved.sum():  # lines that leave the image count as `far`: compared only where none do
+            want = moved_part_distance(g_dt, residual, placed | shifted, shifted)
+            assert d == pytest.approx(want, abs=1e-4)
+    assert got[-1] == pytest.approx(search.at(moved, [(224, -224)])[0])
+    assert search.at(moved, []) == []

@@ -70,7 +70,10 @@ def test_a_failing_problem_is_reported_and_a_rerun_skips_what_is_done(tmp_path):
     assert (out / "goal_00" / ROW).stat().st_mtime_ns == done
 
 
-def test_ray_workers_give_the_serial_results(tmp_path, ray_cluster):
+def test_ray_workers_give_the_serial_results(tmp_path, ray_cluster, monkeypatch):
+    from sketch2pose.solver import batch
+
+    monkeypatch.setattr(batch, "RAY_WORTH_S", 0.0)  # two small problems: on Ray only when told to
     pattern = str(FREECAD / "problems" / "goal_0[34].json")
     serial, _ = solve_many(pattern, tmp_path / "serial", SolverConfig(), Pool(), progress=False)
     assert main(["solve", pattern, "--out", str(tmp_path / "ray"), "--workers", "2"]) == 0
@@ -80,6 +83,15 @@ def test_ray_workers_give_the_serial_results(tmp_path, ray_cluster):
         for part in a["parts"]:
             np.testing.assert_array_equal(a["parts"][part]["pose"], b["parts"][part]["pose"])
     assert [r["status"] for r in serial] == ["ok", "ok"]
+
+
+def test_a_small_batch_runs_in_one_process_not_on_ray(tmp_path, capsys):
+    pattern = str(FREECAD / "problems" / "goal_0[34].json")
+    assert main(["solve", pattern, "--out", str(tmp_path / "out"), "--workers", "2"]) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["run"]["workers"] == 1 and "one process, no Ray" in summary["run"]["in_process"]
+    assert all(f"pid {os.getpid()}" in r["worker"] for r in summary["problems"])  # solved here
+    assert "one process, no Ray" in capsys.readouterr().out
 
 
 def test_a_killed_batch_resumes_losing_only_the_problem_in_flight(tmp_path):
