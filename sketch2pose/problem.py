@@ -21,7 +21,11 @@ REQUIRED = ("units", "camera", "parts", "steps")
 
 @dataclass(frozen=True)
 class Step:
-    """One manual step: the sketch showing every part so far plus the one it adds.
+    """One part a manual step adds, with the sketch showing every part so far plus those the step adds.
+
+    A file's step that adds several parts (`"adds": [a, b, c]`) is read as that many Steps in
+    the order given, one part each, sharing the sketch: the parts after this one (`pending`)
+    are in the sketch but not yet placed.
 
     Attributes:
         sketch: the drawing's file (an image, an SVG, or a PDF / TIFF of pages).
@@ -37,6 +41,13 @@ class Step:
     page: int | None = None
     crop: tuple[int, int, int, int] | None = None
     dpi: float | None = None
+    group: int | None = None  # the step's index in the file (None: the Step's own index)
+    together: tuple[str, ...] = ()  # every part the file's step adds, in order (empty: this one alone)
+
+    @property
+    def pending(self) -> tuple[str, ...]:
+        """The parts of the same file step after this one: drawn in its sketch, not yet placed."""
+        return self.together[self.together.index(self.adds) + 1 :] if self.adds in self.together else ()
 
     @property
     def on_page(self) -> bool:
@@ -161,26 +172,21 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
     for k, st in enumerate(steps_spec):
         where = f"{path}: steps[{k}]"
         st = schema.mapping(st, where, ProblemError, required=STEP_KEYS, optional=STEP_OPTIONAL)
-        adds = st["adds"]
-        if not isinstance(adds, str) or adds not in names:
-            raise ProblemError(f"{where} adds part {adds!r}, which is not listed in 'parts' ({', '.join(names)})"[:300])
-        if adds in known:
-            raise ProblemError(f"{where} adds part '{adds}', which already has a pose")
-        earlier = next((j for j, s in enumerate(steps) if s.adds == adds), None)
-        if earlier is not None:
-            raise ProblemError(f"{where} adds part '{adds}', which step {earlier} already adds; each part is added once")
+        together = _step_parts(st["adds"], where, names, known, steps)
         sketch = schema.relative_file(st["sketch"], f"{where}.sketch", ProblemError, path.parent)
         page = None if st.get("page") is None else schema.integer(st["page"], f"{where}.page", PageError, lo=1, hi=10**5)
         crop = st.get("crop")
         if crop is not None and not (isinstance(crop, list) and len(crop) == 4):
             raise PageError(f"{where}.crop must be 4 integers [x0, y0, x1, y1] in px of the page, got {crop!r}"[:300])
         dpi = check_dpi(st["dpi"], f"{where}.dpi") if st.get("dpi") is not None else None
-        steps.append(Step(sketch, adds, page, None if crop is None else tuple(crop), dpi))
+        for name in together:
+            group = together if len(together) > 1 else ()
+            steps.append(Step(sketch, name, page, None if crop is None else tuple(crop), dpi, k, group))
         if check_sketches:
             # Existence, readability, size, page and crop, with the sketch modules' errors.
             so_far = Problem(path, units, camera, (), {}, tuple(steps), unscaled)
             try:
-                drawn = so_far.load_sketch(k)
+                drawn = so_far.load_sketch(len(steps) - 1)
             except PageError as exc:
                 raise PageError(f"{where}: {exc}") from None
             if "image_size" in unscaled and "units_per_px" not in unscaled:
@@ -188,6 +194,25 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
     if not known:
         raise ProblemError(f"no part of {path} has a pose: the base part must be placed (give it a 'pose')")
     return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled)
+
+
+def _step_parts(adds, where: str, names: list[str], known: dict, steps: list[Step]) -> tuple[str, ...]:
+    """The parts a file step adds (`adds`: a name, or a list of names), checked: each listed in
+    'parts', without a pose, not added by an earlier step, once."""
+    listed = [adds] if isinstance(adds, str) else adds
+    if not isinstance(listed, list) or not listed or len(listed) > MAX_PARTS:
+        raise ProblemError(f"{where}.adds must be a part name or a non-empty list of part names, got {adds!r}"[:300])
+    for name in listed:
+        if not isinstance(name, str) or name not in names:
+            raise ProblemError(f"{where} adds part {name!r}, which is not listed in 'parts' ({', '.join(names)})"[:300])
+        if name in known:
+            raise ProblemError(f"{where} adds part '{name}', which already has a pose")
+        earlier = next((s.group if s.group is not None else j for j, s in enumerate(steps) if s.adds == name), None)
+        if earlier is not None:
+            raise ProblemError(f"{where} adds part '{name}', which step {earlier} already adds; each part is added once")
+        if listed.count(name) > 1:
+            raise ProblemError(f"{where} adds part '{name}' twice; each part is added once")
+    return tuple(listed)
 
 
 def load_poses(path: str | Path) -> dict[str, np.ndarray]:

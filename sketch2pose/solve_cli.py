@@ -89,8 +89,11 @@ def print_errors(problem, found: dict, truth: dict, cameras: dict | None = None)
     import numpy as np
 
     from sketch2pose.geometry.poses import ADDS_SUCCESS, pose_errors
+    from sketch2pose.solver.instances import match_truth
 
     rows = []
+    match = match_truth(problem, found, truth)  # identical parts of one step: scored by the best assignment
+    truth = {n: truth[match[n]] for n in found if match[n] in truth}
     for name, T in found.items():
         if name not in truth:
             continue
@@ -101,7 +104,7 @@ def print_errors(problem, found: dict, truth: dict, cameras: dict | None = None)
             view_dir=np.asarray(cam.view_dir), screen_right=np.asarray(cam.screen_right),
             screen_up=np.asarray(cam.screen_up), units_per_px=cam.units_per_px,
         )  # fmt: skip
-        row = {"part": name, **e.as_dict(), "adds_ok": e.within()}
+        row = {"part": name, **e.as_dict(), "adds_ok": e.within(), "scored_as": match[name]}
         rows.append(row)
         print(
             f"{name}: rotation {e.rotation_deg:.2f} deg, plane {e.translation_in_plane:.2f}, along view_dir "

@@ -139,17 +139,22 @@ def skeleton_chamfer(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def moved_part_distance(
-    goal_dt: np.ndarray, goal_moved: np.ndarray, drawing_lines: np.ndarray, drawing_moved: np.ndarray
-) -> float:
+    goal_dt: np.ndarray, goal_moved: np.ndarray, drawing_lines: np.ndarray, drawing_moved: np.ndarray,
+    reverse_cap: float | None = None,
+) -> float:  # fmt: skip
     """The drawing distance that weighs the moved part [px].
 
     With M the moved part's lines in the drawing C, U the goal sketch's lines that no placed part
     explains, DT_G and DT_C the distance transforms of the goal's and the drawing's lines:
-        d = mean of the pooled {DT_G(m) : m in M} u {DT_C(u) : u in U}.
+        d = mean of the pooled {DT_G(m) : m in M} u {min(DT_C(u), cap) : u in U}.
     Lines of the placed parts cancel (they are in both drawings); the image diagonal when the
-    moved part draws no line.
+    moved part draws no line. `reverse_cap` (None: no cap) [px]: where the sketch also holds
+    parts not placed yet (a step adding several), their lines add the cap wherever the moved
+    part is, instead of pulling it towards them.
     """
     if not drawing_moved.any():
         return float(np.hypot(*drawing_lines.shape))
-    dt_c = distance_to_lines(drawing_lines)
-    return float(np.concatenate([goal_dt[drawing_moved], dt_c[goal_moved]]).mean())
+    dt_c = distance_to_lines(drawing_lines)[goal_moved]
+    if reverse_cap is not None:
+        dt_c = np.minimum(dt_c, reverse_cap)
+    return float(np.concatenate([goal_dt[drawing_moved], dt_c]).mean())

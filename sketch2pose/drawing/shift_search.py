@@ -92,10 +92,15 @@ class ShiftSearch:
     Moved lines leaving the image count as the goal's largest distance.
     """
 
-    def __init__(self, goal_dt: np.ndarray, goal_moved: np.ndarray, placed_dt: np.ndarray | None = None, step: int = 1) -> None:
+    def __init__(
+        self, goal_dt: np.ndarray, goal_moved: np.ndarray, placed_dt: np.ndarray | None = None, step: int = 1,
+        reverse_cap: float | None = None,
+    ) -> None:  # fmt: skip
         """goal_dt: DT_G (H, W) [px]; goal_moved: U (H, W) bool; placed_dt: DT_P, or None when
         no part is placed; step: the correlations' block size k (1: every shift, exact ranking;
-        2: every other shift, about 4x cheaper, each find walked to its exact local minimum)."""
+        2: every other shift, about 4x cheaper, each find walked to its exact local minimum);
+        reverse_cap: the U term's distances capped there [px] (`moved_part_distance`; None: not)."""
+        self.cap = reverse_cap
         g_dt = np.asarray(goal_dt, np.float64)
         self.u = np.asarray(goal_moved, bool)
         if g_dt.ndim != 2 or self.u.shape != g_dt.shape:
@@ -113,6 +118,9 @@ class ShiftSearch:
         self.u_box = (int(ur.min()), int(ur.max()), int(uc.min()), int(uc.max())) if len(ur) else None
         self.u_pixels = (ur, uc)
         self.u_placed_dt = None if placed_dt is None else np.asarray(placed_dt, np.float64)[ur, uc]
+        if self.cap is not None:
+            cap = np.full(len(ur), float(self.cap))
+            self.u_placed_dt = cap if self.u_placed_dt is None else np.minimum(self.u_placed_dt, cap)
 
     def search(self, moved_lines: np.ndarray, top: int = 5, radius: int = 3, subpixel: bool = False) -> list[tuple[float, tuple]]:
         """[(d(s), s)] at the `top` best local minima of d (at least `radius` px apart), best
@@ -212,6 +220,8 @@ class ShiftSearch:
             m_box = np.zeros((a1 - a0, b1 - b0), bool)
             m_box[mr + h - a0, mc + w - b0] = True
             dm = distance_to_lines(m_box)
+            if self.cap is not None:
+                dm = np.minimum(dm, np.float32(self.cap))  # the correlation sums the capped U term too
         # d(s) by flat indices: g_pad is `far` wherever a shifted line leaves the image
         g_flat = g_pad.ravel()
         dm_flat = np.zeros(1) if dm is None else dm.ravel()

@@ -79,8 +79,11 @@ def _errors(problem, result, truth_path: Path) -> list[dict]:
 
     from sketch2pose.geometry.poses import pose_errors
     from sketch2pose.problem import load_poses
+    from sketch2pose.solver.instances import match_truth
 
     truth = load_poses(truth_path)
+    match = match_truth(problem, result.poses, truth)  # identical parts of one step: the best assignment
+    truth = {n: truth[match[n]] for n in result.poses if match[n] in truth}
     rows = []
     for name, T in result.poses.items():
         if name in truth:

@@ -126,6 +126,7 @@ class StepResult:
 
     index: int
     part: str
+    group: int | None = None  # the problem file's step (one that adds several parts has a StepResult each)
     status: str = "ok"  # "ok" (its drawing explains the sketch), "doubtful" (it does not), "failed"
     error: str | None = None
     agent_steps: int = 0

@@ -158,7 +158,12 @@ class EdgeTracker:
         r, w, J = [r_f], [weight], [J_f]
         if len(self.u.points):
             dist, k = cKDTree(P).query(self.u.points)
-            r_u, J_u = _point_to_line(P[k], self.u, None, None if dP is None else dP[k], sample_side=False, dist=dist)
+            if self.scorer.reverse_cap is not None:
+                # Lines of parts still to come: only those near the part pull on it.
+                keep = dist <= self.scorer.reverse_cap
+                dist, k = dist[keep], k[keep]
+            u = self.u if self.scorer.reverse_cap is None else self.u.subset(np.flatnonzero(keep))
+            r_u, J_u = _point_to_line(P[k], u, None, None if dP is None else dP[k], sample_side=False, dist=dist)
             r.append(r_u)
             w.append(np.ones(len(r_u)))
             J.append(J_u)

@@ -14,7 +14,7 @@ The one margin function is `explains(value, floor, margin)`; the thresholds are 
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -238,3 +238,19 @@ def evidence(
         g = long[0]
         why.append(f"a stretch of {g.kind} lines {g.length_px} px long at {list(g.box)}")
     return Evidence(missing, unexplained, mean_px, n, floor, tuple(found), not why, "; ".join(why), unexplained_floor)
+
+
+def with_parts_to_come(ev: Evidence, pending: int) -> Evidence:
+    """The verdict on a part of a step that adds several, before the rest are placed: the sketch
+    holds their lines too, so its lines left unexplained say nothing yet; the part's own lines
+    must still be in the sketch (`missing`), and the last part of the step is judged in full."""
+    why = []
+    if ev.floor.share > FLOOR_CAP:
+        why.append(f"the placed parts leave {100 * ev.floor.share:.0f} % of their own lines unexplained (camera or crop off?)")
+    if not explains(ev.missing, ev.floor.share, MISSING_MARGIN):
+        why.append(f"{100 * ev.missing:.0f} % of the part's lines are not in the sketch (floor {100 * ev.floor.share:.0f} %)")
+    long = [g for g in ev.regions if g.kind == "missing" and g.length_px > REGION_MAX * ev.part_px]
+    if long:
+        why.append(f"a stretch of missing lines {long[0].length_px} px long at {list(long[0].box)}")
+    note = f"unexplained lines not judged: {pending} part(s) of this step still to come"
+    return replace(ev, explained=not why, why="; ".join(why) or note, regions=tuple(g for g in ev.regions if g.kind == "missing"))

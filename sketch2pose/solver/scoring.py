@@ -12,7 +12,7 @@ from sketch2pose.drawing.render import LineRenderer, LineStyle
 from sketch2pose.drawing.scene import Scene
 from sketch2pose.drawing.shift_search import ShiftSearch, shift_step
 from sketch2pose.drawing.sketch import canonical_lines, despeckle, skeleton, split_dashed
-from sketch2pose.solver.evidence import Evidence, evidence, line_width, noise_floor
+from sketch2pose.solver.evidence import Evidence, evidence, line_width, noise_floor, with_parts_to_come
 
 
 def unexplained_px(width: float) -> float:
@@ -24,6 +24,9 @@ def unexplained_px(width: float) -> float:
 
 HIDDEN_PX_MIN = 20  # the placed parts' hidden lines must be this long [px] to tell whether the sketch draws any
 HIDDEN_FOUND = 0.5  # a sketch in which less of them than this is found draws no hidden lines
+# A step adding several parts: the sketch's lines farther than this from the moved part's drawing
+# count this much wherever it is [px] (the parts still to come are not its to explain).
+PENDING_REVERSE_CAP_PX = 6.0
 
 
 class Scorer:
@@ -41,6 +44,8 @@ class Scorer:
         self.scene, self.moved = scene, moved
         self.renderer = LineRenderer(scene)
         self.renders = 0
+        self.pending = 0  # parts of the same step still to come: drawn in the sketch, not yet placed (`expect`)
+        self.reverse_cap: float | None = None
         self.agent_drawings = 0  # the agent's own drawings for this step (its environment's), for the record
         self.on_score = Scorer.observer
         names = [*placed, moved]
@@ -94,12 +99,20 @@ class Scorer:
         self._scores: dict[bytes, float] = {}
         self._evidence: dict = {}  # the last pose's evidence
 
+    def expect(self, pending: int) -> None:
+        """`pending` more parts of this step are in the sketch: their lines left unexplained are
+        neither held against a pose (the distance's sketch-to-drawing term capped at
+        PENDING_REVERSE_CAP_PX) nor against the evidence (`with_parts_to_come`)."""
+        self.pending = int(pending)
+        self.reverse_cap = PENDING_REVERSE_CAP_PX if pending else None
+        self._search, self._scores, self._evidence = None, {}, {}
+
     @property
     def shift_search(self) -> ShiftSearch:
         """The step's `ShiftSearch` (the moved part's lines slid over the sketch), made once."""
         if self._search is None:
             step = shift_step(self.sketch.shape)
-            self._search = ShiftSearch(self.sketch_dt, self.residual, self.placed_dt, step=step)
+            self._search = ShiftSearch(self.sketch_dt, self.residual, self.placed_dt, step=step, reverse_cap=self.reverse_cap)
         return self._search
 
     def draw(self, T: np.ndarray):
@@ -122,7 +135,7 @@ class Scorer:
 
     def score(self, d, T: np.ndarray | None = None) -> float:
         """`moved_part_distance` of a drawing (made at T) to the sketch [px]."""
-        distance = moved_part_distance(self.sketch_dt, self.residual, *self.canonical(d))
+        distance = moved_part_distance(self.sketch_dt, self.residual, *self.canonical(d), reverse_cap=self.reverse_cap)
         if self.on_score is not None and T is not None:
             self.on_score(self, distance, T)
         return distance
@@ -148,6 +161,8 @@ class Scorer:
             d = self.renderer.draw({self.moved: T}, parts=self.names, owners=True, hidden=self.evidence_hidden)
             lines, moved = self.canonical(d)
             ev = evidence(self.sketch_centre, skeleton(lines), skeleton(moved), self.floor, self.placed_centre)
+            if self.pending:
+                ev = with_parts_to_come(ev, self.pending)
             self._evidence = {key: replace(ev, hidden_lines=self.evidence_hidden)}
         return self._evidence[key]
 

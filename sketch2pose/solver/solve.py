@@ -161,7 +161,7 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
         for k, step in enumerate(bar):
             bar.note(f"step {k}: {step.adds}")
             t0 = time.perf_counter()
-            sr = StepResult(index=k, part=step.adds)
+            sr = StepResult(index=k, part=step.adds, group=step.group)
             try:
                 sketch = problem.load_sketch(k)
                 cam = fit_step_camera(problem, k, poses, sketch, sr, result.notes)
@@ -207,7 +207,12 @@ def write_result(result: SolveResult, problem: Problem, out: Path, overlays: boo
     sketch as read, the solved drawing and the overlay (uint8 arrays), for the report."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result.to_json(problem.units), indent=1, default=float))
+    from sketch2pose.solver.instances import interchangeable
+
+    data = result.to_json(problem.units)
+    # Which parts a step's drawing cannot tell apart: each went where the drawing has one of them.
+    data["interchangeable"] = [list(g) for g in interchangeable(problem)]
+    out.write_text(json.dumps(data, indent=1, default=float))
     if overlays and result.poses:
         from sketch2pose.drawing.viz import mark_regions, overlay
 

@@ -60,6 +60,7 @@ def solve_step(
     sketch = sketch if sketch is not None else problem.load_sketch(k)
     scene.set_poses({n: poses[n] for n in placed})
     scorer = Scorer(scene, placed, step.adds, sketch.lines, sketch.raw)
+    scorer.expect(len(step.pending))
     cam = cam if cam is not None else problem.camera
     placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]
     c_depth = np.concatenate(placed_pts).mean(0) if placed_pts else np.asarray(cam.center_world)
