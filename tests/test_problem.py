@@ -67,6 +67,12 @@ def test_reads_the_freecad_problems():
         (lambda d: d["parts"][1].update(colour="red"), ProblemError, r"parts\[1\]: unknown keys \['colour'\]"),
         (lambda d: d["camera"].update(fov=30), CameraError, r"unknown keys \['fov'\]"),
         (lambda d: d["steps"].append(dict(d["steps"][0])), ProblemError, "which step 0 already adds"),
+        # a step adding several parts: each listed, unplaced, once
+        (lambda d: d["steps"][0].update(adds=["peg", "bolt"]), ProblemError, r"adds part 'bolt', which is not listed"),
+        (lambda d: d["steps"][0].update(adds=["peg", "plate"]), ProblemError, "'plate', which already has a pose"),
+        (lambda d: d["steps"][0].update(adds=["peg", "peg"]), ProblemError, "adds part 'peg' twice"),
+        (lambda d: d["steps"][0].update(adds=[]), ProblemError, r"adds must be a part name or a non-empty list"),
+        (lambda d: d["steps"][0].update(adds=[3]), ProblemError, "adds part 3, which is not listed"),
         (
             lambda d: d["parts"][0].update(pose=[["1", 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]),
             ProblemError,
@@ -78,6 +84,16 @@ def test_reads_the_freecad_problems():
 def test_bad_problem_files(problem_dir, change, error, message):
     with pytest.raises(error, match=message):
         load_problem(_write(problem_dir, change))
+
+
+def test_a_step_adding_several_parts_is_read_as_one_step_a_part(problem_dir):
+    def two(d):
+        d["parts"].append({"name": "peg2", "mesh": "../parts/peg.stl"})
+        d["steps"][0]["adds"] = ["peg", "peg2"]
+
+    p = load_problem(_write(problem_dir, two))
+    assert [(s.adds, s.group, s.pending) for s in p.steps] == [("peg", 0, ("peg2",)), ("peg2", 0, ())]
+    assert p.steps[0].sketch == p.steps[1].sketch
 
 
 def test_not_a_problem_text(problem_dir):

@@ -25,16 +25,25 @@ def draw_manual(assembly: Assembly, camera: CameraSpec | None = None, hidden: bo
         return [renderer.draw(parts=assembly.steps[: k + 1], hidden=hidden) for k in range(len(assembly.parts))]
 
 
-def write_manual(assembly: Assembly, out_dir: str | Path, camera: CameraSpec | None = None) -> dict[str, Path]:
-    """Write step_NN.png for every step, problem.json and problem.truth.json; return the paths."""
+def write_manual(
+    assembly: Assembly, out_dir: str | Path, camera: CameraSpec | None = None, groups: list[list[str]] | None = None
+) -> dict[str, Path]:
+    """Write step_NN.png for every step, problem.json and problem.truth.json; return the paths.
+
+    `groups`: the parts each step adds, in assembly order (default: one part a step); a step's
+    drawing shows the assembly once its group is in."""
     out = Path(out_dir)
     (out / "sketches").mkdir(parents=True, exist_ok=True)
     camera = camera or assembly.camera()
+    groups = [[n] for n in assembly.steps[1:]] if groups is None else [list(g) for g in groups]
+    if [n for g in groups for n in g] != assembly.steps[1:]:
+        raise ValueError(f"groups {groups} must cover the steps after the base in order: {assembly.steps[1:]}")
     drawings = draw_manual(assembly, camera)
+    ends = [0] + list(np.cumsum([len(g) for g in groups]))  # the drawing after each step's last part
     paths: dict[str, Path] = {}
-    for k, d in enumerate(drawings):
+    for k, end in enumerate(ends):
         p = out / "sketches" / f"step_{k:02d}.png"
-        cv2.imwrite(str(p), d.image)
+        cv2.imwrite(str(p), drawings[end].image)
         paths[f"step_{k:02d}"] = p
     base = assembly.parts[0]
     parts = []
@@ -48,7 +57,7 @@ def write_manual(assembly: Assembly, out_dir: str | Path, camera: CameraSpec | N
         "units": assembly.units,
         "camera": camera.to_dict(),
         "parts": parts,
-        "steps": [{"sketch": f"sketches/step_{k:02d}.png", "adds": n} for k, n in enumerate(assembly.steps) if k > 0],
+        "steps": [{"sketch": f"sketches/step_{k + 1:02d}.png", "adds": g if len(g) > 1 else g[0]} for k, g in enumerate(groups)],
         "base_sketch": "sketches/step_00.png",
     }
     truth = {"poses": {n: np.asarray(assembly.assembled[n]).tolist() for n in assembly.steps[1:]}}
