@@ -119,7 +119,7 @@ def step_card(step: dict, images: dict | None) -> str:
     ran = len(step.get("decisions") or [])
     details = f"<details><summary>the rules that ran ({ran})</summary><ul>{rules}</ul></details>" if rules else ""
     group = step.get("group")
-    of = f" (of the file's step {group}, which adds several)" if group is not None and group != step["index"] else ""
+    of = f" (the file's step {group})" if group is not None and group != step["index"] else ""
     head = f"<b>step {step['index']}</b>{of}: adds <b>{html.escape(step['part'])}</b> {_badge(status)}"
     body = f'<div class="images">{pictures}</div>{_table(rows)}{details}'
     return f'<div class="step is-{html.escape(status)}" id="step-{step["index"]}">{head}{body}</div>'
