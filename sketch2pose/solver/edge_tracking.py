@@ -207,7 +207,9 @@ class EdgeTracker:
             T_best, d_best = T, d
             pts = self.samples(T)
             P = self.cam.project(pts @ T[:3, :3].T + T[:3, 3])
-            weight = np.where(visible_samples(P, drawing.depth, self.tolerance), 1.0, HIDDEN_WEIGHT)
+            # Hidden edges count half where the sketch draws them, not at all where it does not.
+            hidden_weight = HIDDEN_WEIGHT if self.scorer.hidden else 0.0
+            weight = np.where(visible_samples(P, drawing.depth, self.tolerance), 1.0, hidden_weight)
             moved = np.zeros(5)
             for _ in range(inner):
                 x, T_new, _, lam = self._step(T, pts, weight, lam)

@@ -39,8 +39,11 @@ class Scorer:
     observer = None
 
     def __init__(
-        self, scene: Scene, placed: list[str], moved: str, sketch_lines: np.ndarray, raw_lines: np.ndarray | None = None
-    ) -> None:
+        self, scene: Scene, placed: list[str], moved: str, sketch_lines: np.ndarray, raw_lines: np.ndarray | None = None,
+        hidden_lines: bool | None = None,
+    ) -> None:  # fmt: skip
+        """hidden_lines: whether the sketch draws hidden lines (the problem's `style`); None:
+        told from the placed parts' hidden lines, found in the sketch or not."""
         self.scene, self.moved = scene, moved
         self.renderer = LineRenderer(scene)
         self.renders = 0
@@ -70,17 +73,23 @@ class Scorer:
         self.floor = noise_floor(centre, skeleton(placed_lines) if placed else None, measured, style.dash_off_px)
         # The evidence compares like with like: where the sketch lacks the placed parts' hidden
         # lines (many manuals draw none), the evidence draws without them.
-        self.evidence_hidden = True
+        self.evidence_hidden = hidden_lines is not False
         self.placed_centre: np.ndarray | None = None
         if placed:
             seen = canonical_lines(self.renderer.draw(parts=placed, hidden=False).lines, width)[0]
             hidden_only = skeleton(placed_lines) & (distance_to_lines(seen) > width)
-            if hidden_only.sum() >= HIDDEN_PX_MIN:
+            if hidden_lines is None and hidden_only.sum() >= HIDDEN_PX_MIN:
                 found = float((distance_to_lines(centre)[hidden_only] <= self.floor.tolerance_px).mean())
-                if found < HIDDEN_FOUND:
-                    self.floor = noise_floor(centre, skeleton(seen), measured, style.dash_off_px)
-                    self.evidence_hidden = False
-            self.placed_centre = skeleton(seen) if not self.evidence_hidden else skeleton(placed_lines)
+                self.evidence_hidden = found >= HIDDEN_FOUND
+            if not self.evidence_hidden:
+                # A sketch without hidden lines is matched by drawings without them, everywhere:
+                # the placed parts' hidden lines explain none of its lines, the moved part's are
+                # not missing from it.
+                self.floor = noise_floor(centre, skeleton(seen), measured, style.dash_off_px)
+                placed_lines = seen
+                self.placed_dt = placed_dt = distance_to_lines(placed_lines)
+            self.placed_centre = skeleton(placed_lines)
+        self.hidden = self.evidence_hidden  # what every drawing of the step draws
         scene.set_visible(names)
         # The lines no placed part explains, told apart on centre lines: a part's line a few
         # pixels beside a placed one (a bearing's rim beside its bore's) is its own, where the
@@ -117,12 +126,12 @@ class Scorer:
 
     def draw(self, T: np.ndarray):
         self.renders += 1
-        return self.renderer.draw({self.moved: T}, parts=self.names, owners=True)
+        return self.renderer.draw({self.moved: T}, parts=self.names, owners=True, hidden=self.hidden)
 
     def draw_alone(self, T: np.ndarray) -> np.ndarray:
         """The moved part's canonical lines at T, drawn without the placed parts."""
         self.renders += 1
-        return canonical_lines(self.renderer.draw({self.moved: T}, parts=[self.moved]).lines, self.width)[0]
+        return canonical_lines(self.renderer.draw({self.moved: T}, parts=[self.moved], hidden=self.hidden).lines, self.width)[0]
 
     def canonical(self, d) -> tuple[np.ndarray, np.ndarray]:
         """(all lines, the moved part's lines) of a drawing in the sketch's canonical form
