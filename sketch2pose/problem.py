@@ -70,6 +70,8 @@ class Problem:
         camera_unknown: camera keys the file left out ("units_per_px", "center_world",
             "image_size"): each step's camera is then fitted from the drawing of the parts
             placed before it, at the size of the step's sketch (`step_camera`).
+        hidden_lines: whether the drawings show hidden lines (`"style": {"hidden_lines": ...}`);
+            None: told per step from the placed parts' hidden lines, found in the sketch or not.
     """
 
     path: Path
@@ -79,6 +81,7 @@ class Problem:
     known: dict[str, np.ndarray]
     steps: tuple[Step, ...]
     camera_unknown: tuple[str, ...] = ()
+    hidden_lines: bool | None = None
 
     def part(self, name: str) -> Part:
         return next(p for p in self.parts if p.name == name)
@@ -101,7 +104,7 @@ class Problem:
         return replace(self.camera, image_size=sketch.size, units_per_px=self.camera.units_per_px / sketch.scale)
 
 
-OPTIONAL = ("base_sketch", "name", "description")
+OPTIONAL = ("base_sketch", "name", "description", "style")
 PART_KEYS, STEP_KEYS = ("name", "mesh", "pose", "symmetry", "solid", "tolerance"), ("sketch", "adds")
 STEP_OPTIONAL = ("page", "crop", "dpi")
 # Camera keys a file may leave out: fitted per step (image_size: each step's sketch's own).
@@ -193,7 +196,18 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
                 _check_scale(so_far.step_camera(drawn), parts, units, path)
     if not known:
         raise ProblemError(f"no part of {path} has a pose: the base part must be placed (give it a 'pose')")
-    return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled)
+    return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled, _style(data.get("style"), path))
+
+
+def _style(style, path: Path) -> bool | None:
+    """The drawings' `style`: {"hidden_lines": true | false} (left out: told from the drawings)."""
+    if style is None:
+        return None
+    style = schema.mapping(style, f"{path}: style", ProblemError, optional=("hidden_lines",))
+    value = style.get("hidden_lines")
+    if value is not None and not isinstance(value, bool):
+        raise ProblemError(f"{path}: style.hidden_lines must be true or false, got {value!r}"[:300])
+    return value
 
 
 def _step_parts(adds, where: str, names: list[str], known: dict, steps: list[Step]) -> tuple[str, ...]:

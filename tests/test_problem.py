@@ -67,6 +67,8 @@ def test_reads_the_freecad_problems():
         (lambda d: d["parts"][1].update(colour="red"), ProblemError, r"parts\[1\]: unknown keys \['colour'\]"),
         (lambda d: d["camera"].update(fov=30), CameraError, r"unknown keys \['fov'\]"),
         (lambda d: d["steps"].append(dict(d["steps"][0])), ProblemError, "which step 0 already adds"),
+        (lambda d: d.update(style={"hidden_lines": "no"}), ProblemError, "style.hidden_lines must be true or false"),
+        (lambda d: d.update(style={"lines": 2}), ProblemError, r"style: unknown keys \['lines'\]"),
         # a step adding several parts: each listed, unplaced, once
         (lambda d: d["steps"][0].update(adds=["peg", "bolt"]), ProblemError, r"adds part 'bolt', which is not listed"),
         (lambda d: d["steps"][0].update(adds=["peg", "plate"]), ProblemError, "'plate', which already has a pose"),

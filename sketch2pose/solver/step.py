@@ -59,7 +59,7 @@ def solve_step(
     placed = [n for n in poses if n != step.adds]
     sketch = sketch if sketch is not None else problem.load_sketch(k)
     scene.set_poses({n: poses[n] for n in placed})
-    scorer = Scorer(scene, placed, step.adds, sketch.lines, sketch.raw)
+    scorer = Scorer(scene, placed, step.adds, sketch.lines, sketch.raw, hidden_lines=problem.hidden_lines)
     scorer.expect(len(step.pending))
     cam = cam if cam is not None else problem.camera
     placed_pts = [problem.part(n).mesh.vertices @ poses[n][:3, :3].T + poses[n][:3, 3] for n in placed]

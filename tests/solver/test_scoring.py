@@ -48,3 +48,32 @@ def test_the_evidence_draws_hidden_lines_only_where_the_sketch_has_them(style, h
     with scene:
         assert scorer.evidence_hidden is hidden
         assert scorer.evidence(T).explained
+
+
+@pytest.mark.parametrize("declared", [None, False])
+def test_a_manual_without_hidden_lines_is_matched_without_them(tmp_path, declared):
+    """plate_peg drawn with visible lines only: before, its drawings with hidden lines put the peg
+    0.34 d off and upside down (doubtful); told or found, it is matched by drawings without them."""
+    import json
+
+    import cv2
+
+    from sketch2pose.cad.library import load_assembly
+    from sketch2pose.drawing.manual import draw_manual, write_manual
+    from sketch2pose.geometry.poses import pose_errors
+    from sketch2pose.solver.solve import SolverConfig, solve
+
+    a = load_assembly("plate_peg")
+    paths = write_manual(a, tmp_path)
+    for k, d in enumerate(draw_manual(a, a.camera(), hidden=False)):
+        cv2.imwrite(str(paths[f"step_{k:02d}"]), d.image)
+    if declared is not None:
+        data = json.loads(paths["problem"].read_text())
+        paths["problem"].write_text(json.dumps({**data, "style": {"hidden_lines": declared}}))
+    problem = load_problem(paths["problem"])
+    assert problem.hidden_lines is declared
+    result = solve(problem, SolverConfig(), progress=False)
+    step = result.steps[0]
+    peg = problem.part("peg")
+    e = pose_errors(step.pose, load_poses(paths["truth"])["peg"], peg.mesh.vertices, symmetry=peg.symmetry, surface=peg.mesh)
+    assert step.status == "ok" and e.adds < 0.02 * e.diameter and step.evidence.hidden_lines is False
