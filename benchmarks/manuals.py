@@ -1,16 +1,19 @@
 """Manuals as they are drawn: steps that add several parts (issue 36), against the same manuals
 drawn one part a step, in the same run.
 
-    python benchmarks/manuals.py [--assemblies table gearbox hard/bolted_channel ...] [--size 224]
-                                 [--forms single identical pairs] [--out results/manuals.json]
+    python benchmarks/manuals.py [--assemblies table gearbox hard/bolted_channel ...] [--size PX]
+                                 [--forms single identical pairs no_hidden] [--out results/manuals.json]
 
-For each assembly (bundled names, or hard/NAME for assets/hard/NAME) the manual is drawn at
---size px in the standard isometric view, in each form:
+For each assembly (default: every bundled one; hard/NAME for assets/hard/NAME) the manual is
+drawn in the standard isometric view (at --size px; default 224, a hard assembly 448 as its own
+benchmark draws it), in each form:
 
 - single: one part a step (Algorithm 1 as the thesis has it);
 - identical: runs of consecutive identical parts in one step (the table's four legs, three
   bolts, three nuts);
-- pairs: every two consecutive parts in one step.
+- pairs: every two consecutive parts in one step;
+- no_hidden: one part a step, drawn without hidden lines (as many manuals are), the problem
+  file not saying so (the solver tells it from the placed parts' hidden lines).
 
 Each manual is solved whole (`solve`: the solver's own poses carried from step to step) and
 scored with identical parts of a step matched by the best assignment
@@ -20,7 +23,8 @@ against n steps of one; and the metric suite of the manual-to-assembly papers (M
 Manual2Skill, AssemLM): part accuracy (Chamfer distance <= 0.01 in units normalised by the
 assembly's bounding diagonal), median geodesic rotation error [deg], translation RMSE [units].
 Targets (issue 36): multi-part steps >= 95 % of parts within ADD-S 0.1 d; a step of 4 parts
-<= 4x a step of one.
+<= 4x a step of one; drawings without hidden lines no worse than 2 points below the clean ones,
+every miss flagged.
 """
 
 from __future__ import annotations
@@ -37,12 +41,13 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
+import cv2
 import numpy as np
 
 from sketch2pose import progress
 from sketch2pose.cad.hard import HARD_DIR
-from sketch2pose.cad.library import load_assembly, load_assembly_file
-from sketch2pose.drawing.manual import write_manual
+from sketch2pose.cad.library import list_assemblies, load_assembly, load_assembly_file
+from sketch2pose.drawing.manual import draw_manual, write_manual
 from sketch2pose.geometry.poses import ADDS_STRICT, ADDS_SUCCESS, pose_errors
 from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.progress import Bar
@@ -50,7 +55,7 @@ from sketch2pose.solver.instances import identical, match_truth
 from sketch2pose.solver.solve import SolverConfig, solve
 
 ROOT = Path(__file__).resolve().parents[1]
-FORMS = ("single", "identical", "pairs")
+FORMS = ("single", "identical", "pairs", "no_hidden")
 CHAMFER_OK = 0.01  # part accuracy's threshold [share of the assembly's bounding diagonal]
 SAMPLES = 2000  # surface points per part for the Chamfer distance
 
@@ -70,7 +75,7 @@ def chamfer_normalised(points_a: np.ndarray, points_b: np.ndarray, scale: float)
 def groups_of(assembly, form: str) -> list[list[str]]:
     """The parts each step adds, in the assembly's order, for a form."""
     names = assembly.steps[1:]
-    if form == "single":
+    if form in ("single", "no_hidden"):
         return [[n] for n in names]
     if form == "pairs":
         return [names[i : i + 2] for i in range(0, len(names), 2)]
@@ -83,10 +88,15 @@ def groups_of(assembly, form: str) -> list[list[str]]:
     return out
 
 
-def run_case(name: str, form: str, size: int, tmp: Path) -> dict:
-    a = load_assembly_file(HARD_DIR / name[5:] / "assembly.yaml") if name.startswith("hard/") else load_assembly(name)
+def run_case(name: str, form: str, size: int | None, tmp: Path) -> dict:
+    hard = name.startswith("hard/")
+    a = load_assembly_file(HARD_DIR / name[5:] / "assembly.yaml") if hard else load_assembly(name)
     groups = groups_of(a, form)
-    paths = write_manual(a, tmp / name.replace("/", "_") / form, a.camera(size), groups)
+    camera = a.camera(size or (448 if hard else 224))
+    paths = write_manual(a, tmp / name.replace("/", "_") / form, camera, groups)
+    if form == "no_hidden":
+        for k, d in enumerate(draw_manual(a, camera, hidden=False)):
+            cv2.imwrite(str(paths[f"step_{k:02d}"]), d.image)
     t0 = time.perf_counter()
     problem = load_problem(paths["problem"])
     result = solve(problem, SolverConfig(), progress=False)
@@ -131,13 +141,14 @@ def summary(rows: list[dict]) -> dict:
 
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--assemblies", nargs="+", default=["table", "gearbox", "hard/bolted_channel", "hard/peg_board"])
-    ap.add_argument("--size", type=int, default=224, help="drawing size [px]")
+    ap.add_argument("--assemblies", nargs="+", default=None, help="default: every bundled assembly")
+    ap.add_argument("--size", type=int, default=None, help="drawing size [px] (default 224; hard/NAME 448)")
     ap.add_argument("--forms", nargs="+", choices=FORMS, default=list(FORMS))
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "manuals.json")
     progress.add_arguments(ap)
     args = ap.parse_args(argv)
     progress.start("benchmarks/manuals.py", args, argv, at_exit=True)
+    args.assemblies = args.assemblies or list_assemblies()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         cases = [(a, f) for a in args.assemblies for f in args.forms]
