@@ -18,7 +18,7 @@ benchmark draws it), in each form:
 Each manual is solved whole (`solve`: the solver's own poses carried from step to step) and
 scored with identical parts of a step matched by the best assignment
 (`solver.instances.match_truth`). Reported per form: parts within ADD-S 0.1 d and 0.02 d,
-silent misses (beyond 0.1 d yet `ok`), seconds per part, and the cost of a step of n parts
+silent misses (beyond 0.1 d yet `ok` and not `undetermined`), flagged parts, seconds per part, and the cost of a step of n parts
 against n steps of one; and the metric suite of the manual-to-assembly papers (Manual-PA,
 Manual2Skill, AssemLM): part accuracy (Chamfer distance <= 0.01 in units normalised by the
 assembly's bounding diagonal), median geodesic rotation error [deg], translation RMSE [units].
@@ -105,7 +105,8 @@ def run_case(name: str, form: str, size: int | None, tmp: Path) -> dict:
     match = match_truth(problem, result.poses, truth)
     pts = np.concatenate([p.mesh.vertices @ a.assembled[p.name][:3, :3].T + a.assembled[p.name][:3, 3] for p in a.parts])
     scale = float(np.linalg.norm(pts.max(0) - pts.min(0)))
-    status = {s.part: s.status for s in result.steps}
+    # Flagged: not ok, or ok with a depth the drawing leaves open (`undetermined`), as the hard benchmark counts it.
+    status = {s.part: s.status if not s.undetermined or s.status != "ok" else "ok, undetermined" for s in result.steps}
     parts = []
     for n in a.steps[1:]:
         part = problem.part(n)

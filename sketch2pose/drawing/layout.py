@@ -4,6 +4,12 @@ A manual page holds one or more step drawings plus captions, step numbers, arrow
 The drawings are found from the 8-connected components of the dark pixels, with sizes relative
 to the page's longer side L [px], so the same rules hold at any resolution:
 
+0. a drawing sheet: a component spanning SHEET_SPAN of the page both ways whose pixels lie
+   almost all (RULED_SHARE) on long horizontal and vertical strokes (a CAD program's border
+   with its title block and zone marks joined to it) is dropped, and with it every component
+   outside the sheet's drawing area: the cells its strokes enclose that are at least
+   CELL_MIN_REL of the largest one (the title block's cells, the margins' zone letters, a parts
+   list are not drawing);
 1. frames: a component at least `seed_frac` L across whose pixels lie almost all on its convex
    hull's outline (a page border, a panel around a step, also askew) is dropped;
 2. seeds: a component at least `seed_frac` L across (the outline of a drawing) seeds a drawing;
@@ -28,6 +34,10 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 Box = tuple[int, int, int, int]  # (x0, y0, x1, y1) [px]; x1, y1 exclusive
+SHEET_SPAN = 0.8  # a sheet's border spans this share of the page's width and height
+RULED_SHARE = 0.9  # ... with this share of its pixels on long horizontal or vertical strokes
+RULE_FRAC = 0.02  # a stroke that long counts as ruled [share of the page's longer side]
+CELL_MIN_REL = 0.1  # a cell of the sheet is drawing area when this share of the largest cell's area
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +97,45 @@ def _text_rows(boxes: np.ndarray) -> np.ndarray:
     return np.bincount(labels)[labels] >= 2
 
 
+def _ruled_share(sub: np.ndarray, length: int) -> float:
+    """The share of a component's pixels on horizontal or vertical strokes `length` px long."""
+    u8 = sub.astype(np.uint8)
+    horizontal = cv2.morphologyEx(u8, cv2.MORPH_OPEN, np.ones((1, length), np.uint8))
+    vertical = cv2.morphologyEx(u8, cv2.MORPH_OPEN, np.ones((length, 1), np.uint8))
+    return float(((horizontal | vertical) & u8).sum() / max(1, u8.sum()))
+
+
+def drawing_area(dark: np.ndarray) -> np.ndarray | None:
+    """(H, W) bool: where a drawing sheet's drawings may lie, or None when the page is no sheet
+    (rule 0 of the module docstring). The sheet's own strokes are outside it."""
+    h, w = dark.shape
+    long = max(h, w)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(dark.astype(np.uint8), connectivity=8)
+    length = max(8, round(RULE_FRAC * long))
+    sheet, rules = False, np.zeros((h, w), bool)
+    for i in range(1, n):
+        x, y, bw, bh = (stats[i, k] for k in (cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP, cv2.CC_STAT_WIDTH, cv2.CC_STAT_HEIGHT))
+        if max(bw, bh) < length:
+            continue
+        sub = labels[y : y + bh, x : x + bw] == i
+        if _ruled_share(sub, length) >= RULED_SHARE:
+            # The border's own pieces (a title block drawn apart from it) are walls too.
+            rules[y : y + bh, x : x + bw] |= sub
+            sheet = sheet or (bw >= SHEET_SPAN * w and bh >= SHEET_SPAN * h)
+    if not sheet:
+        return None
+    walls = cv2.dilate(rules.astype(np.uint8), np.ones((5, 5), np.uint8))  # closes gaps of a few px
+    _, cells, cstats, _ = cv2.connectedComponentsWithStats(1 - walls, connectivity=4)
+    area = cstats[1:, cv2.CC_STAT_AREA]
+    x0, y0 = cstats[1:, cv2.CC_STAT_LEFT], cstats[1:, cv2.CC_STAT_TOP]
+    x1, y1 = x0 + cstats[1:, cv2.CC_STAT_WIDTH], y0 + cstats[1:, cv2.CC_STAT_HEIGHT]
+    inner = (x0 > 0) & (y0 > 0) & (x1 < w) & (y1 < h)  # the margin outside the border touches the page's edge
+    if not inner.any():
+        return None
+    keep = np.flatnonzero(inner & (area >= CELL_MIN_REL * area[inner].max())) + 1
+    return np.isin(cells, keep)
+
+
 def _is_frame(sub: np.ndarray, edge: int) -> bool:
     """Whether a component's pixels (the mask of its box) lie almost all within `edge` px of its
     convex hull's outline: a border or panel, also when scanned askew or cut by the page edge (a
@@ -135,6 +184,11 @@ def find_drawings(
     dark = np.asarray(dark, bool)
     h, w = dark.shape
     long = max(h, w)
+    area = drawing_area(dark)
+    if area is not None:
+        # Only the components whose pixels lie in the sheet's drawing area (a line touching the
+        # border is cut at it).
+        dark = dark & area
     n, labels, stats, _ = cv2.connectedComponentsWithStats(dark.astype(np.uint8), connectivity=8)
     if n <= 1:
         return []

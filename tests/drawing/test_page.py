@@ -199,3 +199,18 @@ def test_a_noisy_askew_scan_is_split_too():
         # the drawing turned about the page centre moves by up to ~30 px at 2.5x: its lines box
         # stays within 40 px of the pasted box's
         assert max(abs(a - 2.5 * b) for a, b in zip(r.lines_box, box)) < 40
+
+
+@pytest.mark.parametrize(
+    "template", ["A4_Landscape_ISO7200TD.svg", "A4_Portrait_ISO7200TD.svg", "A4_LandscapeTD.svg", "A4_IRAM4504.svg"]
+)
+def test_freecad_drawing_sheets_give_their_drawing_not_the_sheet(template):
+    from tests.sheets import FREECAD_TEMPLATES, freecad_sheet
+
+    sample = cv2.imread(str(FREECAD / "sketches" / "goal_00.png"), cv2.IMREAD_GRAYSCALE)
+    sheet = freecad_sheet(template, sample, (400, 300))
+    if sheet is None:
+        pytest.skip(f"FreeCAD's TechDraw templates are not installed ({FREECAD_TEMPLATES}; apt-get install freecad)")
+    (region,) = find_drawings(page_dark(sheet / 255.0, template))
+    x0, y0, x1, y1 = region.box
+    assert x0 >= 370 and y0 >= 270 and x1 <= 400 + 224 + 30 and y1 <= 300 + 224 + 30, region.box

@@ -145,3 +145,22 @@ def test_a_drawing_sheet_taken_whole_is_not_ok_unless_right(tmp_path):
     if not right:
         assert step.evidence.floor.share > 0.4 and "own lines" in step.evidence.why
         assert any("doubtful" in n for n in result.notes)
+
+
+def test_a_drawing_sheet_is_solved_as_its_crop(tmp_path):
+    """A CAD drawing sheet (border, zone marks, a title block joined to the border) holding the
+    sample's drawing, solved without a crop: before, the sheet was taken whole as the drawing and
+    the peg ended diameters off; now its drawing area is found and solved like the crop."""
+    from tests.sheets import iso_sheet
+
+    sample = cv2.imread(str(FREECAD / "sketches" / "goal_00.png"), cv2.IMREAD_GRAYSCALE)
+    path, truth = _directions_only(tmp_path, "sheet.png", iso_sheet(sample, (420, 230)))
+    problem = load_problem(path)
+    result = solve(problem, SolverConfig(method="refine"), progress=False)
+    (step,) = result.steps
+    x0, y0, x1, y1 = step.sketch_box
+    # The drawing (pasted at 420, 230, 224 px square) and its margin, not the sheet.
+    assert x0 >= 390 and y0 >= 200 and x1 <= 420 + 224 + 30 and y1 <= 230 + 224 + 30, step.sketch_box
+    part = problem.part("peg")
+    e = pose_errors(result.poses["peg"], truth["peg"], part.mesh.vertices, symmetry=part.symmetry, units_per_px=TRUE_UPP)
+    assert step.status == "ok" and e.within() and e.rotation_deg < 3.0
