@@ -34,6 +34,7 @@ bench: setup
 	$(PY) benchmarks/scale.py
 	$(PY) benchmarks/cluster.py
 	$(PY) benchmarks/exports.py
+	$(PY) benchmarks/manuals.py
 
 fuzz: setup
 	$(PY) benchmarks/fuzz.py --cases 2000
