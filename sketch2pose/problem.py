@@ -93,7 +93,11 @@ class Problem:
         sized = "image_size" not in self.camera_unknown
         if sized and not step.on_page:
             return load_sketch(step.sketch, self.camera)
-        return load_page_sketch(step.sketch, step.page, step.crop, step.dpi, self.camera.image_size if sized else None)
+        # A page several steps name without a crop holds their drawings, in reading order.
+        sharing = list(dict.fromkeys(_group(j, s) for j, s in enumerate(self.steps) if s.crop is None and _same_page(s, step)))
+        nth = sharing.index(_group(k, step)) if step.crop is None else 0
+        of = len(sharing) if step.crop is None else 1
+        return load_page_sketch(step.sketch, step.page, step.crop, step.dpi, self.camera.image_size if sized else None, nth, of)
 
     def step_camera(self, sketch: Sketch) -> CameraSpec:
         """The camera of a step's sketch as far as the file gives it: its image_size (from the
@@ -185,15 +189,19 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
         for name in together:
             group = together if len(together) > 1 else ()
             steps.append(Step(sketch, name, page, None if crop is None else tuple(crop), dpi, k, group))
-        if check_sketches:
-            # Existence, readability, size, page and crop, with the sketch modules' errors.
-            so_far = Problem(path, units, camera, (), {}, tuple(steps), unscaled)
+    if check_sketches:
+        # Existence, readability, size, page and crop, with the sketch modules' errors (once all
+        # steps are read: a page that several name holds as many drawings).
+        every = Problem(path, units, camera, (), {}, tuple(steps), unscaled)
+        for j, step in enumerate(steps):
+            if j and steps[j - 1].group == step.group and step.group is not None:
+                continue  # the parts of one step share its sketch
             try:
-                drawn = so_far.load_sketch(len(steps) - 1)
+                drawn = every.load_sketch(j)
             except PageError as exc:
-                raise PageError(f"{where}: {exc}") from None
+                raise PageError(f"{path}: steps[{step.group if step.group is not None else j}]: {exc}") from None
             if "image_size" in unscaled and "units_per_px" not in unscaled:
-                _check_scale(so_far.step_camera(drawn), parts, units, path)
+                _check_scale(every.step_camera(drawn), parts, units, path)
     if not known:
         raise ProblemError(f"no part of {path} has a pose: the base part must be placed (give it a 'pose')")
     return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled, _style(data.get("style"), path))
@@ -208,6 +216,15 @@ def _style(style, path: Path) -> bool | None:
     if value is not None and not isinstance(value, bool):
         raise ProblemError(f"{path}: style.hidden_lines must be true or false, got {value!r}"[:300])
     return value
+
+
+def _group(k: int, step: Step) -> int:
+    """The file's step a Step belongs to (a step adding several parts is one)."""
+    return step.group if step.group is not None else k
+
+
+def _same_page(a: Step, b: Step) -> bool:
+    return a.sketch.resolve() == b.sketch.resolve() and (a.page or 1) == (b.page or 1)
 
 
 def _step_parts(adds, where: str, names: list[str], known: dict, steps: list[Step]) -> tuple[str, ...]:

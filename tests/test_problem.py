@@ -187,7 +187,7 @@ def test_steps_on_pages_with_crops(problem_dir):
         ({"sketch": "../sketches/two.png", "crop": [100, 0, 10, 100]}, "x0 < x1 and y0 < y1"),
         ({"sketch": "../sketches/two.png", "dpi": 20}, r"steps\[0\].dpi must be a number from 50 to 1200"),
         ({"sketch": "../sketches/two.pdf", "dpi": 1e5}, "from 50 to 1200"),
-        ({"sketch": "../sketches/two.png"}, r"holds 2 drawings \(boxes .*\]\); give the step a 'crop'"),
+        ({"sketch": "../sketches/two.png"}, r"holds 2 drawings \(boxes .*\]\) and one step names it; give each step a 'crop'"),
         ({"sketch": "../sketches/two.png", "frame": 1}, r"unknown keys \['frame'\]"),
     ],
 )

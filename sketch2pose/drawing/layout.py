@@ -10,8 +10,9 @@ to the page's longer side L [px], so the same rules hold at any resolution:
    outside the sheet's drawing area: the cells its strokes enclose that are at least
    CELL_MIN_REL of the largest one (the title block's cells, the margins' zone letters, a parts
    list are not drawing);
-1. frames: a component at least `seed_frac` L across whose pixels lie almost all on its convex
-   hull's outline (a page border, a panel around a step, also askew) is dropped;
+1. frames: a component at least `seed_frac` L across whose convex hull is a rectangle (four
+   corners) and whose pixels lie almost all on its outline (a page border, a panel around a
+   step, also askew) is dropped;
 2. seeds: a component at least `seed_frac` L across (the outline of a drawing) seeds a drawing;
    seeds whose boxes come within `gap_frac` L of each other are one drawing (a part drawn apart
    from the base, an exploded view);
@@ -141,8 +142,18 @@ def _is_frame(sub: np.ndarray, edge: int) -> bool:
     convex hull's outline: a border or panel, also when scanned askew or cut by the page edge (a
     drawing has lines inside its outline)."""
     pts = cv2.findNonZero(sub.astype(np.uint8))
+    hull = cv2.convexHull(pts)
+    # A frame is a rectangle (also turned, as a scan is): an ISO drawing of a thin plate also
+    # lies near its hull, but that hull is a hexagon or, its short sides lost, a parallelogram.
+    corners = cv2.approxPolyDP(hull, 0.03 * cv2.arcLength(hull, True), True).reshape(-1, 2).astype(float)
+    if len(corners) != 4:
+        return False
+    sides = np.roll(corners, -1, axis=0) - corners
+    cosines = [abs(sides[i] @ sides[i - 1]) / (np.linalg.norm(sides[i]) * np.linalg.norm(sides[i - 1]) + 1e-9) for i in range(4)]
+    if max(cosines) > np.cos(np.radians(75.0)):  # a corner off square by over 15 deg: an ISO plate's parallelogram
+        return False
     band = np.zeros(sub.shape, np.uint8)
-    cv2.polylines(band, [cv2.convexHull(pts)], True, 1, thickness=2 * edge + 1)
+    cv2.polylines(band, [hull], True, 1, thickness=2 * edge + 1)
     return bool(sub[band.astype(bool)].sum() >= 0.9 * sub.sum())
 
 

@@ -191,9 +191,12 @@ def step_image(
     max_side: int | None = WORK_MAX_SIDE,
     find: bool = True,
     where: str = "crop",
+    nth: int = 0,
+    of: int = 1,
 ) -> StepImage:
-    """A step's drawing from its page: the `crop` box, else (with `find`) the one drawing on
-    the page, else the whole page; read down to `max_side` (None: as read)."""
+    """A step's drawing from its page: the `crop` box, else (with `find`) the drawing on the
+    page (the `nth` of `of` in reading order, where `of` steps name the page without a crop),
+    else the whole page; read down to `max_side` (None: as read)."""
     grey = read_page(path, page, dpi)
     h, w = grey.shape
     label = f"page {page} of {path}"
@@ -202,13 +205,14 @@ def step_image(
         dark = page_dark(grey[box[1] : box[3], box[0] : box[2]], f"{label}, {where} {list(box)},")
     elif find:
         regions = find_drawings(page_dark(grey, label))
-        if len(regions) != 1:
+        if len(regions) != of:
             found = "; ".join(f"{list(r.box)}" for r in regions) or "none"
+            steps = "one step names it" if of == 1 else f"{of} steps name it without a crop"
             raise PageError(
-                f"{label} ({w}x{h} px) holds {len(regions)} drawings (boxes [x0, y0, x1, y1]: {found}); "
-                "give the step a 'crop' box [x0, y0, x1, y1] in px of the page"
+                f"{label} ({w}x{h} px) holds {len(regions)} drawings (boxes [x0, y0, x1, y1]: {found}) and {steps}; "
+                "give each step a 'crop' box [x0, y0, x1, y1] in px of the page"
             )
-        box, dark = regions[0].box, regions[0].mask
+        box, dark = regions[nth].box, regions[nth].mask
     else:
         box, dark = (0, 0, w, h), page_dark(grey, label)
     scale = 1.0
@@ -223,11 +227,15 @@ def load_page_sketch(
     crop: object = None,
     dpi: float | None = None,
     image_size: tuple[int, int] | None = None,
+    nth: int = 0,
+    of: int = 1,
 ) -> Sketch:
     """A step's sketch from a page. With `image_size` (a camera that names it) the page (or its
-    crop) is the drawing as read and must have that size; without, the crop or the one drawing
-    found on the page, at the working size (`Sketch.box`, `Sketch.scale` say where and how)."""
-    got = step_image(path, page or 1, crop, dpi or DEFAULT_DPI, None if image_size else WORK_MAX_SIDE, image_size is None)
+    crop) is the drawing as read and must have that size; without, the crop or the drawing found
+    on the page (the `nth` of `of`, in reading order: a page of several steps), at the working
+    size (`Sketch.box`, `Sketch.scale` say where and how)."""
+    got = step_image(path, page or 1, crop, dpi or DEFAULT_DPI, None if image_size else WORK_MAX_SIDE, image_size is None,
+                     nth=nth, of=of)  # fmt: skip
     sh, sw = got.image.shape
     if image_size is not None and (sw, sh) != tuple(image_size):
         what = f"crop {list(got.box)}" if crop is not None else "page"

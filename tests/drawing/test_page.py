@@ -161,7 +161,7 @@ def test_bad_pages_and_crops_are_one_line_errors(tmp_path):
         (lambda: step_image(tmp_path / "p.png", crop=[10, 10, 300]), "4 integers"),
         (lambda: step_image(tmp_path / "p.png", crop=[10, 10.5, 300, 300]), "4 integers"),
         (lambda: step_image(tmp_path / "p.png", crop=[300, 10, 10, 300]), "x0 < x1"),
-        (lambda: step_image(tmp_path / "p.png"), r"holds 2 drawings .*\[.*\].*give the step a 'crop'"),
+        (lambda: step_image(tmp_path / "p.png"), r"holds 2 drawings .*\[.*\].*give each step a 'crop'"),
         (lambda: step_image(tmp_path / "text.png"), "holds 0 drawings"),
     ]
     for call, message in cases:

@@ -164,3 +164,37 @@ def test_a_drawing_sheet_is_solved_as_its_crop(tmp_path):
     part = problem.part("peg")
     e = pose_errors(result.poses["peg"], truth["peg"], part.mesh.vertices, symmetry=part.symmetry, units_per_px=TRUE_UPP)
     assert step.status == "ok" and e.within() and e.rotation_deg < 3.0
+
+
+def test_a_page_of_three_steps_is_split_in_reading_order(tmp_path):
+    """The table's first three legs drawn as three numbered steps on one page; three steps name
+    the page without a crop: each is given its own drawing, left to right, and solved."""
+    from sketch2pose.cad.library import load_assembly
+    from sketch2pose.drawing.manual import draw_manual
+
+    a = load_assembly("table")
+    drawings = draw_manual(a, a.camera(224))
+    page = np.full((420, 900), 255, np.uint8)
+    for k in range(3):
+        x = 40 + 290 * k
+        page[120:344, x : x + 224] = np.minimum(page[120:344, x : x + 224], drawings[k + 1].image)
+        cv2.putText(page, str(k + 1), (x, 70), cv2.FONT_HERSHEY_SIMPLEX, 1.5, 0, 3)
+    cv2.imwrite(str(tmp_path / "page.png"), page)
+    camera = {k: v for k, v in a.camera(224).to_dict().items() if k in ("projection", "view_dir", "screen_right", "screen_up")}
+    parts = [{"name": p.name, "mesh": str(p.source), "symmetry": p.symmetry.to_dict()} for p in a.parts]
+    parts[0]["pose"] = a.assembled["top"].tolist()
+    data = {
+        "units": "mm",
+        "camera": camera,
+        "parts": parts,
+        "steps": [{"sketch": "page.png", "adds": f"leg{k}"} for k in (1, 2, 3)],
+    }
+    (tmp_path / "problem.json").write_text(json.dumps(data))
+    problem = load_problem(tmp_path / "problem.json")
+    boxes = [problem.load_sketch(k).box for k in range(3)]
+    assert [b[0] < 40 + 290 * k + 224 and b[2] > 40 + 290 * k for k, b in enumerate(boxes)] == [True] * 3  # left to right
+    result = solve(problem, SolverConfig(method="refine"), progress=False)
+    leg = problem.part("leg1")
+    for k, s in enumerate(result.steps):
+        e = pose_errors(s.pose, a.assembled[f"leg{k + 1}"], leg.mesh.vertices, symmetry=leg.symmetry, surface=leg.mesh)
+        assert s.status == "ok" and e.within(), (s.part, s.status, e.adds)
