@@ -57,6 +57,31 @@ class Step:
 
 
 @dataclass(frozen=True, eq=False)
+class SubAssembly:
+    """A group built on its own and joined to the main assembly as one rigid body.
+
+    Its steps add parts to its base, drawn in the problem's view directions wherever the group
+    lies (each step's centre, and scale where the camera leaves it, fitted); a main step that
+    adds the group's `name` joins the whole group, solved as one body.
+
+    Attributes:
+        name: the group's name (a main step's `adds`).
+        base: the part the group is built on.
+        T_group_base: (4, 4) the base's pose in the group's frame [units] (default identity).
+        steps: the group's steps, in order.
+    """
+
+    name: str
+    base: str
+    T_group_base: np.ndarray
+    steps: tuple[Step, ...]
+
+    @property
+    def members(self) -> tuple[str, ...]:
+        return (self.base, *(s.adds for s in self.steps))
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
     """A parsed problem file.
 
@@ -72,6 +97,7 @@ class Problem:
             placed before it, at the size of the step's sketch (`step_camera`).
         hidden_lines: whether the drawings show hidden lines (`"style": {"hidden_lines": ...}`);
             None: told per step from the placed parts' hidden lines, found in the sketch or not.
+        subassemblies: the groups built on their own, each joined by a step that adds its name.
     """
 
     path: Path
@@ -82,6 +108,19 @@ class Problem:
     steps: tuple[Step, ...]
     camera_unknown: tuple[str, ...] = ()
     hidden_lines: bool | None = None
+    subassemblies: tuple[SubAssembly, ...] = ()
+
+    def group(self, name: str) -> SubAssembly | None:
+        """The sub-assembly of that name, or None."""
+        return next((g for g in self.subassemblies if g.name == name), None)
+
+    def group_problem(self, group: SubAssembly) -> Problem:
+        """The group's own problem: its members, its base placed in its frame, its steps; the
+        centre of each drawing fitted (the group is drawn wherever it lies on its page)."""
+        unknown = tuple(k for k in FITTED_KEYS if k in self.camera_unknown or k == "center_world")
+        members = tuple(self.part(n) for n in group.members)
+        return replace(self, parts=members, known={group.base: group.T_group_base}, steps=group.steps,
+                       camera_unknown=unknown, subassemblies=())  # fmt: skip
 
     def part(self, name: str) -> Part:
         return next(p for p in self.parts if p.name == name)
@@ -108,7 +147,8 @@ class Problem:
         return replace(self.camera, image_size=sketch.size, units_per_px=self.camera.units_per_px / sketch.scale)
 
 
-OPTIONAL = ("base_sketch", "name", "description", "style")
+OPTIONAL = ("base_sketch", "name", "description", "style", "subassemblies")
+GROUP_KEYS, GROUP_OPTIONAL = ("name", "base", "steps"), ("base_pose",)
 PART_KEYS, STEP_KEYS = ("name", "mesh", "pose", "symmetry", "solid", "tolerance"), ("sketch", "adds")
 STEP_OPTIONAL = ("page", "crop", "dpi")
 # Camera keys a file may leave out: fitted per step (image_size: each step's sketch's own).
@@ -174,12 +214,48 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
     if not set(unscaled) & {"units_per_px", "image_size"}:
         _check_scale(camera, parts, units, path)
     names = [p.name for p in parts]
+    groups, taken = _read_groups(data.get("subassemblies"), path, names, known)
     steps_spec = schema.sequence(data["steps"], f"{path}: steps", ProblemError, what="steps {sketch, adds}", max_len=MAX_PARTS)
+    steps = _read_steps(steps_spec, f"{path}: steps", path, names + [g.name for g in groups], known, taken)
+    joined = {s.adds for s in steps}
+    lonely = [g.name for g in groups if g.name not in joined]
+    if lonely:
+        raise ProblemError(f"{path}: subassembly '{lonely[0]}' is never joined; add a step that adds it")
+    if check_sketches:
+        # Existence, readability, size, page and crop, with the sketch modules' errors (once all
+        # steps are read: a page that several name holds as many drawings).
+        every = Problem(path, units, camera, (), {}, tuple(steps), unscaled)
+        scaled = "image_size" in unscaled and "units_per_px" not in unscaled
+        for g in groups:
+            _check_sketches(replace(every, steps=g.steps), f"{path}: subassembly '{g.name}'", parts if scaled else None)
+        _check_sketches(every, str(path), parts if scaled else None)
+    if not known:
+        raise ProblemError(f"no part of {path} has a pose: the base part must be placed (give it a 'pose')")
+    return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled, _style(data.get("style"), path), groups)
+
+
+def _check_sketches(every: Problem, where: str, parts: list[Part] | None) -> None:
+    """Every step's sketch read once (existence, readability, size, page and crop), and, given
+    `parts`, the scale a page's drawing implies checked against them."""
+    steps = every.steps
+    for j, step in enumerate(steps):
+        if j and steps[j - 1].group == step.group and step.group is not None:
+            continue  # the parts of one step share its sketch
+        try:
+            drawn = every.load_sketch(j)
+        except PageError as exc:
+            raise PageError(f"{where}: steps[{step.group if step.group is not None else j}]: {exc}") from None
+        if parts is not None:
+            _check_scale(every.step_camera(drawn), parts, every.units, every.path)
+
+
+def _read_steps(specs: list, where0: str, path: Path, names: list[str], known: dict, taken: list[Step]) -> tuple[Step, ...]:
+    """The Steps of a list of step mappings (a step adding several parts: a Step each)."""
     steps: list[Step] = []
-    for k, st in enumerate(steps_spec):
-        where = f"{path}: steps[{k}]"
+    for k, st in enumerate(specs):
+        where = f"{where0}[{k}]"
         st = schema.mapping(st, where, ProblemError, required=STEP_KEYS, optional=STEP_OPTIONAL)
-        together = _step_parts(st["adds"], where, names, known, steps)
+        together = _step_parts(st["adds"], where, names, known, [*taken, *steps])
         sketch = schema.relative_file(st["sketch"], f"{where}.sketch", ProblemError, path.parent)
         page = None if st.get("page") is None else schema.integer(st["page"], f"{where}.page", PageError, lo=1, hi=10**5)
         crop = st.get("crop")
@@ -189,22 +265,37 @@ def load_problem(path: str | Path, *, check_sketches: bool = True) -> Problem:
         for name in together:
             group = together if len(together) > 1 else ()
             steps.append(Step(sketch, name, page, None if crop is None else tuple(crop), dpi, k, group))
-    if check_sketches:
-        # Existence, readability, size, page and crop, with the sketch modules' errors (once all
-        # steps are read: a page that several name holds as many drawings).
-        every = Problem(path, units, camera, (), {}, tuple(steps), unscaled)
-        for j, step in enumerate(steps):
-            if j and steps[j - 1].group == step.group and step.group is not None:
-                continue  # the parts of one step share its sketch
-            try:
-                drawn = every.load_sketch(j)
-            except PageError as exc:
-                raise PageError(f"{path}: steps[{step.group if step.group is not None else j}]: {exc}") from None
-            if "image_size" in unscaled and "units_per_px" not in unscaled:
-                _check_scale(every.step_camera(drawn), parts, units, path)
-    if not known:
-        raise ProblemError(f"no part of {path} has a pose: the base part must be placed (give it a 'pose')")
-    return Problem(path, units, camera, tuple(parts), known, tuple(steps), unscaled, _style(data.get("style"), path))
+    return tuple(steps)
+
+
+def _read_groups(spec, path: Path, names: list[str], known: dict) -> tuple[tuple[SubAssembly, ...], list[Step]]:
+    """The problem's sub-assemblies, and every Step they take (their parts are theirs alone)."""
+    if spec is None:
+        return (), []
+    what = "subassemblies {name, base, steps}"
+    specs = schema.sequence(spec, f"{path}: subassemblies", ProblemError, what=what, max_len=MAX_PARTS)
+    groups: list[SubAssembly] = []
+    taken: list[Step] = []
+    for i, g in enumerate(specs):
+        where = f"{path}: subassemblies[{i}]"
+        g = schema.mapping(g, where, ProblemError, required=GROUP_KEYS, optional=GROUP_OPTIONAL)
+        name = schema.string(g["name"], f"{where}.name", ProblemError, max_len=200)
+        if name in names or any(x.name == name for x in groups):
+            raise ProblemError(f"{where}: the name '{name}' is taken (by a part or another subassembly); give it its own")
+        base = g["base"]
+        if not isinstance(base, str) or base not in names:
+            raise ProblemError(f"{where} has base {base!r}, which is not listed in 'parts' ({', '.join(names)})"[:300])
+        if base in known or any(s.adds == base for s in taken) or any(x.base == base for x in groups):
+            raise ProblemError(
+                f"{where}: base '{base}' already has a pose or belongs to another group; a base is its group's own"
+            )
+        T = np.eye(4) if g.get("base_pose") is None else as_pose(g["base_pose"], f"{where}.base_pose")
+        spec_steps = schema.sequence(g["steps"], f"{where}.steps", ProblemError, what="steps {sketch, adds}", max_len=MAX_PARTS)
+        bases = [Step(Path(), x.base) for x in groups] + [Step(Path(), base)]  # a base is added by no step
+        steps = _read_steps(spec_steps, f"{where}.steps", path, names, known, [*taken, *bases])
+        groups.append(SubAssembly(name, base, T, steps))
+        taken += [*steps, Step(Path(), base)]
+    return tuple(groups), taken
 
 
 def _style(style, path: Path) -> bool | None:
