@@ -40,6 +40,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     out = outputs.claim(Path(args.out))
     for k in range(len(problem.steps)):
         outputs.claim(out.parent / f"{out.stem}_overlay_step_{k:02d}.png")
+    for g in problem.subassemblies:
+        for k in range(len(g.steps)):
+            outputs.claim(out.parent / f"{out.stem}_overlay_{g.name}_step_{k:02d}.png")
     cad = not args.no_export
     for path in export_files(out, cad):
         outputs.claim(path)
@@ -59,7 +62,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         cameras = {s.part: s.camera for s in result.steps if s.camera is not None}
         print_errors(problem, result.poses, truth, cameras)
     print(f"wrote {out}, " + ", ".join(str(p) for p in written.values()))
-    return 0 if all(s.status == "ok" for s in result.steps) and len(result.steps) == len(problem.steps) else 1
+    every = len(problem.steps) + sum(len(g.steps) for g in problem.subassemblies)
+    return 0 if all(s.status == "ok" for s in result.steps) and len(result.steps) == every else 1
 
 
 def cmd_solve_many(args: argparse.Namespace, config) -> int:

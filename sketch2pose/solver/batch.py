@@ -125,13 +125,16 @@ def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig, cad
     row.update(seconds=0.0, drawings=0, errors=[])
     try:
         p = load_problem(problem)
-        row["steps"] = len(p.steps)
+        row["steps"] = len(p.steps) + sum(len(g.steps) for g in p.subassemblies)
         inputs = [problem, truth, *(q.source for q in p.parts), *(s.sketch for s in p.steps)]
         outputs = Outputs("solve", inputs, force=True)  # the batch owns the folder; inputs stay untouched
         outputs.folder(out_dir)
         result_path = outputs.claim(out_dir / RESULT)
         for k in range(len(p.steps)):
             outputs.claim(out_dir / f"result_overlay_step_{k:02d}.png")
+        for g in p.subassemblies:
+            for k in range(len(g.steps)):
+                outputs.claim(out_dir / f"result_overlay_{g.name}_step_{k:02d}.png")
         for path in export_files(result_path, cad):
             outputs.claim(path)
         result = solve(p, cfg, progress=False)
@@ -142,7 +145,7 @@ def solve_task(problem: str, truth: str | None, out: str, cfg: SolverConfig, cad
         row.update(parts=len(solved), drawings=sum(s.renders for s in result.steps))
         failed = next((s for s in result.steps if s.status == "failed"), None)
         doubtful = [s for s in result.steps if s.status == "doubtful"]
-        row["status"] = "failed" if len(solved) < len(p.steps) else "doubtful" if doubtful else "ok"
+        row["status"] = "failed" if len(solved) < row["steps"] else "doubtful" if doubtful else "ok"
         if failed is not None:
             row["reason"] = f"step {failed.index} ({failed.part}): {failed.error}"
         elif doubtful:

@@ -127,6 +127,7 @@ class StepResult:
     index: int
     part: str
     group: int | None = None  # the problem file's step (one that adds several parts has a StepResult each)
+    subassembly: str = ""  # the sub-assembly whose own step it is ("": a step of the main assembly)
     status: str = "ok"  # "ok" (its drawing explains the sketch), "doubtful" (it does not), "failed"
     error: str | None = None
     agent_steps: int = 0
@@ -158,6 +159,8 @@ class SolveResult:
     steps: list[StepResult] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     camera: CameraSpec | None = None  # the camera used (fitted when the problem gave no scale)
+    # Per scope ("": the main assembly; else a sub-assembly): its problem and every pose in its frame.
+    scopes: dict = field(default_factory=dict)
 
     def to_json(self, units: str) -> dict:
         steps = []

@@ -31,6 +31,7 @@ from sketch2pose.problem import Problem
 from sketch2pose.progress import Bar
 from sketch2pose.solver.config import DEFAULT_MODEL, METHODS, SolverConfig, SolveResult, StepResult
 from sketch2pose.solver.ladder import TRAIN_AGENT, Agents, climb
+from sketch2pose.solver.subassembly import compound_part, joined
 
 __all__ = ["DEFAULT_MODEL", "METHODS", "SolveResult", "SolverConfig", "StepResult", "solve", "write_result"]
 log = logging.getLogger(__name__)
@@ -145,7 +146,42 @@ def step_scene(scene: Scene | None, problem: Problem, cam: CameraSpec) -> Scene:
 
 
 def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = True) -> SolveResult:
-    """Solve every step; a failing step is reported (which and why) and the steps before kept."""
+    """Solve every step; a failing step is reported (which and why) and the steps before kept.
+    Sub-assemblies are solved first, each on its own, then joined as one body each
+    (`solver.subassembly`)."""
+    if not problem.subassemblies:
+        return solve_steps(problem, cfg, progress)
+    result = SolveResult(poses={})
+    compounds, in_group = [], {}
+    for g in problem.subassemblies:
+        scope = problem.group_problem(g)
+        part = solve_steps(scope, cfg, progress)
+        result.steps += [replace(s, subassembly=g.name) for s in part.steps]
+        result.notes += [f"subassembly {g.name}: {n}" for n in part.notes]
+        in_group[g.name] = {**scope.known, **part.poses}
+        result.scopes[g.name] = (scope, in_group[g.name])
+        if len(part.poses) < len(g.steps):
+            result.notes.append(f"subassembly {g.name} is not whole (a step failed): it is not joined")
+            continue
+        compounds.append(compound_part(g.name, [(problem.part(n), in_group[g.name][n]) for n in g.members], problem.units))
+    members = {n for g in problem.subassemblies for n in g.members}
+    main = replace(problem, parts=(*(p for p in problem.parts if p.name not in members), *compounds), subassemblies=())
+    if len(compounds) < len(problem.subassemblies):
+        whole = {c.name for c in compounds}
+        cut = next(k for k, s in enumerate(main.steps) if problem.group(s.adds) is not None and s.adds not in whole)
+        main = replace(main, steps=main.steps[:cut])  # the steps before the first unjoinable group are kept
+    rest = solve_steps(main, cfg, progress)
+    result.steps += rest.steps
+    result.notes += rest.notes
+    result.camera = rest.camera
+    result.scopes[""] = (main, {**main.known, **rest.poses})
+    for name, T in rest.poses.items():
+        result.poses.update(joined(T, in_group[name]) if name in in_group else {name: T})
+    return result
+
+
+def solve_steps(problem: Problem, cfg: SolverConfig | None = None, progress: bool = True) -> SolveResult:
+    """Solve the problem's steps in order (no sub-assemblies)."""
     cfg = cfg or SolverConfig()
     poses = dict(problem.known)
     result = SolveResult(poses={})
@@ -213,34 +249,48 @@ def write_result(result: SolveResult, problem: Problem, out: Path, overlays: boo
     # Which parts a step's drawing cannot tell apart: each went where the drawing has one of them.
     data["interchangeable"] = [list(g) for g in interchangeable(problem)]
     out.write_text(json.dumps(data, indent=1, default=float))
-    if overlays and result.poses:
-        from sketch2pose.drawing.viz import mark_regions, overlay
-
-        poses = {**problem.known, **result.poses}
-        scene = None
-        try:
-            shown = list(problem.known)
-            for s in result.steps:
-                if s.pose is None:
-                    break
-                shown.append(s.part)
-                # Each step's own camera (fitted per step when the file left keys out).
-                scene = step_scene(scene, problem, s.camera or result.camera or problem.camera)
-                # In the sketch's style: without hidden lines where it draws none.
-                hidden = s.evidence.hidden_lines if s.evidence is not None else None
-                d = LineRenderer(scene).draw({n: poses[n] for n in shown}, parts=shown, hidden=hidden)
-                sketch = problem.load_sketch(s.index)
-                path = out.parent / f"{out.stem}_overlay_step_{s.index:02d}.png"
-                image = overlay(sketch.lines, d.lines)
-                if s.status == "doubtful" and s.evidence is not None:
-                    # Where the drawing does not explain the sketch, framed: what a person should check.
-                    image = mark_regions(image, [(g.kind, g.box) for g in s.evidence.regions])
-                cv2.imwrite(str(path), image[..., ::-1])
-                if images is not None:
-                    images.append(
-                        {"sketch": np.where(sketch.lines, 0, 255).astype(np.uint8), "drawing": d.image, "overlay": image}
-                    )
-        finally:
-            if scene is not None:
-                scene.close()
+    if not overlays or not result.poses:
+        return out
+    scopes = result.scopes or {"": (problem, {**problem.known, **result.poses})}
+    for name, (scope, poses) in scopes.items():
+        steps = [s for s in result.steps if s.subassembly == name]
+        _overlays(
+            scope,
+            poses,
+            steps,
+            result.camera,
+            out.parent / (f"{out.stem}_overlay_{name}" if name else f"{out.stem}_overlay"),
+            images,
+        )
     return out
+
+
+def _overlays(problem: Problem, poses: dict, steps: list, camera, stem: Path, images: list | None) -> None:
+    """STEM_step_NN.png of each step drawn (`write_result`), in one scope: the main assembly or a
+    sub-assembly (its own problem and frame)."""
+    from sketch2pose.drawing.viz import mark_regions, overlay
+
+    scene = None
+    try:
+        shown = list(problem.known)
+        for s in steps:
+            if s.pose is None:
+                break
+            shown.append(s.part)
+            # Each step's own camera (fitted per step when the file left keys out).
+            scene = step_scene(scene, problem, s.camera or camera or problem.camera)
+            # In the sketch's style: without hidden lines where it draws none.
+            hidden = s.evidence.hidden_lines if s.evidence is not None else None
+            d = LineRenderer(scene).draw({n: poses[n] for n in shown}, parts=shown, hidden=hidden)
+            sketch = problem.load_sketch(s.index)
+            path = stem.with_name(f"{stem.name}_step_{s.index:02d}.png")
+            image = overlay(sketch.lines, d.lines)
+            if s.status == "doubtful" and s.evidence is not None:
+                # Where the drawing does not explain the sketch, framed: what a person should check.
+                image = mark_regions(image, [(g.kind, g.box) for g in s.evidence.regions])
+            cv2.imwrite(str(path), image[..., ::-1])
+            if images is not None:
+                images.append({"sketch": np.where(sketch.lines, 0, 255).astype(np.uint8), "drawing": d.image, "overlay": image})
+    finally:
+        if scene is not None:
+            scene.close()
