@@ -120,9 +120,11 @@ def step_card(step: dict, images: dict | None) -> str:
     details = f"<details><summary>the rules that ran ({ran})</summary><ul>{rules}</ul></details>" if rules else ""
     group = step.get("group")
     of = f" (the file's step {group})" if group is not None and group != step["index"] else ""
+    if step.get("subassembly"):
+        of = f" of subassembly <b>{html.escape(step['subassembly'])}</b>{of}"
     head = f"<b>step {step['index']}</b>{of}: adds <b>{html.escape(step['part'])}</b> {_badge(status)}"
     body = f'<div class="images">{pictures}</div>{_table(rows)}{details}'
-    return f'<div class="step is-{html.escape(status)}" id="step-{step["index"]}">{head}{body}</div>'
+    return f'<div class="step is-{html.escape(status)}" id="step-{step.get("subassembly") or ""}{step["index"]}">{head}{body}</div>'
 
 
 def _arm_row(r: dict) -> str:
