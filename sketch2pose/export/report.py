@@ -124,7 +124,8 @@ def step_card(step: dict, images: dict | None) -> str:
         of = f" of subassembly <b>{html.escape(step['subassembly'])}</b>{of}"
     head = f"<b>step {step['index']}</b>{of}: adds <b>{html.escape(step['part'])}</b> {_badge(status)}"
     body = f'<div class="images">{pictures}</div>{_table(rows)}{details}'
-    return f'<div class="step is-{html.escape(status)}" id="step-{step.get("subassembly") or ""}{step["index"]}">{head}{body}</div>'
+    anchor = f"step-{html.escape(step.get('subassembly') or '')}{step['index']}"
+    return f'<div class="step is-{html.escape(status)}" id="{anchor}">{head}{body}</div>'
 
 
 def _arm_row(r: dict) -> str:
