@@ -273,8 +273,10 @@ def _overlays(problem: Problem, poses: dict, steps: list, camera, stem: Path, im
     scene = None
     try:
         shown = list(problem.known)
-        for s in steps:
+        for j, s in enumerate(steps):
             if s.pose is None:
+                if images is not None:
+                    images += [None] * (len(steps) - j)  # the report's pictures stay aligned with its steps
                 break
             shown.append(s.part)
             # Each step's own camera (fitted per step when the file left keys out).
