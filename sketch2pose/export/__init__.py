@@ -48,7 +48,7 @@ def write_exports(problem, result, out: str | Path, images: list[dict], cad: boo
     out = Path(out)
     folder = out.parent
     parts, poses, steps = placed(problem, result)
-    name = title or Path(problem.path).parent.name or "assembly"
+    name = title or Path(problem.path).resolve().parent.name or "assembly"
     written: dict[str, Path] = {}
     if cad and parts:
         written["step"] = folder / CAD_FILES[0]
