@@ -13,7 +13,9 @@ benchmark draws it), in each form:
   bolts, three nuts);
 - pairs: every two consecutive parts in one step;
 - no_hidden: one part a step, drawn without hidden lines (as many manuals are), the problem
-  file not saying so (the solver tells it from the placed parts' hidden lines).
+  file not saying so (the solver tells it from the placed parts' hidden lines);
+- weighted: one part a step, no hidden lines, and the outline of the assembly drawn twice
+  as heavy as its inner edges (the style of many manuals).
 
 Each manual is solved whole (`solve`: the solver's own poses carried from step to step) and
 scored with identical parts of a step matched by the best assignment
@@ -48,6 +50,7 @@ from sketch2pose import progress
 from sketch2pose.cad.hard import HARD_DIR
 from sketch2pose.cad.library import list_assemblies, load_assembly, load_assembly_file
 from sketch2pose.drawing.manual import draw_manual, write_manual
+from sketch2pose.drawing.render import LineStyle
 from sketch2pose.geometry.poses import ADDS_STRICT, ADDS_SUCCESS, pose_errors
 from sketch2pose.problem import load_poses, load_problem
 from sketch2pose.progress import Bar
@@ -55,7 +58,7 @@ from sketch2pose.solver.instances import identical, match_truth
 from sketch2pose.solver.solve import SolverConfig, solve
 
 ROOT = Path(__file__).resolve().parents[1]
-FORMS = ("single", "identical", "pairs", "no_hidden")
+FORMS = ("single", "identical", "pairs", "no_hidden", "weighted")
 CHAMFER_OK = 0.01  # part accuracy's threshold [share of the assembly's bounding diagonal]
 SAMPLES = 2000  # surface points per part for the Chamfer distance
 
@@ -72,10 +75,21 @@ def chamfer_normalised(points_a: np.ndarray, points_b: np.ndarray, scale: float)
     return float((np.mean(da**2) + np.mean(db**2)) / scale**2)
 
 
+def heavy_outline(drawing) -> np.ndarray:
+    """The drawing with the outline of what it shows (the edge of its parts' silhouette together)
+    drawn twice its lines' width."""
+    shown = np.isfinite(drawing.depth).astype(np.uint8)
+    width = max(1, round(LineStyle.for_image(drawing.image.shape[0]).visible_width_px))
+    outline = np.zeros_like(shown)
+    contours, _ = cv2.findContours(shown, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    cv2.drawContours(outline, contours, -1, 1, 2 * width)
+    return np.where(outline.astype(bool), 0, drawing.image).astype(np.uint8)
+
+
 def groups_of(assembly, form: str) -> list[list[str]]:
     """The parts each step adds, in the assembly's order, for a form."""
     names = assembly.steps[1:]
-    if form in ("single", "no_hidden"):
+    if form in ("single", "no_hidden", "weighted"):
         return [[n] for n in names]
     if form == "pairs":
         return [names[i : i + 2] for i in range(0, len(names), 2)]
@@ -94,9 +108,9 @@ def run_case(name: str, form: str, size: int | None, tmp: Path) -> dict:
     groups = groups_of(a, form)
     camera = a.camera(size or (448 if hard else 224))
     paths = write_manual(a, tmp / name.replace("/", "_") / form, camera, groups)
-    if form == "no_hidden":
+    if form in ("no_hidden", "weighted"):
         for k, d in enumerate(draw_manual(a, camera, hidden=False)):
-            cv2.imwrite(str(paths[f"step_{k:02d}"]), d.image)
+            cv2.imwrite(str(paths[f"step_{k:02d}"]), d.image if form == "no_hidden" else heavy_outline(d))
     t0 = time.perf_counter()
     problem = load_problem(paths["problem"])
     result = solve(problem, SolverConfig(), progress=False)
