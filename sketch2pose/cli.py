@@ -65,6 +65,11 @@ def cmd_render(args: argparse.Namespace) -> int:
         from sketch2pose.problem import load_poses, load_problem
 
         problem = load_problem(args.target)
+        if problem.subassemblies:
+            raise Sketch2PoseError(
+                f"{args.target} has subassemblies ({', '.join(g.name for g in problem.subassemblies)}); render draws problems "
+                "without them: solve it, and the solve's overlays show every step"
+            )
         outputs = Outputs("render", [*problem_inputs(problem), args.poses, args.overlay], force=args.force)
         outputs.folder(out)
         for k in range(len(problem.steps)):

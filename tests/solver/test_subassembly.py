@@ -76,3 +76,10 @@ def test_bad_subassemblies_are_one_line_errors(tmp_path, change, message):
     path.write_text(json.dumps(data))
     with pytest.raises(ProblemError, match=message):
         load_problem(path)
+
+
+def test_render_refuses_a_problem_with_subassemblies_in_one_line(tmp_path, capsys):
+    path, _, _ = _drive_problem(tmp_path)
+    assert main(["render", str(path), "--out", str(tmp_path / "drawn")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "has subassemblies (drive)" in err
