@@ -35,6 +35,7 @@ bench: setup
 	$(PY) benchmarks/cluster.py
 	$(PY) benchmarks/exports.py
 	$(PY) benchmarks/manuals.py
+	$(PY) benchmarks/cost_growth.py
 
 fuzz: setup
 	$(PY) benchmarks/fuzz.py --cases 2000
