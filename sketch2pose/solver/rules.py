@@ -208,10 +208,17 @@ class MirrorTwins(Rule):
         if not twins:
             return depth
         options = [(s.line_type_mismatch(depth.T), depth, False)]
-        for Tw in twins:
+        mismatch = [s.line_type_mismatch(Tw) for Tw in twins]
+        lowest = min([options[0][0], *mismatch])
+        for Tw, m in zip(twins, mismatch):
+            # A twin whose hidden lines are worse than the best by over the margin can be neither
+            # chosen nor tied (`choose_twin`): its depth is not worth settling (a hover scan costs
+            # seconds), and leaving it out changes nothing.
+            if m > lowest + ctx.cfg.twin_margin:
+                continue
             # A twin hovering off a seat cannot outrank the pose's own seat: searched only where it has none.
             tw = settle_depth(s, Tw, ctx.part, ctx.placed, ctx.cam, ctx.cfg, hover=not depth.seated)
-            options.append((s.line_type_mismatch(Tw), tw, True))
+            options.append((m, tw, True))
         chosen, was_twin, why = choose_twin(options, ctx.cfg.twin_margin)
         if not s.evidence_hidden and why == "hidden lines":
             why = "line types, the sketch drawing no hidden lines (twins without hidden lines draw alike)"
