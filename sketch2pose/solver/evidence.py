@@ -116,6 +116,9 @@ class Evidence:
             share of the sketch's lines away from it that nothing explains, times its lines near
             it, over the part's drawn length.
         hidden_lines: whether the drawing compared had hidden lines (the sketch's style).
+        on_placed: share of the part's drawn centre-line pixels within the band of a placed
+            part's line: near 1, the part draws only lines the placed parts draw already (an
+            insert flush in one of several like pockets), and its drawing cannot say where it is.
     """
 
     missing: float
@@ -128,6 +131,7 @@ class Evidence:
     why: str = ""
     unexplained_floor: float = 0.0
     hidden_lines: bool = True
+    on_placed: float = 0.0
 
     @property
     def left(self) -> float:
@@ -207,8 +211,10 @@ def evidence(
     x0, y0, x1, y1 = box
     near[y0:y1, x0:x1] = True
     left = sketch_centre & (distance_to_lines(drawn_centre) > tol)  # sketch lines no part's drawing explains
+    on_placed = 0.0
     if placed_centre is not None and placed_centre.any():
         d_placed, d_moved = distance_to_lines(placed_centre), distance_to_lines(moved_centre)
+        on_placed = float((moved_centre & (d_placed <= tol)).sum() / n)
         left &= ~((d_placed <= 3 * tol) & (d_placed < d_moved))
     lack = left & near
     missing, unexplained = float(off.sum() / n), float(lack.sum() / n)
@@ -237,7 +243,14 @@ def evidence(
     if long:
         g = long[0]
         why.append(f"a stretch of {g.kind} lines {g.length_px} px long at {list(g.box)}")
-    return Evidence(missing, unexplained, mean_px, n, floor, tuple(found), not why, "; ".join(why), unexplained_floor)
+    on_placed = (
+        float((moved_centre & (distance_to_lines(placed_centre) <= tol)).sum() / n)
+        if placed_centre is not None and placed_centre.any()
+        else 0.0
+    )
+    return Evidence(
+        missing, unexplained, mean_px, n, floor, tuple(found), not why, "; ".join(why), unexplained_floor, True, on_placed
+    )
 
 
 def with_parts_to_come(ev: Evidence, pending: int) -> Evidence:

@@ -119,6 +119,15 @@ def solve_step(
     sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = depth.text, depth.candidates, depth.spread
     sr.decisions = [d.to_json() for d in decisions]
     sr.undetermined = undetermined(depth.spread, part.size, part.units, depth)
+    if not sr.undetermined and sr.evidence.on_placed >= ON_PLACED_MAX:
+        sr.undetermined = (
+            f"{100 * sr.evidence.on_placed:.0f} % of its lines lie on the placed parts' lines: the drawing does not show "
+            "where it is among places that look alike"
+        )
+
+
+# A part whose drawn lines lie this much on the placed parts' lines is not located by its drawing.
+ON_PLACED_MAX = 0.8
 
 
 def undetermined(spread: float, size: float, units: str, depth: Depth | None = None) -> str:

@@ -94,3 +94,17 @@ def test_near_box_grows_the_lines_box():
     lines[40:60, 40:60] = True
     assert near_box(lines) == (32, 32, 68, 68)
     assert near_box(np.zeros((10, 10), bool)) is None
+
+
+def test_a_part_drawing_only_the_placed_parts_lines_is_found_on_them():
+    """An insert flush in a pocket draws the pocket's outline, which the placed part draws too:
+    its drawing explains the sketch wherever a like pocket is (`on_placed` near 1); a part with
+    lines of its own is not on them."""
+    pocket = _lines(segments=(((60, 60), (120, 60)), ((60, 60), (60, 120)), ((60, 120), (120, 120)), ((120, 60), (120, 120))))
+    placed = pocket | _lines(segments=(((20, 20), (200, 20)), ((20, 20), (20, 200))))
+    floor = noise_floor(placed, placed, 2.0, 3.0)
+    flush = evidence_of(placed, placed, pocket, floor, placed)
+    assert flush.explained and flush.on_placed > 0.95
+    peg = _lines(segments=(((140, 140), (190, 140)), ((140, 140), (140, 190))))
+    own = evidence_of(placed | peg, placed | peg, peg, floor, placed)
+    assert own.on_placed < 0.05
