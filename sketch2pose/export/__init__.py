@@ -36,7 +36,13 @@ def placed(problem, result) -> tuple[list, dict[str, np.ndarray], dict[str, int]
     """The parts with a pose (given, or solved), their poses, and the step that placed each
     (the problem's step index; -1: given)."""
     poses = {**problem.known, **result.poses}
-    steps = {n: -1 for n in problem.known} | {s.part: s.index for s in result.steps if s.part in result.poses}
+    steps = {n: -1 for n in problem.known}
+    for s in result.steps:
+        if s.subassembly:
+            continue  # a sub-assembly's parts arrive with the main step that joins it
+        group = problem.group(s.part)
+        steps |= {m: s.index for m in group.members} if group is not None else {s.part: s.index}
+    steps = {n: k for n, k in steps.items() if n in poses}
     parts = [p for p in problem.parts if p.name in poses]
     return parts, poses, steps
 

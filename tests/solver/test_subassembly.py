@@ -58,6 +58,10 @@ def test_a_subassembly_built_alone_is_joined_as_one_body(tmp_path):
                         surface=part.mesh)  # fmt: skip
         assert e.adds < 0.1 * e.diameter, (name, e.adds)
     assert (tmp_path / "out" / "result_overlay_drive_step_00.png").is_file()
+    glb = (tmp_path / "out" / "assembly.glb").read_bytes()
+    nodes = json.loads(glb[20 : 20 + int.from_bytes(glb[12:16], "little")])["nodes"][1:]
+    # The drive's parts arrive with the main step that joins it (step 1), in the file and the report's view.
+    assert {n["name"]: n["extras"]["step"] for n in nodes} == {"base": -1, "housing": 0, "shaft": 1, "gear": 1}
     assert (tmp_path / "out" / "result_overlay_step_01.png").is_file()
 
 
