@@ -36,6 +36,7 @@ bench: setup
 	$(PY) benchmarks/exports.py
 	$(PY) benchmarks/manuals.py
 	$(PY) benchmarks/cost_growth.py
+	$(PY) benchmarks/sheets.py
 
 fuzz: setup
 	$(PY) benchmarks/fuzz.py --cases 2000

@@ -36,9 +36,11 @@ from scipy.sparse.csgraph import connected_components
 
 Box = tuple[int, int, int, int]  # (x0, y0, x1, y1) [px]; x1, y1 exclusive
 SHEET_SPAN = 0.8  # a sheet's border spans this share of the page's width and height
-RULED_SHARE = 0.9  # ... with this share of its pixels on long horizontal or vertical strokes
+RULED_SHARE = 0.8  # ... with this share of its pixels on long horizontal or vertical strokes (tiny text lowers it)
 RULE_FRAC = 0.02  # a stroke that long counts as ruled [share of the page's longer side]
 CELL_MIN_REL = 0.1  # a cell of the sheet is drawing area when this share of the largest cell's area
+TABLE_SHARE = 0.6  # a piece this ruled, in a corner of the drawing area, is a title block or parts list
+CORNER_FRAC = 0.03  # ... within this share of the page's longer side of two of the area's sides
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,12 +116,16 @@ def drawing_area(dark: np.ndarray) -> np.ndarray | None:
     n, labels, stats, _ = cv2.connectedComponentsWithStats(dark.astype(np.uint8), connectivity=8)
     length = max(8, round(RULE_FRAC * long))
     sheet, rules = False, np.zeros((h, w), bool)
+    tables = []  # ruled pieces that may be a title block or parts list standing apart from the border
     for i in range(1, n):
         x, y, bw, bh = (stats[i, k] for k in (cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP, cv2.CC_STAT_WIDTH, cv2.CC_STAT_HEIGHT))
         if max(bw, bh) < length:
             continue
         sub = labels[y : y + bh, x : x + bw] == i
-        if _ruled_share(sub, length) >= RULED_SHARE:
+        share = _ruled_share(sub, length)
+        if share >= TABLE_SHARE:
+            tables.append((x, y, x + bw, y + bh))
+        if share >= RULED_SHARE:
             # The border's own pieces (a title block drawn apart from it) are walls too.
             rules[y : y + bh, x : x + bw] |= sub
             sheet = sheet or (bw >= SHEET_SPAN * w and bh >= SHEET_SPAN * h)
@@ -134,7 +140,18 @@ def drawing_area(dark: np.ndarray) -> np.ndarray | None:
     if not inner.any():
         return None
     keep = np.flatnonzero(inner & (area >= CELL_MIN_REL * area[inner].max())) + 1
-    return np.isin(cells, keep)
+    out = np.isin(cells, keep)
+    # A table in a corner of the drawing area (a title block drawn apart from the border, its
+    # text breaking its strokes) is the sheet's too, with everything in its box.
+    ys, xs = np.nonzero(out)
+    ax0, ay0, ax1, ay1 = xs.min(), ys.min(), xs.max() + 1, ys.max() + 1
+    tol = CORNER_FRAC * long
+    for tx0, ty0, tx1, ty1 in tables:
+        side = min(tx0 - ax0, ax1 - tx1) <= tol
+        end = min(ty0 - ay0, ay1 - ty1) <= tol
+        if side and end and (tx1 - tx0) < SHEET_SPAN * w:
+            out[ty0:ty1, tx0:tx1] = False
+    return out
 
 
 def _is_frame(sub: np.ndarray, edge: int) -> bool:
