@@ -192,6 +192,7 @@ def solve_steps(problem: Problem, cfg: SolverConfig | None = None, progress: boo
         raise Sketch2PoseError(f"{agents.missing}; {TRAIN_AGENT}")
     # A full camera is one for every step; a fitted one is each step's own (step_scene).
     scene = Scene(list(problem.parts), problem.camera, problem.units) if full else None
+    bar = None
     try:
         bar = Bar(problem.steps, desc="solve", unit="step", enabled=progress)
         for k, step in enumerate(bar):
@@ -230,6 +231,8 @@ def solve_steps(problem: Problem, cfg: SolverConfig | None = None, progress: boo
                     f"rungs tried: {', '.join(r['rung'] for r in sr.rungs)}; the best-explained pose is kept"
                 )
     finally:
+        if bar is not None:
+            bar.close()  # a failed step leaves the loop early: the bar (and its last event) still ends
         if scene is not None:
             scene.close()
         agents.close()
