@@ -19,7 +19,9 @@ on the bore's radius:
    passes through it (a pocket's wall or floor, a slot's side: exact for flat-faced concavities);
    a piece with none such (a curved concavity) is halved across its longest extent, down to
    MAX_CUT_DEPTH cuts, and hulled.
-5. A mesh that is not a closed solid (vendor meshes often are not) cannot be cut: it is split by
+5. A mesh that is not a closed solid (vendor meshes often are not) first has its T-junction
+   cracks closed (sketch2pose.geometry.repair: the NIST task board's hole blocks come out
+   watertight and are cut as above). One still open cannot be cut: it is split by
    CoACD (Wei et al., SIGGRAPH 2022; the `coacd` package, MIT) without its remeshing (which moves
    the surface, CoACD issue #67), and each piece, a solid hull, is cut about the bores as in 2.
 
@@ -40,8 +42,9 @@ import trimesh
 from manifold3d import Manifold, Mesh, OpType
 
 from sketch2pose.geometry.cylinders import find_cylinders
+from sketch2pose.geometry.repair import close_cracks
 
-VERSION = 13  # bump when the decomposition changes: old cache files are then ignored
+VERSION = 18  # bump when the decomposition changes: old cache files are then ignored
 BORE_COVERAGE = 0.9  # a hole cylinder covering this much of a turn is a bore [-]
 SECTORS = 8  # pieces round a bore (a hull fills (R + wall)(1 - cos(pi/8)) = 0.076 (R + wall) of it, < wall)
 RING_BOXES = 16  # boxes in a bore's ring
@@ -51,10 +54,12 @@ CONCAVITY = 1e-4  # a piece whose hull lies this far outside it somewhere is spl
 CONCAVITY_SAMPLES = 600  # points of the hull's surface at which that is measured
 COACD_THRESHOLD = 0.02  # CoACD's concavity threshold [-] (relative to the piece's size)
 MAX_CUT_DEPTH = 10  # recursion of the face-plane cuts
+MAX_HALVING_DEPTH = 24  # recursion of the cuts in half, while a piece is larger than 4 CONCAVITY
 MAX_CUT_PLANES = 40  # face planes tried per piece, largest first
 MIN_FACE_AREA = 0.002  # a face plane covering less of the piece's area is not tried [-]
 CUT_EPS = 1e-5  # vertices nearer a plane than this lie on it [m]
 CUT_OFFSET = 1e-6  # a face-plane cut runs this far off the face, on its open side [m]
+FILM = 10 * CUT_OFFSET  # a piece thinner than this (2 volume / area) is what a cut left on a face, dropped [m]
 MIN_PIECE = 1e-12  # pieces smaller than this [units^3] are slivers of the cuts, dropped
 
 
@@ -118,6 +123,9 @@ def collision_geometry(mesh: trimesh.Trimesh, *, cache: bool = True) -> Collisio
 
 def decompose(mesh: trimesh.Trimesh) -> Collision:
     """Convex pieces and bore rings of a mesh (see the module docstring)."""
+    if not mesh.is_watertight:
+        closed = close_cracks(mesh)
+        mesh = closed if closed.is_watertight else mesh
     if mesh.is_watertight:
         solid = _manifold(mesh)
     else:  # no solid to cut: the union of CoACD's hulls is one (its bores are filled: made again below)
@@ -259,28 +267,41 @@ def _hull_vertices(solid: Manifold) -> np.ndarray | None:
 
 def _convex(solid: Manifold, depth: int = 0, ignore: tuple | None = None) -> list[np.ndarray | None]:
     """The piece's hull where it is convex enough; else the piece cut by the plane of its
-    largest flat face that passes through it, recursively; else CoACD's pieces."""
+    largest flat face that passes through it, recursively; else cut in half, recursively."""
     m = solid.to_mesh()
     tm = trimesh.Trimesh(np.asarray(m.vert_properties, float)[:, :3], np.asarray(m.tri_verts), process=True)
+    if 2.0 * abs(tm.volume) < FILM * tm.area:
+        return []  # a film the cuts left on a face (thinner than FILM): its hull would span the faces it lies on
     if concavity(tm, ignore) <= CONCAVITY:
         return [_hull_vertices(solid)]
-    if depth < MAX_CUT_DEPTH:
+    if depth < MAX_CUT_DEPTH:  # the face planes first
         for n, d in _face_planes(tm):
             side = tm.vertices @ n - d
             if side.min() < -CUT_EPS and side.max() > CUT_EPS:
                 # Just off the face, on its open side: cut on the face's own plane, the face can
                 # stay on the far piece as a flap of no thickness, which its hull would fill out.
                 halves = _split([solid], [(n, d + CUT_OFFSET)])
-                if len(halves) > 1:
+                if _cut(solid, halves):
                     return [h for piece in halves for h in _convex(piece, depth + 1, ignore)]
-        # A curved concavity: halve across the piece's longest extent and try again.
-        lo, hi = tm.bounds
+    lo, hi = tm.bounds
+    if depth < MAX_HALVING_DEPTH and float(np.max(hi - lo)) > 4 * CONCAVITY:
+        # A curved concavity, or no face plane left: halve across the piece's longest extent and
+        # try again (the hull of a piece that small lies within its size of it).
         k = int(np.argmax(hi - lo))
         n = np.eye(3)[k]
         halves = _split([solid], [(n, float(0.5 * (lo[k] + hi[k])))])
-        if len(halves) > 1:
+        if _cut(solid, halves):
             return [h for piece in halves for h in _convex(piece, depth + 1, ignore)]
     return [_hull_vertices(solid)]
+
+
+def _cut(solid: Manifold, pieces: list[Manifold]) -> bool:
+    """Whether a split changed the piece: into several, or into one with a sliver (a spike of
+    less than MIN_PIECE, whose hull would reach out to its tip) dropped."""
+    if len(pieces) != 1:
+        return len(pieces) > 1
+    before, after = np.asarray(solid.bounding_box()), np.asarray(pieces[0].bounding_box())
+    return bool(np.max(np.abs(after - before)) > CUT_EPS)
 
 
 def _face_planes(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, float]]:

@@ -1,21 +1,29 @@
 """Algorithm 1 in MuJoCo physics: pick every part in manual order and place it at its target.
 
 The assembly frame is put on the table by robot_sim.layout.choose_assembly_frame (at
-layout.ASSEMBLY_SPOT = (0.50, 0.20) m in the world, upright or upside down, lifted to rest 1 mm
-above the table) unless T_world_assembly is given. Parts start laid out in rows in front of the
-robot (layout.start_poses). Position servos track the planned joint trajectories with
-mj_step; each command leads the reference by (kv/kp) * qdot_ref, which makes the position
-servo (force = kp (u - q) - kv qdot) a PD on the position and velocity errors.
+layout.ASSEMBLY_SPOT = (0.50, 0.20) m in the world, with the axis direction up that lets every
+part be lowered into place, lifted to rest 1 mm above the table) unless T_world_assembly is
+given. Parts start laid out in rows in front of the robot (layout.start_poses). Position
+servos track the planned joint trajectories with mj_step; each command leads the reference by
+(kv/kp) * qdot_ref, which makes the position servo (force = kp (u - q) - kv qdot) a PD on the
+position and velocity errors.
 
-Grasp and release: at the grasp pose a weld between gripper and part turns on at their
-current relative pose, then the fingers close, for show: the weld holds. The place moves are
-planned after the grasp from the measured tcp-to-part pose, so small shifts of the part while
-it is picked do not reach the placement. At release the part is welded to the world where it
-is (and the grasp weld dropped), so placed parts stay put while the next ones are inserted.
+Nothing is welded but declared fastenings. The base is loaded into the vise
+(robot_sim.fixture) at its target; every other part is picked by a friction grasp (the fingers
+close under their force limit), carried, pushed home under force control (robot_sim.insertion)
+and released, then rests by contact. The place moves are planned after the grasp from the
+measured tcp-to-part pose, so small shifts of the part while it is picked do not reach the
+placement. A part named in `fastened` (a nut, a bolt: threads are not simulated) is welded to
+the base once seated; `active_welds` lists what is welded at the end. Before the arm starts,
+every target is checked against the parts placed before it (robot_sim.feasibility): one that
+overlaps them by more than the contact tolerance is `infeasible`, with the depth.
 
-Reported per part: the pose error of the part's file frame against the commanded target at the
-end of the run (position in metres and in the part's units, rotation in degrees), every contact
-of an arm geom with the table, floor or another part during its pick and place, and its time.
+Reported per part (robot_sim.outcome): assembled or why not (jammed at a depth with a force,
+slipped in the grasp, collided on the way, came to rest off), judged 1 s after release against
+the true pose (within 1 mm / 2 deg, touching a part placed before it); the pose error of the
+part's file frame (position in metres and in the part's units, rotation in degrees); the
+insertion's force trace summary; every contact of an arm geom with the table, floor or another
+part during its pick and place; and its time.
 When a waypoint has no IK solution the report names the part, the waypoint and why; the parts
 placed before it stay placed and the later ones are not attempted.
 """

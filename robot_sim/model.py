@@ -25,6 +25,7 @@ from robot_sim.errors import RobotModelError
 from robot_sim.fixture import Vise
 from sketch2pose.cad.parts import Part, unit_scale
 from sketch2pose.drawing.gl import ensure_backend
+from sketch2pose.geometry.repair import close_cracks
 
 ensure_backend()
 import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
@@ -91,6 +92,9 @@ def metric_part(part: Part, density: float = PART_DENSITY) -> CellPart:
     s = unit_scale(part.units, "m")
     mesh = part.mesh.copy()
     mesh.apply_scale(s)
+    if not mesh.is_watertight:  # a crack-free copy, when that closes it, gives its volume and inertia
+        closed = close_cracks(mesh)
+        mesh = closed if closed.is_watertight else mesh
     volume = float(mesh.volume) if mesh.is_watertight else 0.0
     if volume <= 0.0:
         volume = float(np.prod(np.maximum(mesh.extents, 1e-4)))
@@ -103,7 +107,7 @@ def _inertia(mesh: trimesh.Trimesh, mass: float) -> tuple[np.ndarray, np.ndarray
         m = mesh.copy()
         m.density = mass / float(m.volume)
         com, inertia = np.asarray(m.center_mass, float), np.asarray(m.moment_inertia, float)
-    else:  # a solid box of the bounding box: good enough for a part that is carried and welded
+    else:  # a solid box of the bounding box: for a mesh that is not a closed solid
         com = mesh.bounds.mean(axis=0)
         e = np.maximum(mesh.extents, 1e-4)
         inertia = np.diag(mass / 12.0 * np.array([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2]))

@@ -199,10 +199,11 @@ def tabletop_leg() -> AssemblyDesign:
 
 
 def housing_bushing() -> AssemblyDesign:
+    # 0.2 mm diametral clearance in the 20 mm bore (a sliding fit, as flange_shaft's) and a 0.5 mm
+    # lead-in chamfer: a bushing pressed in line to line cannot be simulated with rigid bodies
     housing = _housing()
-    bushing = difference(
-        union(cylinder(10, 30, (0, -15, 26), "y"), cylinder(14, 3, (0, 15, 26), "y")), cylinder(6, 40, (0, -20, 26), "y")
-    )
+    body = union(cylinder(9.4, 0.5, (0, -15, 26), "y", r_top=9.9), cylinder(9.9, 29.5, (0, -14.5, 26), "y"))
+    bushing = difference(union(body, cylinder(14, 3, (0, 15, 26), "y")), cylinder(6, 40, (0, -20, 26), "y"))
     return AssemblyDesign(
         "housing_bushing",
         "seen",

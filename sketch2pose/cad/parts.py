@@ -17,6 +17,7 @@ from sketch2pose.cad.decimate import decimate, merge_vertices
 from sketch2pose.cad.edges import EdgeSet, brep_edges, extract_edges
 from sketch2pose.cad.step import CAD_FORMATS, CadSolid, read_cad
 from sketch2pose.errors import MeshError, ProblemError, UnitsError, choices_message
+from sketch2pose.geometry.repair import close_cracks
 from sketch2pose.geometry.symmetry import Symmetry
 
 log = logging.getLogger(__name__)
@@ -209,6 +210,9 @@ def make_part(
         raise MeshError(f"{label} is flat (all its vertices lie in one plane); expected a solid")
     if clean.is_watertight and abs(_signed_volume(clean)) <= 1e-12 * extent.prod():
         raise MeshError(f"{label} has zero volume; expected a closed solid")
+    if not clean.is_watertight:  # T-junction cracks of an exported solid close without moving a vertex
+        closed = close_cracks(clean)
+        clean = closed if closed.is_watertight else clean
     if not clean.is_watertight:
         warnings.warn(f"{label} is not watertight: hidden lines and contacts may be unreliable", MeshWarning, stacklevel=3)
     size_m = float(np.linalg.norm(extent)) * UNITS_TO_METRES[units]

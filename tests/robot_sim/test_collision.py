@@ -99,3 +99,41 @@ def test_decompositions_are_cached_by_digest(tmp_path, monkeypatch):
         np.testing.assert_array_equal(x, y)
     files[0].write_bytes(b"damaged")
     assert len(collision_geometry(plate).hulls) == len(a.hulls)  # made again
+
+
+def _outside(part_name: str, assembly: str = "peg_board", samples: int = 1500) -> float:
+    """How far the part's collision pieces reach outside its mesh away from its bores (where a
+    ring's sectors may fill the bore's arcs) [m], at seeded points of every piece's hull."""
+    from robot_sim.collision import WALL_FRACTION, WALL_MIN, _bores
+    from robot_sim.model import metric_part
+    from sketch2pose.cad.hard import HARD_DIR
+    from sketch2pose.cad.library import load_assembly_file
+
+    a = load_assembly_file(HARD_DIR / assembly / "assembly.yaml")
+    p = metric_part(next(p for p in a.parts if p.name == part_name))
+    query = trimesh.proximity.ProximityQuery(p.mesh)
+    bores = _bores(p.mesh)
+    worst = 0.0
+    for hull in p.collision.hulls:
+        pts, _ = trimesh.sample.sample_surface(trimesh.convex.convex_hull(hull), samples, seed=0)
+        out = -query.signed_distance(pts)
+        near = np.zeros(len(pts), bool)
+        for b in bores:
+            ax = b.axis / np.linalg.norm(b.axis)
+            w = pts - b.point
+            near |= np.linalg.norm(w - np.outer(w @ ax, ax), axis=1) < b.radius + max(WALL_FRACTION * b.radius, WALL_MIN)
+        worst = max(worst, float(out[~near].max(initial=0.0)))
+    return worst
+
+
+@pytest.mark.parametrize("part", ["round_hole_12mm", "rectangular_hole_12mm"])
+def test_a_vendor_blocks_pieces_stay_inside_it(part):
+    # The NIST hole blocks are closed solids with T-junction cracks (once cut by CoACD's hulls,
+    # 1.4-1.9 mm too big); the rectangular one's cuts also left films whose hulls spanned 2.5 mm.
+    assert _outside(part) < 1e-5
+
+
+@pytest.mark.slow
+def test_the_task_boards_pieces_stay_inside_it():
+    # Cuts along its angled pockets left spikes of no volume whose hulls reached 1.6 mm out.
+    assert _outside("board") < 2e-5
