@@ -45,7 +45,7 @@ from robot_sim.feasibility import overlaps
 from robot_sim.fixture import Vise
 from robot_sim.insertion import InsertionConfig, insert
 from robot_sim.kinematics import ArmKinematics
-from robot_sim.layout import choose_assembly_frame, start_poses, transform, world_mesh
+from robot_sim.layout import blocked_depths, choose_assembly_frame, start_poses, transform, world_mesh
 from robot_sim.outcome import disturbance, is_infeasible, judged, why_not
 from robot_sim.planner import (
     Grasp,
@@ -154,6 +154,10 @@ def assemble(
         T_wa, flipped = as_pose(T_world_assembly, "T_world_assembly"), False
     T_wt = {n: T_wa @ T for n, T in T_ap.items()}
     T_wc = {n: T_wa @ T for n, T in T_chk.items()}
+    # A part that cannot be lowered into place from above in the chosen build (the gearbox's shaft
+    # goes in along y after its housing along z) is reported so at once, not jammed after minutes.
+    world = [world_mesh(p.mesh, T_wc[p.name]) for p in mparts]
+    no_way_in = {p.name: d for p, d in zip(mparts[1:], blocked_depths(world)) if d > INFEASIBLE_DEPTH}
     rng = np.random.default_rng(seed)
     base = mparts[0]
     T_start = {base.name: T_wc[base.name]} | start_poses({p.name: p.mesh for p in mparts[1:]}, T_wt, rng)
@@ -162,6 +166,8 @@ def assemble(
     cell.holding(False)
     infeasible = overlaps(cell, [p.name for p in mparts], T_wt, INFEASIBLE_DEPTH)
     cell.reset()
+    # A target inside a placed part blocks the way in too: that one is tried, jams and is infeasible.
+    no_way_in = {n: d for n, d in no_way_in.items() if n not in infeasible}
     kin = ArmKinematics()
     q_home = home_q(Path(scene_xml))
     video = close = None
@@ -189,6 +195,13 @@ def assemble(
         placed_names = [base.name]
         q_cmd = q_home.copy()
         for p, (pick, _, err) in zip(mparts[1:], dry[1:]):
+            if p.name in no_way_in:
+                reports[p.name] = not_placed(
+                    p, "pre_insert",
+                    f"no way in from above: lowered into place it would pass {1e3 * no_way_in[p.name]:.1f} mm through the "
+                    "parts before it in every build direction (the arm inserts from above only)",
+                )  # fmt: skip
+                continue
             if err is not None:
                 reports[p.name] = not_placed(p, err.waypoint, err.reason)
                 continue

@@ -8,7 +8,9 @@ up (UPS: upright first, then upside down, then on its sides): the choice is the 
 every part after the base can be lowered onto the parts placed before it straight from above.
 A table's legs, for instance, go into sockets on the underside of its top, so the table is built
 upside down, as people build it; a bushing that slides into a housing along the housing's y axis
-is built with y up. The assembly is then lifted so its lowest point is ASSEMBLY_GAP above the
+is built with y up. Where no direction lets every part in (the gearbox: housing along z, shaft
+and gear along y), the build stays upright and the executor reports the blocked parts as having
+no way in from above. The assembly is then lifted so its lowest point is ASSEMBLY_GAP above the
 table (the vise of robot_sim.fixture holds the base at that height).
 
 The parts start lying in rows on the table in front of the robot, each in its target
@@ -106,18 +108,22 @@ def footprint_grid(mesh: trimesh.Trimesh, n: int = 20, shrink: float = 5e-4) -> 
     return np.stack(np.meshgrid(xs, ys), -1).reshape(-1, 2)
 
 
-def blocked_depth(parts: Sequence[trimesh.Trimesh], tol: float = 5e-4) -> float:
-    """How far, summed over the parts after the first [m], each part would have to pass through
-    the parts before it when lowered vertically into place (meshes given in their world poses)."""
-    total = 0.0
+def blocked_depths(parts: Sequence[trimesh.Trimesh], tol: float = 5e-4) -> list[float]:
+    """How far each part after the first would have to pass through the parts before it when
+    lowered vertically into place [m] (meshes given in their world poses; less `tol`, at least 0)."""
+    out = []
     for i in range(1, len(parts)):
         xy = footprint_grid(parts[i])
         bottom = heights([parts[i]], xy, top=False)
         above = heights(parts[:i], xy, top=True)
         both = np.isfinite(bottom) & np.isfinite(above)
-        if both.any():
-            total += max(0.0, float(np.max(above[both] - bottom[both])) - tol)
-    return total
+        out.append(max(0.0, float(np.max(above[both] - bottom[both])) - tol) if both.any() else 0.0)
+    return out
+
+
+def blocked_depth(parts: Sequence[trimesh.Trimesh], tol: float = 5e-4) -> float:
+    """blocked_depths() summed over the parts [m]."""
+    return float(sum(blocked_depths(parts, tol)))
 
 
 @dataclass(frozen=True)
@@ -145,8 +151,8 @@ def choose_assembly_frame(
     meshes_m: Sequence[trimesh.Trimesh], T_assembly_part_m: Sequence[np.ndarray], spot: tuple[float, float] = ASSEMBLY_SPOT
 ) -> AssemblyFrame:
     """The axis direction (UPS, in order) that lets each part be lowered from above onto the
-    parts before it (the least blocked; the first on a tie), at `spot`, lifted to rest
-    ASSEMBLY_GAP above the table.
+    parts before it (upright when none does: the parts left blocked are reported), at `spot`,
+    lifted to rest ASSEMBLY_GAP above the table.
 
     meshes_m and T_assembly_part_m are in metres, in assembly (step) order.
     """
@@ -155,7 +161,10 @@ def choose_assembly_frame(
         depth[up] = blocked_depth([world_mesh(m, R @ T) for m, T in zip(meshes_m, T_assembly_part_m)])
         if depth[up] == 0.0:
             break  # nothing is blocked: the later directions cannot do better
-    up = min(depth, key=depth.get)  # the first of the least blocked
+    # Where no direction lets every part in, upright: turned on a side, parts meant to rest on
+    # the ones below them would be put onto walls (the gearbox's housing slid off its base), and
+    # a shallower pass through the parts before lets none of the blocked ones in.
+    up = next((u for u, d in depth.items() if d == 0.0), "+z")
     T = UPS[up].copy()
     z_min = min(float(transform(T @ Tp, m.vertices)[:, 2].min()) for m, Tp in zip(meshes_m, T_assembly_part_m))
     T[:3, 3] = [spot[0], spot[1], ASSEMBLY_GAP - z_min]

@@ -113,9 +113,10 @@ class ExecutionReport:
 
     @property
     def success_rate(self) -> float:
-        """Assembled parts over the parts attempted (the base, held by the vise, not counted)."""
-        tried = [p for p in self.parts[1:] if p.status != "not attempted"]
-        return sum(p.status == "assembled" for p in tried) / len(tried) if tried else float("nan")
+        """Assembled parts over the parts after the base (held by the vise); a part not attempted
+        counts as not assembled."""
+        rest = self.parts[1:]
+        return sum(p.status == "assembled" for p in rest) / len(rest) if rest else float("nan")
 
     def summary(self) -> str:
         """A plain-text table of the run."""

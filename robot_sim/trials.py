@@ -159,13 +159,17 @@ def run_trials(
 
 
 def summarise(name: str, settings: TrialSettings, rows: list[dict]) -> dict:
-    """The result dict from the trials' rows: success_rate = assembled / attempted parts (the base
-    in its vise is not attempted), per part its rate and reasons."""
+    """The result dict from the trials' rows: success_rate = assembled / the parts after the base
+    (the base is in its vise; a part the arm could not attempt, for want of an IK solution or a
+    way in from above, counts as not assembled, its reason "not attempted: ..."), `attempted` the
+    parts the arm tried; per part its rate and reasons."""
     per: dict[str, dict] = {}
     for row in rows:
         for p in row["parts"][1:]:
-            d = per.setdefault(p["name"], {"attempted": 0, "assembled": 0, "reasons": Counter(), "peak_force_n": []})
+            d = per.setdefault(p["name"], {"parts": 0, "attempted": 0, "assembled": 0, "reasons": Counter(), "peak_force_n": []})
+            d["parts"] += 1
             if p["status"] == "not attempted":
+                d["reasons"]["not attempted: " + _kind(p["reason"])] += 1
                 continue
             d["attempted"] += 1
             d["assembled"] += int(p["assembled"])
@@ -174,6 +178,7 @@ def summarise(name: str, settings: TrialSettings, rows: list[dict]) -> dict:
             if p["peak_force_n"] is not None:
                 d["peak_force_n"].append(p["peak_force_n"])
     attempted = sum(d["attempted"] for d in per.values())
+    n_parts = sum(d["parts"] for d in per.values())
     assembled = sum(d["assembled"] for d in per.values())
     seat = [p["time_to_seat_s"] for row in rows for p in row["parts"] if p["time_to_seat_s"] is not None]
     sim, wall = sum(r["sim_s"] for r in rows), sum(r["wall_s"] for r in rows)
@@ -181,12 +186,13 @@ def summarise(name: str, settings: TrialSettings, rows: list[dict]) -> dict:
         "assembly": name,
         "settings": settings.key(),
         "trials": len(rows),
-        "success_rate": assembled / attempted if attempted else None,
+        "success_rate": assembled / n_parts if n_parts else None,
         "assembled": assembled,
+        "parts_total": n_parts,
         "attempted": attempted,
         "parts": {
             n: {
-                "assembled": d["assembled"] / d["attempted"] if d["attempted"] else None,
+                "assembled": d["assembled"] / d["parts"] if d["parts"] else None,
                 "reasons": dict(d["reasons"]),
                 "peak_force_n_median": float(np.median(d["peak_force_n"])) if d["peak_force_n"] else None,
             }

@@ -190,6 +190,16 @@ def test_layout_builds_the_table_upside_down_plate_peg_upright_and_the_bushing_a
         assert abs(low - 0.001) < 1e-9  # 1 mm above the table
 
 
+def test_a_build_no_direction_serves_stays_upright_and_names_the_blocked_parts():
+    from robot_sim.layout import blocked_depths, world_mesh
+
+    parts, T_ap = _metric("gearbox")  # housing along z onto the base; shaft and gear along y
+    f = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])
+    assert f.up == "+z" and min(d for _, d in f.blocked) > 0.0
+    depths = blocked_depths([world_mesh(p.mesh, f.T_world_assembly @ T_ap[p.name]) for p in parts])
+    assert [p.name for p, d in zip(parts[1:], depths) if d > 0.0005] == ["shaft", "gear"]
+
+
 def test_start_poses_rest_on_the_table_at_a_different_yaw():
     parts, T_ap = _metric("table")
     f = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])

@@ -146,3 +146,15 @@ def test_a_part_wider_than_the_gripper_is_reported_not_raised(plate_peg):
     T[:3, 3] = [0.4, -0.2, 0.005]
     with pytest.raises(GraspError, match="90.0 mm wide"):
         plan_grasp(slab.mesh.copy().apply_scale(1e-3), T, T, name="slab")
+
+
+@pytest.mark.slow
+def test_parts_with_no_way_in_from_above_are_named_not_jammed():
+    a = load_assembly("gearbox")  # the shaft and gear go in along y after the housing along z
+    r = assemble(list(a.parts), a.assembled, progress=False)
+    by = {p.name: p for p in r.parts}
+    for name in ("shaft", "gear"):
+        p = by[name]
+        assert p.status == "not attempted" and p.failure_waypoint == "pre_insert"
+        assert p.failure_reason.startswith("no way in from above")
+    assert r.success_rate <= 1 / 3  # the blocked parts count against it

@@ -45,7 +45,7 @@ def test_an_offset_moves_every_target_in_the_table_plane(table):
         assert np.linalg.norm(shift) == pytest.approx(3.0) and abs(shift[2]) < 1e-9
 
 
-def test_the_summary_counts_attempted_parts_only():
+def test_a_part_not_attempted_counts_as_not_assembled():
     rows = [
         {"parts": [{"name": "b", "status": "fixtured", "assembled": False, "reason": None, "peak_force_n": None,
                     "time_to_seat_s": None},
@@ -58,7 +58,8 @@ def test_the_summary_counts_attempted_parts_only():
          "active_welds": [], "sim_s": 10.0, "wall_s": 5.0},
     ]  # fmt: skip
     s = summarise("x", TrialSettings(1), rows)
-    assert s["success_rate"] == 0.5 and s["attempted"] == 2 and s["parts"]["q"]["reasons"] == {"jammed": 1}
+    assert s["success_rate"] == pytest.approx(1 / 3) and s["attempted"] == 2 and s["parts_total"] == 3
+    assert s["parts"]["q"]["reasons"] == {"jammed": 1} and s["parts"]["r"]["reasons"] == {"not attempted: grasp": 1}
     assert s["real_time_factor"] == 2.0 and s["time_to_seat_s_median"] == 2.0
     with pytest.raises(RobotError, match="noise"):
         TrialSettings(1, noise_mm=-1.0)
