@@ -48,25 +48,22 @@ from robot_sim.kinematics import ArmKinematics
 from robot_sim.layout import blocked_depths, choose_assembly_frame, start_poses, transform, world_mesh
 from robot_sim.outcome import disturbance, is_infeasible, judged, why_not
 from robot_sim.planner import (
-    Grasp,
     PlannerConfig,
-    Trajectory,
     Waypoint,
-    pick_waypoints,
-    place_waypoints,
-    plan_grasp,
     plan_trajectory,
     release_waypoints,
 )
 from robot_sim.plots import plot_insertions
+from robot_sim.pushing import push_home
 from robot_sim.reports import Contact, ExecutionReport, PartReport
 from robot_sim.runner import Runner
+from robot_sim.sequence import plan_all, plan_place
 from robot_sim.video import Video
 from sketch2pose.cad.parts import Part
 from sketch2pose.geometry.poses import as_pose
 from sketch2pose.progress import Bar
 
-__all__ = ["Contact", "ExecutionReport", "ExecutorConfig", "PartReport", "assemble", "plan_all", "plan_pick", "plan_place"]
+__all__ = ["Contact", "ExecutionReport", "ExecutorConfig", "PartReport", "assemble"]
 log = logging.getLogger(__name__)
 INFEASIBLE_DEPTH = 0.0005  # a target overlapping a placed part by more than this is infeasible [m]
 
@@ -234,7 +231,11 @@ def assemble(
             slip = float(np.linalg.norm((np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(p.name))[:3, 3] - T_tcp_part[:3, 3]))
             collided = runner.take_part_contacts()
             T_goal = T_wt[p.name] @ measured.T_part_tcp
-            ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, cfg.insertion)
+            if grasp.stage > 0.0:
+                top = float(transform(T_wt[p.name], p.mesh.vertices)[:, 2].max())
+                ins, q_cmd = push_home(cell, kin, runner, T_goal, q_cmd, measured, p.name, top, cfg.insertion, pcfg, seed)
+            else:
+                ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, cfg.insertion)
             if ins.seated and p.name in fastened:
                 cell.fasten(p.name)
             t_release = cell.data.time
@@ -264,6 +265,7 @@ def assemble(
                 sim_time=cell.data.time - t_part,
                 wall_time=time.perf_counter() - w_part,
                 grasp_overlap=grasp.overlap,
+                pushed_from=grasp.stage,
                 slip=slip,
                 insertion=ins,
                 penetration=infeasible.get(p.name, ("", 0.0))[1],
@@ -326,77 +328,3 @@ def _metric(T, p, what: str) -> np.ndarray:
 def not_placed(p, waypoint: str | None, reason: str | None) -> PartReport:
     """The report of a part not (yet) placed: errors NaN, the failed waypoint and why."""
     return PartReport(p.name, False, np.nan, np.nan, p.units, np.nan, False, failure_waypoint=waypoint, failure_reason=reason)
-
-
-def plan_pick(
-    kin: ArmKinematics,
-    p,
-    T_now: np.ndarray,
-    T_target: np.ndarray,
-    placed: list,
-    closing_ref: np.ndarray,
-    q0: np.ndarray,
-    t0: float,
-    pcfg: PlannerConfig,
-    seed: int,
-) -> tuple[Grasp, Trajectory]:
-    """The grasp of part p lying at T_now [world, m] for its place at T_target, and the arm's
-    trajectory from q0 [rad] at time t0 [s] to it."""
-    g = plan_grasp(p.mesh, T_now, T_target, placed, closing_ref=closing_ref, config=pcfg, name=p.name)
-    return g, plan_trajectory(kin, pick_waypoints(g, T_now, pcfg), q0, part=p.name, t_start=t0, config=pcfg, seed=seed)
-
-
-def plan_place(
-    kin: ArmKinematics,
-    p,
-    grasp: Grasp,
-    pick: Trajectory,
-    T_target: np.ndarray,
-    placed: list,
-    others: list,
-    t0: float,
-    pcfg: PlannerConfig,
-    seed: int,
-) -> Trajectory:
-    """The trajectory that carries part p, held by `grasp` where `pick` ended, to T_target [world, m]
-    above everything else on the table (`others`: world meshes) and into its place among `placed`."""
-    z_top = max(float(m.bounds[1, 2]) for m in others) if others else 0.0
-    wps = place_waypoints(grasp, pick.segments[-1].T_world_tcp, T_target, placed, z_top, p.mesh, pcfg)
-    return plan_trajectory(kin, wps, pick.q_end, part=p.name, t_start=t0, config=pcfg, seed=seed)
-
-
-def plan_all(kin: ArmKinematics, cell: Cell, mparts, T_wt, q_home, pcfg: PlannerConfig, seed: int):
-    """The dry run: for each part, (pick planner, planned duration, PlanningError or None), with
-    plan_pick and plan_place as the run uses them, chaining the arm's configuration from part to
-    part as the execution will. The base (mparts[0]) is in the vise already: (None, 0.0, None)."""
-    out: list = [(None, 0.0, None)]
-    q = q_home.copy()
-    placed: list = [world_mesh(mparts[0].mesh, T_wt[mparts[0].name])]
-    start = {p.name: cell.part_pose(p.name) for p in mparts}
-    closing_ref = kin.fk(q_home)[:3, 1]
-
-    def make_pick(p, placed_now):
-        return lambda t0, T_now, q0: plan_pick(kin, p, T_now, T_wt[p.name], placed_now, closing_ref, q0, t0, pcfg, seed)
-
-    failed = False
-    for p in mparts[1:]:
-        pick = make_pick(p, list(placed))
-        if failed:
-            out.append((pick, None, None))
-            continue
-        try:
-            g, traj = pick(0.0, start[p.name], q)
-            others = [world_mesh(m.mesh, start[m.name]) for m in mparts if m.name != p.name] + placed
-            traj2 = plan_place(kin, p, g, traj, T_wt[p.name], placed, others, 0.0, pcfg, seed)
-        except GraspError as exc:
-            out.append((pick, None, PlanningError(p.name, "grasp", str(exc))))
-            failed = True
-            continue
-        except PlanningError as exc:
-            out.append((pick, None, exc))
-            failed = True
-            continue
-        out.append((pick, traj.duration + traj2.duration, None))
-        q = traj2.q_end
-        placed.append(world_mesh(p.mesh, T_wt[p.name]))
-    return out

@@ -90,6 +90,8 @@ class Grasp:
         height: tcp height above the part's underside [m].
         overlap: how far the pads reach over the part along the tool axis [m] (<= 0: above it,
             a grasp that cannot hold).
+        stage: how far above its target the part is let go, to be pushed home with the closed
+            fingertips [m] (0: inserted in the hand all the way; robot_sim.pushing).
     """
 
     T_part_tcp: np.ndarray
@@ -97,6 +99,7 @@ class Grasp:
     open_width: float
     height: float
     overlap: float
+    stage: float = 0.0
 
 
 def _yaw(v: np.ndarray) -> float:

@@ -12,7 +12,7 @@ given explicitly, so the body frame is never moved to the centre of mass.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +26,7 @@ from robot_sim.fixture import Vise
 from sketch2pose.cad.parts import Part, unit_scale
 from sketch2pose.drawing.gl import ensure_backend
 from sketch2pose.geometry.repair import close_cracks
+from sketch2pose.geometry.symmetry import Symmetry
 
 ensure_backend()
 import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
@@ -66,6 +67,7 @@ class CellPart:
         to_m: factor from its units to metres.
         mass: [kg].
         collision: its collision pieces [m] (robot_sim.collision).
+        symmetry: its rotational symmetry, origin in metres (a pose is judged up to it).
     """
 
     name: str
@@ -74,6 +76,7 @@ class CellPart:
     to_m: float
     mass: float
     collision: Collision
+    symmetry: Symmetry = field(default_factory=Symmetry)
 
 
 def quat_wxyz(R: np.ndarray) -> np.ndarray:
@@ -98,7 +101,9 @@ def metric_part(part: Part, density: float = PART_DENSITY) -> CellPart:
     volume = float(mesh.volume) if mesh.is_watertight else 0.0
     if volume <= 0.0:
         volume = float(np.prod(np.maximum(mesh.extents, 1e-4)))
-    return CellPart(part.name, mesh, part.units, s, density * volume, collision_geometry(mesh))
+    sym = part.symmetry
+    sym_m = Symmetry(sym.kind, sym.axis, tuple(float(v) * s for v in sym.origin), sym.n)
+    return CellPart(part.name, mesh, part.units, s, density * volume, collision_geometry(mesh), sym_m)
 
 
 def _inertia(mesh: trimesh.Trimesh, mass: float) -> tuple[np.ndarray, np.ndarray]:

@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 from robot_sim.arm import Cell
 from robot_sim.reports import PartReport
 from robot_sim.runner import pose_error
+from sketch2pose.geometry.symmetry import nearest_equivalent_pose
 
 SLIP_LIMIT = 0.001  # the part moving this far in the hand between grasp and insertion is a slip [m]
 
@@ -28,9 +29,12 @@ def disturbance(rng: np.random.Generator, sigma_pos: float, sigma_rot: float) ->
 
 
 def judged(cell: Cell, p, T_wa, T_chk, cfg, mates: list[str], fixtured: bool = False) -> PartReport:
-    """The part's report from where it rests now, against T_chk (assembly frame, m)."""
+    """The part's report from where it rests now, against T_chk (assembly frame, m), up to the
+    part's symmetry (the pose its symmetry makes identical nearest T_chk)."""
     T_ach = np.linalg.inv(T_wa) @ cell.part_pose(p.name)
-    dp, dr = pose_error(T_ach, T_chk[p.name])
+    # Up to the part's symmetry: a leg turned about its own axis in its socket is where it belongs.
+    T_same = nearest_equivalent_pose(T_ach, p.symmetry, T_chk[p.name][:3, :3])
+    dp, dr = pose_error(T_same, T_chk[p.name])
     T_units = T_ach.copy()
     T_units[:3, 3] /= p.to_m
     touching = cell.touching(p.name)

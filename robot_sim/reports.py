@@ -45,6 +45,8 @@ class PartReport:
         failure_reason: why (None when planned).
         T_assembly_part: the achieved pose in the assembly frame [part units] (None if not placed).
         grasp_overlap: how far the pads reached over the part [m].
+        pushed_from: how far above its target the part was let go and pushed home by the
+            closed fingertips [m] (0: inserted in the hand; robot_sim.pushing).
         status: "assembled", "fixtured" (the base in the vise), "infeasible" (its target overlaps a
             placed part or the insertion jammed), "failed" or "not attempted".
         mate: the earlier part it touches at rest (None: none).
@@ -67,6 +69,7 @@ class PartReport:
     failure_reason: str | None = None
     T_assembly_part: np.ndarray | None = None
     grasp_overlap: float = float("nan")
+    pushed_from: float = 0.0
     status: str = "not attempted"
     mate: str | None = None
     slip: float = float("nan")
@@ -191,4 +194,5 @@ def _part_dict(p: PartReport) -> dict:
         "wall_time_s": p.wall_time,
         "failure_waypoint": p.failure_waypoint,
         "grasp_overlap_m": p.grasp_overlap,
+        "pushed_from_m": p.pushed_from,
     }
