@@ -45,7 +45,7 @@ from robot_sim.feasibility import overlaps
 from robot_sim.fixture import Vise
 from robot_sim.insertion import InsertionConfig, insert
 from robot_sim.kinematics import ArmKinematics
-from robot_sim.layout import blocked_depths, choose_assembly_frame, start_poses, transform, world_mesh
+from robot_sim.layout import BLOCKED_MAX, SIDE_SLACK, blocked_depths, choose_assembly_frame, start_poses, transform, world_mesh
 from robot_sim.outcome import disturbance, is_infeasible, judged, why_not
 from robot_sim.planner import (
     PlannerConfig,
@@ -154,7 +154,7 @@ def assemble(
     # A part that cannot be lowered into place from above in the chosen build (the gearbox's shaft
     # goes in along y after its housing along z) is reported so at once, not jammed after minutes.
     world = [world_mesh(p.mesh, T_wc[p.name]) for p in mparts]
-    no_way_in = {p.name: d for p, d in zip(mparts[1:], blocked_depths(world)) if d > INFEASIBLE_DEPTH}
+    no_way_in = {p.name: d for p, d in zip(mparts[1:], blocked_depths(world, slack=SIDE_SLACK)) if d > BLOCKED_MAX}
     rng = np.random.default_rng(seed)
     base = mparts[0]
     T_start = {base.name: T_wc[base.name]} | start_poses({p.name: p.mesh for p in mparts[1:]}, T_wt, rng)

@@ -34,6 +34,8 @@ START_ROWS_Y = (-0.20, -0.34)  # world y of the rows of parts waiting to be pick
 START_X_RANGE = (0.28, 0.68)  # world x span of a row [m]
 START_GAP = 0.055  # free space between neighbouring parts in a row (room for open fingers) [m]
 YAW_OFFSET_DEG = (20.0, 80.0)  # |start yaw - target yaw| is drawn from this range [deg]
+BLOCKED_MAX = 0.0005  # a part lowered into place through more of the parts before it has no way in from above [m]
+SIDE_SLACK = 0.001  # ... unless a sideways shift of up to this lets it in (the insertion's spiral reaches 1.6 mm) [m]
 _FLIP = np.diag([1.0, -1.0, -1.0, 1.0])  # half a turn about x
 
 
@@ -108,16 +110,29 @@ def footprint_grid(mesh: trimesh.Trimesh, n: int = 20, shrink: float = 5e-4) -> 
     return np.stack(np.meshgrid(xs, ys), -1).reshape(-1, 2)
 
 
-def blocked_depths(parts: Sequence[trimesh.Trimesh], tol: float = 5e-4) -> list[float]:
+def blocked_depths(parts: Sequence[trimesh.Trimesh], tol: float = 5e-4, slack: float = 0.0) -> list[float]:
     """How far each part after the first would have to pass through the parts before it when
-    lowered vertically into place [m] (meshes given in their world poses; less `tol`, at least 0)."""
+    lowered vertically into place [m] (meshes given in their world poses; less `tol`, at least 0).
+
+    slack: the least of that over the part shifted sideways by up to this much [m] (a pose a hair
+    beside its socket, which the insertion's search finds, is not a part without a way in)."""
     out = []
+    shifts = [np.zeros(2)]
+    if slack > 0.0:
+        t = np.arange(8) * np.pi / 4
+        ring = np.column_stack([np.cos(t), np.sin(t)])
+        shifts += [r * ring[k] for r in (0.5 * slack, slack) for k in range(8)]
     for i in range(1, len(parts)):
-        xy = footprint_grid(parts[i])
-        bottom = heights([parts[i]], xy, top=False)
-        above = heights(parts[:i], xy, top=True)
-        both = np.isfinite(bottom) & np.isfinite(above)
-        out.append(max(0.0, float(np.max(above[both] - bottom[both])) - tol) if both.any() else 0.0)
+        best = np.inf
+        xy0 = footprint_grid(parts[i])
+        bottom = heights([parts[i]], xy0, top=False)
+        for shift in shifts:
+            above = heights(parts[:i], xy0 + shift, top=True)
+            both = np.isfinite(bottom) & np.isfinite(above)
+            best = min(best, max(0.0, float(np.max(above[both] - bottom[both])) - tol) if both.any() else 0.0)
+            if best == 0.0:
+                break
+        out.append(best)
     return out
 
 
@@ -156,15 +171,21 @@ def choose_assembly_frame(
 
     meshes_m and T_assembly_part_m are in metres, in assembly (step) order.
     """
-    depth = {}
+    depth, worst = {}, {}
     for up, R in UPS.items():
-        depth[up] = blocked_depth([world_mesh(m, R @ T) for m, T in zip(meshes_m, T_assembly_part_m)])
+        world = [world_mesh(m, R @ T) for m, T in zip(meshes_m, T_assembly_part_m)]
+        each = blocked_depths(world)
+        depth[up] = float(sum(each))
         if depth[up] == 0.0:
+            worst[up] = 0.0
             break  # nothing is blocked: the later directions cannot do better
-    # Where no direction lets every part in, upright: turned on a side, parts meant to rest on
-    # the ones below them would be put onto walls (the gearbox's housing slid off its base), and
-    # a shallower pass through the parts before lets none of the blocked ones in.
-    up = next((u for u, d in depth.items() if d == 0.0), "+z")
+        worst[up] = max(blocked_depths(world, slack=SIDE_SLACK))
+    # The least blocked of the directions that let every part in (within BLOCKED_MAX, shifted
+    # sideways by up to SIDE_SLACK: a solved pose a hair beside its socket still goes in); where
+    # none does, upright: turned on a side, parts meant to rest on the ones below them would be
+    # put onto walls, and a shallower pass through the parts before lets none of the blocked in.
+    serving = [u for u in depth if worst[u] <= BLOCKED_MAX]
+    up = min(serving, key=depth.get) if serving else "+z"
     T = UPS[up].copy()
     z_min = min(float(transform(T @ Tp, m.vertices)[:, 2].min()) for m, Tp in zip(meshes_m, T_assembly_part_m))
     T[:3, 3] = [spot[0], spot[1], ASSEMBLY_GAP - z_min]

@@ -200,6 +200,22 @@ def test_a_build_no_direction_serves_stays_upright_and_names_the_blocked_parts()
     assert [p.name for p, d in zip(parts[1:], depths) if d > 0.0005] == ["shaft", "gear"]
 
 
+def test_a_solved_leg_a_hair_beside_its_socket_still_has_a_way_in():
+    # Lowered straight down, a tenon 0.3 mm beside its socket would pass the socket's depth
+    # through the top; the insertion's search finds the socket, so the build stays upside down.
+    from robot_sim.layout import SIDE_SLACK, blocked_depths, world_mesh
+
+    parts, T_ap = _metric("table")
+    T_ap = dict(T_ap)
+    T_ap["leg3"] = T_ap["leg3"].copy()
+    T_ap["leg3"][0, 3] += 0.0003
+    f = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])
+    assert f.up == "-z"
+    world = [world_mesh(p.mesh, f.T_world_assembly @ T_ap[p.name]) for p in parts]
+    assert max(blocked_depths(world)) > 0.002  # the socket's depth, straight down
+    assert max(blocked_depths(world, slack=SIDE_SLACK)) == 0.0
+
+
 def test_start_poses_rest_on_the_table_at_a_different_yaw():
     parts, T_ap = _metric("table")
     f = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])
