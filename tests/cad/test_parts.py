@@ -150,3 +150,16 @@ def test_faces_must_index_the_vertices():
     tet = trimesh.Trimesh(np.eye(4)[:, :3], [[0, 1, 2], [0, 1, 99]], process=False, validate=False)
     with pytest.raises(MeshError, match="refers to vertex 99, but the mesh has 4 vertices"):
         make_part("tet", tet)
+
+
+def test_a_cracked_solid_from_a_file_loads_watertight_without_a_warning(tmp_path):
+    # The NIST hole blocks' STL files: faces tessellated apart along an edge (a T-junction).
+    from tests.geometry.test_repair import _cracked_box
+
+    cracked = _cracked_box()
+    cracked.apply_scale(10.0)
+    cracked.export(tmp_path / "cracked.stl")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MeshWarning)
+        part = load_part(tmp_path / "cracked.stl", "mm")
+    assert part.mesh.is_watertight and abs(part.mesh.volume - 1000.0) < 1e-6

@@ -20,7 +20,7 @@ def bushing_run():
 
 
 def test_a_bushing_held_by_a_sliver_of_flange_is_pushed_home(bushing_run):
-    housing, bushing = bushing_run.parts
+    _, bushing = bushing_run.parts
     # At its target the housing leaves the pads 1.1 mm of the 3 mm flange: grasped 4.9 mm lower.
     assert bushing.pushed_from == pytest.approx(MIN_OVERLAP - 0.0011, abs=5e-4)
     assert bushing.grasp_overlap == pytest.approx(MIN_OVERLAP, abs=1e-4)
