@@ -19,6 +19,7 @@ import numpy as np
 
 from robot_sim.arm import Cell
 from robot_sim.assets import TCP_TO_FINGERTIP
+from robot_sim.errors import PlanningError
 from robot_sim.insertion import InsertionConfig, InsertionResult, insert
 from robot_sim.kinematics import ArmKinematics
 from robot_sim.planner import Grasp, PlannerConfig, Waypoint, plan_trajectory
@@ -57,7 +58,8 @@ def push_home(
     """Insert the held part down to grasp.stage above T_goal (the tcp pose at the part's target),
     release it and push it home with the closed fingertips; top: the part's highest point at its
     target (world z) [m]. Returns the two insertions as one result (traces joined, times from the
-    first's start) and the last joint command [rad]."""
+    first's start) and the last joint command [rad]; never raises for a push with no path (the
+    result is then not seated, with the reason)."""
     t0 = cell.data.time
     first, q = insert(cell, kin, runner, _raised(T_goal, grasp.stage), q, grasp.width, part, config)
     if not first.seated:
@@ -71,7 +73,11 @@ def push_home(
         Waypoint("lift", _raised(T_tcp, PUSH_LIFT), grasp.open_width, "approach", planner.grasp_hold, None, 0.0),
         Waypoint("pre_push", _raised(T_push, PUSH_CLEARANCE), 0.0, "approach"),
     ]
-    traj = plan_trajectory(kin, wps, q, part=part, t_start=cell.data.time, config=planner, seed=seed)
+    try:
+        traj = plan_trajectory(kin, wps, q, part=part, t_start=cell.data.time, config=planner, seed=seed)
+    except PlanningError as exc:  # the part stays where it was let go; the report says why
+        why = f"let go {1e3 * grasp.stage:.1f} mm above its seat, then no path to push it home ({exc.waypoint}: {exc.reason})"
+        return replace(first, seated=False, reason=why, depth_left=grasp.stage + first.depth_left), q
     runner.run(traj, part)
     t1 = cell.data.time
     second, q = insert(cell, kin, runner, T_push, traj.q_end, 0.0, part, config)

@@ -35,3 +35,18 @@ def test_a_part_is_judged_up_to_its_symmetry(bushing_run):
     # The fingertips' push turns the bushing about its own axis (3.1 deg measured): that is no error.
     _, bushing = bushing_run.parts
     assert bushing.error_rot_deg < 0.5
+
+
+def test_a_push_with_no_path_is_reported_not_raised(monkeypatch):
+    import robot_sim.pushing as pushing
+    from robot_sim.errors import PlanningError
+
+    def no_path(*args, **kwargs):
+        raise PlanningError("bushing", "pre_push", "no IK solution")
+
+    monkeypatch.setattr(pushing, "plan_trajectory", no_path)
+    a = load_assembly("housing_bushing")
+    r = assemble(list(a.parts), a.assembled, progress=False)
+    bushing = r.parts[1]  # judged by where it rests: let go at the true pose it may slide home
+    assert not bushing.insertion.seated and bushing.insertion.depth_left > 0.003  # 5 mm less the 1.5 mm overtravel
+    assert "no path to push it home (pre_push: no IK solution)" in bushing.insertion.reason
