@@ -136,11 +136,6 @@ def blocked_depths(parts: Sequence[trimesh.Trimesh], tol: float = 5e-4, slack: f
     return out
 
 
-def blocked_depth(parts: Sequence[trimesh.Trimesh], tol: float = 5e-4) -> float:
-    """blocked_depths() summed over the parts [m]."""
-    return float(sum(blocked_depths(parts, tol)))
-
-
 @dataclass(frozen=True)
 class AssemblyFrame:
     """Where the assembly is built.
@@ -148,10 +143,10 @@ class AssemblyFrame:
     Attributes:
         T_world_assembly: pose of the assembly frame in the world [m].
         flipped: not built upright (another axis than +z up).
-        blocked_upright: blocked_depth() of the upright build [m].
-        blocked_flipped: blocked_depth() of the upside-down build [m].
+        blocked_upright: blocked_depths() summed, upright build [m].
+        blocked_flipped: blocked_depths() summed, upside-down build [m].
         up: the assembly axis that points up ("+z", "-z", "+y", ...).
-        blocked: blocked_depth() of every direction tried [m].
+        blocked: blocked_depths() summed, every direction tried [m].
     """
 
     T_world_assembly: np.ndarray
