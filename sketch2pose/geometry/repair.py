@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
 
 CRACK_TOL = 1e-6  # an open vertex lies on an open edge within this share of the mesh's extent
 MAX_PASSES = 8  # a triangle with several cracked edges is split once a pass
@@ -36,23 +37,30 @@ def close_cracks(mesh: trimesh.Trimesh, tol: float = CRACK_TOL) -> trimesh.Trime
             break
         open_vertices = np.unique(edges[open_rows])
         P = vertices[open_vertices]
+        # Only the open vertices within an edge's half length of its middle can lie on it: a
+        # k-d tree keeps a mesh with many open edges (a surface, not a cracked solid) linear.
+        a_all, b_all = vertices[edges[open_rows, 0]], vertices[edges[open_rows, 1]]
+        radius = 0.5 * np.linalg.norm(b_all - a_all, axis=1) + eps
+        near = cKDTree(P).query_ball_point(0.5 * (a_all + b_all), radius)
         replaced: dict[int, list[list[int]]] = {}
-        for row in open_rows:
+        for row, cand in zip(open_rows, near):
             face = int(row) // 3
-            if face in replaced:
-                continue  # one split a face a pass; its other edges come next pass
+            if len(cand) <= 2 or face in replaced:
+                continue  # the edge's own ends only; or one split a face a pass (the rest next pass)
             u, v = edges[row]
             a, b = vertices[u], vertices[v]
             ab = b - a
             length2 = float(ab @ ab)
             if length2 <= eps * eps:
                 continue
-            t = (P - a) @ ab / length2
-            off = np.linalg.norm(P - (a + np.outer(t, ab)), axis=1)
-            on = (t > 1e-9) & (t < 1 - 1e-9) & (off <= eps) & (open_vertices != u) & (open_vertices != v)
+            idx = open_vertices[cand]
+            Q = P[cand]
+            t = (Q - a) @ ab / length2
+            off = np.linalg.norm(Q - (a + np.outer(t, ab)), axis=1)
+            on = (t > 1e-9) & (t < 1 - 1e-9) & (off <= eps) & (idx != u) & (idx != v)
             if not on.any():
                 continue
-            inner = open_vertices[on][np.argsort(t[on])]
+            inner = idx[on][np.argsort(t[on])]
             c = int(faces[face][(int(row) % 3 + 2) % 3])  # the corner opposite edge (u, v)
             chain = [int(u), *map(int, inner), int(v)]
             replaced[face] = [[chain[i], chain[i + 1], c] for i in range(len(chain) - 1)]
