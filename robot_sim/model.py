@@ -25,7 +25,6 @@ from robot_sim.errors import RobotModelError
 from robot_sim.fixture import Vise
 from sketch2pose.cad.parts import Part, unit_scale
 from sketch2pose.drawing.gl import ensure_backend
-from sketch2pose.geometry.repair import close_cracks
 from sketch2pose.geometry.symmetry import Symmetry
 
 ensure_backend()
@@ -95,9 +94,6 @@ def metric_part(part: Part, density: float = PART_DENSITY) -> CellPart:
     s = unit_scale(part.units, "m")
     mesh = part.mesh.copy()
     mesh.apply_scale(s)
-    if not mesh.is_watertight:  # a crack-free copy, when that closes it, gives its volume and inertia
-        closed = close_cracks(mesh)
-        mesh = closed if closed.is_watertight else mesh
     volume = float(mesh.volume) if mesh.is_watertight else 0.0
     if volume <= 0.0:
         volume = float(np.prod(np.maximum(mesh.extents, 1e-4)))
