@@ -16,6 +16,7 @@ DEPTH_KINDS = {
     "loose seat": 1,  # a seat with overlap left (a pose a fraction of a degree off)
     "hovering": 1,  # off a seat along the part's axis: an exploded view (a convention)
     "coaxial": 1,  # on a placed part's axis: an exploded view (a convention)
+    "crossing": 1,  # tilted, its axis through a placed part's it fits: on its way in (a convention)
     "contact": 2,  # touching a placed part
     "hidden lines": 3,  # no contact within reach: the hidden lines alone
     "first": 3,  # the first part: nothing to rest on
@@ -23,6 +24,7 @@ DEPTH_KINDS = {
 CONVENTIONS = {
     "coaxial": "the exploded-view rule (on a placed part's axis)",
     "hovering": "the exploded-view rule (off a seat along its axis)",
+    "crossing": "the exploded-view rule (tilted, its axis through the hole it fits)",
 }
 
 

@@ -15,7 +15,7 @@ from sketch2pose.solver.coarse import distinct_rotations
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates, seats, touching
 from sketch2pose.solver.decisions import Depth
-from sketch2pose.solver.hover import axis_line, coaxial_depths, hover_seat, part_axis
+from sketch2pose.solver.hover import axis_line, coaxial_depths, crossing_depths, hover_seat, part_axis
 from sketch2pose.solver.refine import refine
 from sketch2pose.solver.scoring import Scorer
 
@@ -133,6 +133,20 @@ def settle_depth(
             if scorer.line_type_mismatch(T_c) <= scores.min() + 0.01:
                 rule = f"coaxial with {c.partner} (axes {c.miss:.2f} {part.units} apart: an exploded view)"
                 return Depth(T_c, "coaxial", rule, 1, coaxial_doubt(c, part, T, placed, v, cands, cam, spread))
+    if hover and not clean and (open_depth or kind == "loose seat") and part_axis(part) is not None:
+        # Drawn tilted over a hole it fits: on its way in, its axis through the hole's (a seat
+        # with overlap left, as a tilted part finds on any rim, is no better a reading).
+        slack = 0.01 * part.size
+        taken = scorer.line_type_mismatch(shifted(T, float(ts[best]) * v))
+        for c in crossing_depths(part, T, placed, v):
+            free = any(lo - slack <= c.t <= hi + slack for lo, hi in cands.feasible)
+            log.debug("%s tilted over %s, axes crossing at t %.2f: %s", part.name, c.partner, c.t, free)
+            if not free:
+                continue
+            T_c = shifted(T, c.t * v)
+            if scorer.line_type_mismatch(T_c) <= taken + 0.01:
+                rule = f"tilted over {c.partner}, its axis through the axis it fits (an exploded view)"
+                return Depth(T_c, "crossing", rule, 1, max(spread, abs(c.t - float(ts[best]))))
     if open_depth and not found and cfg.max_hover > 0:
         # The drawing leaves the depth open and the part fits nowhere along the view: an exploded
         # view may draw it off its seat along its axis.

@@ -23,7 +23,7 @@ from scipy.spatial.transform import Rotation
 
 from sketch2pose.geometry.poses import shifted
 from sketch2pose.solver.contact import depth_candidates, seats
-from sketch2pose.solver.mates import part_cylinders
+from sketch2pose.solver.mates import part_cylinders, radii_match
 
 SCAN_SAMPLES = 150  # surface samples per part while scanning s; the seat found is confirmed at full count
 SCAN_TOLERANCE = 0.01  # the scan's overlap profile on a grid of half this many part sizes (the solver's: 0.002)
@@ -55,11 +55,15 @@ class Coaxial:
         t: the depth along view_dir: T + t v puts the axes on one line [units].
         miss: the distance left between the two axis lines there [units].
         partner: the placed part's name.
+        fits: whether a cylinder of the part on its axis mates one of the partner's on that axis
+            (a shaft and a bore of matching radii, `mates.radii_match`): the hole it goes into,
+            not a bolt hole of a flange that its drawing happens to line up with.
     """
 
     t: float
     miss: float
     partner: str
+    fits: bool = False
 
 
 def part_axis(part) -> tuple[np.ndarray, np.ndarray] | None:
@@ -79,37 +83,58 @@ def axis_line(part, T_world_part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return T_world_part[:3, :3] @ o + T_world_part[:3, 3], T_world_part[:3, :3] @ a
 
 
-def placed_axes(placed: list) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """(name, point, unit direction) in the world of the placed parts' axes: each one's declared
-    symmetry axis and the axes of its cylinders (a pin of a base without a symmetry), one per line
-    (within 2 deg and a hundredth of the part's size: a bolt's shank and head are one axis)."""
-    out: list[tuple[str, np.ndarray, np.ndarray]] = []
+def placed_axes(placed: list) -> list[tuple[str, np.ndarray, np.ndarray, tuple]]:
+    """(name, point, unit direction, cylinders) in the world of the placed parts' axes: each one's
+    declared symmetry axis and the axes of its cylinders (a pin of a base without a symmetry), one
+    per line (within 2 deg and a hundredth of the part's size: a bolt's shank and head are one
+    axis); cylinders: (radius [units], hole) of the part's cylinders on that line."""
+    out: list[tuple[str, np.ndarray, np.ndarray, list]] = []
     for q, T_q in placed:
+        cylinders = [c.moved(T_q) for c in part_cylinders(q)]
         lines = [axis_line(q, T_q)] if q.symmetry.kind != "none" else []
-        lines += [(c.point, c.axis) for c in (c.moved(T_q) for c in part_cylinders(q))]
+        lines += [(c.point, c.axis) for c in cylinders]
         for o, a in lines:
-            same = False
-            for _, o2, a2 in out:
+            on = [(c.radius, c.hole) for c in cylinders if _on_line(c, o, a, max(0.01 * q.size, 0.1 * c.radius))]
+            for _, o2, a2, on2 in out:
                 w = o - o2
                 if abs(a @ a2) > np.cos(np.radians(2.0)) and np.linalg.norm(w - (w @ a2) * a2) < 0.01 * q.size:
-                    same = True
+                    on2.extend(on)  # one line: the first part named on it, every part's cylinders
                     break
-            if not same:
-                out.append((q.name, o, a))
-    return out
+            else:
+                out.append((q.name, o, a, on))
+    return [(name, o, a, tuple(on)) for name, o, a, on in out]
+
+
+def _on_line(c, o: np.ndarray, a: np.ndarray, tolerance: float) -> bool:
+    if abs(float(c.axis @ a)) < np.cos(np.radians(2.0)):
+        return False
+    w = c.point - o
+    return float(np.linalg.norm(w - (w @ a) * a)) <= tolerance
+
+
+def _own_cylinders(part) -> list[tuple[float, bool]]:
+    """(radius [units], hole) of the part's cylinders on its own axis (`part_axis`)."""
+    o, a = part_axis(part)
+    return [(c.radius, c.hole) for c in part_cylinders(part) if _on_line(c, o, a, max(0.01 * part.size, 0.1 * c.radius))]
+
+
+def _fits(own: list[tuple[float, bool]], theirs: tuple) -> bool:
+    return any(h1 != h2 and radii_match(r1, r2) for r1, h1 in own for r2, h2 in theirs)
 
 
 def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: float, per_partner: bool = True) -> list[Coaxial]:
-    """The depths t along v at which the part's axis lies on a placed part's axis, nearest miss
-    first: for each placed part's axis (`placed_axes`) parallel to the part's (within
-    COAXIAL_ANGLE_DEG), with P = I - a a^T projecting square to its axis a and w the offset of
-    the two axes' points, t = -(P v . P w) / |P v|^2 minimises the miss |P (w + t v)|, kept
-    where the miss is at most `tolerance` [units], one per partner (its nearest axis: a base's pins
-    lie on several lines; `per_partner` False: every axis line). None where the axes run along v
-    (then depth moves neither)."""
+    """The depths t along v at which the part's axis lies on a placed part's axis, axes it fits
+    first (`Coaxial.fits`), then nearest miss: for each placed part's axis (`placed_axes`)
+    parallel to the part's (within COAXIAL_ANGLE_DEG), with P = I - a a^T projecting square to
+    its axis a and w the offset of the two axes' points, t = -(P v . P w) / |P v|^2 minimises the
+    miss |P (w + t v)|, kept where the miss is at most `tolerance` [units], one per partner (the
+    first in that order: a flange's bore and a bolt hole seen in line along v give two depths;
+    `per_partner` False: every axis line). None where the axes run along v (then depth moves
+    neither)."""
     o_m, a_m = axis_line(part, T)
+    own = _own_cylinders(part)
     out = []
-    for name, o_q, a_q in placed_axes(placed):
+    for name, o_q, a_q, theirs in placed_axes(placed):
         if abs(a_m @ a_q) < np.cos(np.radians(COAXIAL_ANGLE_DEG)):
             continue
         P = np.eye(3) - np.outer(a_q, a_q)
@@ -119,13 +144,46 @@ def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: 
         t = -float(Pv @ Pw) / float(Pv @ Pv)
         miss = float(np.linalg.norm(Pw + t * Pv))
         if miss <= tolerance:
-            out.append(Coaxial(t, miss, name))
+            out.append(Coaxial(t, miss, name, _fits(own, theirs)))
+    out.sort(key=lambda c: (not c.fits, c.miss))
     if not per_partner:
-        return sorted(out, key=lambda c: c.miss)
+        return out
     best: dict[str, Coaxial] = {}
-    for c in sorted(out, key=lambda c: c.miss):
-        best.setdefault(c.partner, c)  # a partner's axes on other lines (its pins) give one depth each; its nearest
-    return list(best.values())
+    for c in out:
+        best.setdefault(c.partner, c)  # a partner's axes on other lines (its pins) give one depth each; its first
+    return sorted(best.values(), key=lambda c: (not c.fits, c.miss))
+
+
+CROSSING_DEG = (3.0, 30.0)  # a part's axis this far off a placed one's [deg] is tilted, not parallel
+
+
+def crossing_depths(part, T: np.ndarray, placed: list, v: np.ndarray) -> list[Coaxial]:
+    """The depths t along v at which the part's axis, tilted off a placed part's axis that it fits
+    (`Coaxial.fits`; by CROSSING_DEG), crosses that axis within half the part's size of its centre:
+    a part drawn tilted over its hole, on its way in. With n = a_m x a_q / |a_m x a_q| the normal
+    of both axes, the lines' distance |(w + t v) . n| (w the offset of their points) is 0 at
+    t = -(w . n) / (v . n); none where |v . n| < 0.1 (seen nearly along their common plane, depth
+    hardly moves the distance). Nearest crossing to the part's centre first; miss 0."""
+    o_m, a_m = axis_line(part, T)
+    own = _own_cylinders(part)
+    c_m = T[:3, :3] @ part.centre + T[:3, 3]
+    lo, hi = (np.cos(np.radians(d)) for d in CROSSING_DEG)
+    out: list[tuple[float, Coaxial]] = []
+    for name, o_q, a_q, theirs in placed_axes(placed):
+        cos = abs(float(a_m @ a_q))
+        if not (hi <= cos <= lo) or not _fits(own, theirs):
+            continue
+        n = np.cross(a_m, a_q)
+        n /= np.linalg.norm(n)
+        if abs(float(v @ n)) < 0.1:
+            continue
+        t = -float((o_m - o_q) @ n) / float(v @ n)
+        # Where the lines cross: o_m + t v + s a_m = o_q + r a_q, solved for (s, r) in least squares.
+        (s, _), *_ = np.linalg.lstsq(np.stack([a_m, -a_q], axis=1), o_q - o_m - t * v, rcond=None)
+        off = abs(float((o_m + s * a_m - c_m) @ a_m))
+        if off <= 0.5 * part.size:
+            out.append((off, Coaxial(t, 0.0, name, True)))
+    return [c for _, c in sorted(out, key=lambda x: x[0])]
 
 
 AXIS_START_DEG = 45.0  # a placed part's axis this far from the part's is tried as its own [deg]
@@ -140,7 +198,7 @@ def axis_starts(part, T: np.ndarray, placed: list, v: np.ndarray, reach: float) 
     o_m, a_m = axis_line(part, T)
     o_p = part_axis(part)[0]
     out: list[tuple[str, np.ndarray]] = []
-    for name, o_q, a_q in placed_axes(placed):
+    for name, o_q, a_q, _ in placed_axes(placed):
         a_q = a_q if a_q @ a_m >= 0 else -a_q
         cos = float(np.clip(a_q @ a_m, -1.0, 1.0))
         # Seen along v: the offset of the axis point from the partner's axis line, in the drawing plane.

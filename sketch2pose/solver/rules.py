@@ -233,7 +233,7 @@ class RestInterval(Rule):
 
     def applies(self, ctx, depth):
         # An axis (coaxial, hovering) already fixes the depth or names its convention.
-        return bool(ctx.placed) and depth.kind not in ("clean seat", "coaxial", "hovering")
+        return bool(ctx.placed) and depth.kind not in ("clean seat", "coaxial", "crossing", "hovering")
 
     def __call__(self, ctx, depth):
         square = ctx.aligned if ctx.square is None else ctx.square

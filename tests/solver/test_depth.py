@@ -108,3 +108,22 @@ def test_a_seat_in_a_sketch_drawn_three_times_as_thick_is_not_refuted_silently(t
     truth = load_poses(pairs / "problems" / "seated.truth.json")["saddle"]
     e = pose_errors(step.pose, truth, part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh)
     assert e.within() or step.status != "ok" or step.undetermined
+
+
+def test_a_shaft_drawn_tilted_over_its_bore_is_put_over_it_and_the_convention_named():
+    """FreeCAD's base and shaft (a tuned pair), the shaft tilted 11 deg over its bore and lifted
+    clear, no hidden lines: a rim seat 30 mm along the view drew as well and was taken; the axis
+    through the bore it fits puts it within 0.02 d (measured 0.011 d), and says it was a convention."""
+    from sketch2pose.geometry.poses import pose_errors
+    from sketch2pose.problem import load_poses, load_problem
+    from sketch2pose.solver.solve import SolverConfig, solve
+    from tests.datasets import FREECAD
+
+    folder = FREECAD.parent / "freecad_pairs" / "base_shaft_collar" / "problems"
+    problem = load_problem(folder / "shaft_tilted_224_visible_stl.json")
+    (step,) = solve(problem, SolverConfig(), progress=False).steps
+    part = problem.part("shaft")
+    truth = load_poses(folder / "shaft_tilted.truth.json")["shaft"]
+    e = pose_errors(step.pose, truth, part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh)
+    assert e.within(0.02), e
+    assert step.status == "ok" and "its axis through the hole it fits" in step.undetermined

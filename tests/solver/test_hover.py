@@ -1,10 +1,14 @@
+import json
+from pathlib import Path
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from sketch2pose.cad.hard import HARD_DIR
 from sketch2pose.cad.library import load_assembly, load_assembly_file
 from sketch2pose.geometry.camera import ISO_VIEW_DIR
-from sketch2pose.solver.hover import axis_line, axis_starts, coaxial_depths, hover_seat, part_axis
+from sketch2pose.problem import load_problem
+from sketch2pose.solver.hover import axis_line, axis_starts, coaxial_depths, crossing_depths, hover_seat, part_axis
 
 
 def _peg_out_of_its_hole(out: float, depth: float):
@@ -101,3 +105,34 @@ def test_a_part_without_a_symmetry_has_the_axis_of_its_bore():
     T[:3, 3] += 15.0 * v
     found = coaxial_depths(collar, T, [(shaft, asm.assembled["shaft"])], v, tolerance=0.5)
     assert [c.partner for c in found] == ["shaft"] and abs(found[0].t + 15.0) < 0.3  # the bore sits 0.26 mm off the shaft
+
+
+def _freecad_shaft(goal: str, depth: float):
+    """The FreeCAD triple's shaft (a tuned pair) at a goal's true pose, moved `depth` along the view,
+    with the base it goes into (a bore and two bolt holes that an isometric view draws in line)."""
+    folder = Path(__file__).parents[1] / "data" / "freecad_pairs" / "base_shaft_collar" / "problems"
+    problem = load_problem(folder / "shaft_exploded_near_224_hidden_stl.json", check_sketches=False)
+    v = np.asarray(problem.camera.view_dir, float)
+    T = np.array(json.loads((folder / f"{goal}.truth.json").read_text())["poses"]["shaft"])
+    T[:3, 3] += depth * v
+    return problem.part("shaft"), T, [(problem.part("base"), np.eye(4))], v
+
+
+def test_a_shaft_in_line_with_a_bore_and_bolt_holes_is_put_on_the_bore_it_fits():
+    """Seen isometrically, the base's bore and both bolt holes lie on the shaft's line of sight;
+    only the bore's radius mates the shaft's: that axis comes first, whatever the misses."""
+    shaft, T, placed, v = _freecad_shaft("shaft_exploded_near", 20.0)
+    every = coaxial_depths(shaft, T, placed, v, tolerance=1.5, per_partner=False)
+    assert len(every) == 3 and [c.fits for c in every] == [True, False, False]
+    (first,) = coaxial_depths(shaft, T, placed, v, tolerance=1.5)
+    assert first.fits and abs(first.t - (-20.0)) < 1e-6
+
+
+def test_a_shaft_tilted_over_its_bore_has_its_axis_through_the_bores():
+    """Tilted 11 deg about a point of the bore's axis and lifted along it (the benchmark's tilted
+    goal): one depth puts the axes through each other, 20 mm back along the view."""
+    shaft, T, placed, v = _freecad_shaft("shaft_tilted", 20.0)
+    (c,) = crossing_depths(shaft, T, placed, v)
+    assert c.fits and c.partner == "base" and abs(c.t - (-20.0)) < 1e-6
+    square = _freecad_shaft("shaft_exploded_near", 20.0)[1]
+    assert crossing_depths(shaft, square, placed, v) == []  # parallel axes never cross: coaxial_depths' case
