@@ -49,7 +49,10 @@ class SolverConfig:
             best one because it seats (fits into a placed part) where the best one only touches.
         max_hover: how far along its symmetry axis a part that seats nowhere along the view is
             searched for a seat it hovers off (an exploded view, `solver.hover`) [part sizes];
-            0: not searched.
+            0: not searched. A scan that finds nothing costs about 1 s a part size.
+        max_hover_square: the same along each of the product's axes for a square part resting on
+            a contact that is no seat (`rules.ExplodedSeat`) [part sizes]; shorter, as every axis
+            is scanned; 0: not searched.
         coaxial: whether a part whose depth the drawing leaves open is put on the axis of a
             placed part it is drawn in line with (an exploded view, `solver.hover`).
         mates: starts with one of the part's cylinders on a free bore or shaft of a placed part
@@ -79,7 +82,8 @@ class SolverConfig:
     clearance_px: float = 2.0
     twin_margin: float = 0.03
     seat_margin_px: float = 0.2
-    max_hover: float = 0.5
+    max_hover: float = 1.5
+    max_hover_square: float = 0.5
     coaxial: bool = True
     mates: int = 2
     ladder: tuple[str, ...] = ("wide", "agent")
@@ -115,7 +119,7 @@ class SolverConfig:
             raise Sketch2PoseError(f"SolverConfig.ladder_seconds must be >= 0 (0: no limit), got {self.ladder_seconds}")
         if self.wide_grid < 1:
             raise Sketch2PoseError(f"SolverConfig.wide_grid must be >= 1, got {self.wide_grid}")
-        for name in ("twin_margin", "seat_margin_px", "clearance_px", "max_hover"):
+        for name in ("twin_margin", "seat_margin_px", "clearance_px", "max_hover", "max_hover_square"):
             if getattr(self, name) < 0:
                 raise Sketch2PoseError(f"SolverConfig.{name} must be >= 0, got {getattr(self, name)}")
 

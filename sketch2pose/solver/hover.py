@@ -230,18 +230,20 @@ def _clean_seats(
 
 
 def hover_seat(
-    part, T: np.ndarray, placed: list, v: np.ndarray, axis_world: np.ndarray, reach: float,
+    part, T: np.ndarray, placed: list, v: np.ndarray, axis_world, reach: float,
     max_hover: float, step: float, clearance: float, samples: int, seed: int,
 ) -> Hover | None:  # fmt: skip
-    """The smallest hover |s| <= max_hover along axis_world (both ways, every `step` [units]) at
-    which the part seats cleanly in a placed part somewhere along v (scanned with SCAN_SAMPLES
-    samples a part and a profile at SCAN_TOLERANCE, the seat confirmed with `samples` at the
-    solver's within 5 % of the part's size of where the scan found it); None when no hover seats."""
-    a = np.asarray(axis_world, float) / np.linalg.norm(axis_world)
-    if abs(a @ v) > 0.98:  # along the view: the hover is not drawn, and changes nothing
-        return None
+    """The smallest hover |s| <= max_hover along axis_world (a unit vector, or several: the
+    nearest seat along any of them, all scanned together so that a direction with no seat costs
+    no more than the one that has it), both ways, every `step` [units], at which the part seats
+    cleanly in a placed part somewhere along v (scanned with SCAN_SAMPLES samples a part and a
+    profile at SCAN_TOLERANCE, the seat confirmed with `samples` at the solver's within 5 % of the
+    part's size of where the scan found it); None when no hover seats."""
+    axes = np.atleast_2d(np.asarray(axis_world, float))
+    axes = [a / np.linalg.norm(a) for a in axes]
+    axes = [a for a in axes if abs(a @ v) <= 0.98]  # along the view: the hover is not drawn, and changes nothing
     scan = np.arange(step, max_hover + step / 2, step)
-    for s in (float(x) for h in scan for x in (h, -h)):
+    for s, a in ((float(x), a) for h in scan for a in axes for x in (h, -h)):
         T_s = shifted(T, s * a)
         found = _clean_seats(part, T_s, placed, v, reach, SCAN_SAMPLES, clearance, seed, SCAN_TOLERANCE * part.size)
         if not found:

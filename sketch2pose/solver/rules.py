@@ -153,7 +153,7 @@ class SquareTurn(Rule):
 class ExplodedSeat(Rule):
     """A square part settled on a contact that is no seat may be drawn hovering off its seat
     along one of the product's axes (an exploded view of a block over its pocket):
-    where such a seat exists within `max_hover` and its hidden lines draw as well, the hover is
+    where such a seat exists within `max_hover_square` and its hidden lines draw as well, the hover is
     taken, and named, with the contact's depth as its doubt: the drawing cannot tell the two apart."""
 
     name = "exploded seat"
@@ -162,7 +162,7 @@ class ExplodedSeat(Rule):
         return (
             ctx.refines
             and bool(ctx.placed)
-            and ctx.cfg.max_hover > 0
+            and ctx.cfg.max_hover_square > 0
             and depth.kind == "contact"
             and off_square_deg(depth.T, ctx.part, ctx.square) <= OFF_SQUARE_DEG
         )
@@ -176,12 +176,8 @@ class ExplodedSeat(Rule):
         directions = {tuple(np.round(R[:, i], 6)) for R in ctx.R_principal for i in range(3)}
         if part_axis(part) is not None:
             directions.add(tuple(np.round(axis_line(part, depth.T)[1], 6)))
-        best = None
-        for a in sorted(directions):
-            h = hover_seat(part, depth.T, ctx.placed, v, np.asarray(a), reach, cfg.max_hover * part.size,
-                           max(clearance, 0.02 * part.size), clearance, cfg.depth_samples, cfg.seed)  # fmt: skip
-            if h is not None and (best is None or abs(h.s) < abs(best.s)):
-                best = h
+        best = hover_seat(part, depth.T, ctx.placed, v, sorted(directions), reach, cfg.max_hover_square * part.size,
+                          max(clearance, 0.02 * part.size), clearance, cfg.depth_samples, cfg.seed)  # fmt: skip
         if best is None or abs(best.t) <= UNDETERMINED_DEPTH * part.size:
             return depth
         T_h = shifted(depth.T, best.t * v)

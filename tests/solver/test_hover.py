@@ -30,6 +30,16 @@ def test_a_peg_drawn_out_of_its_hole_is_put_at_the_depth_where_its_axis_runs_thr
     assert abs(h.t - (-7.0)) < 0.3 and abs(h.s) > 5.0 and abs(abs(h.axis @ a) - 1.0) < 1e-9
 
 
+def test_a_hover_along_several_axes_is_the_nearest_seat_along_any():
+    """Scanned together, a direction with no seat (square to the peg's axis) does not hide the
+    seat along the axis, and the result is the one axis's own."""
+    peg, T, placed, v, a = _peg_out_of_its_hole(20.0, 7.0)
+    side = np.cross(a, v) / np.linalg.norm(np.cross(a, v))
+    alone = hover_seat(peg, T, placed, v, a, 2 * peg.size, 0.8 * peg.size, 0.5, 0.5, 800, 0)
+    both = hover_seat(peg, T, placed, v, [side, a], 2 * peg.size, 0.8 * peg.size, 0.5, 0.5, 800, 0)
+    assert both is not None and both.t == alone.t and both.s == alone.s and np.allclose(both.axis, a)
+
+
 def test_a_part_that_seats_nowhere_along_its_axis_has_no_hover():
     peg, T, placed, v, a = _peg_out_of_its_hole(20.0, 7.0)
     T[:3, 3] += 3.0 * peg.size * np.cross(a, v) / np.linalg.norm(np.cross(a, v))  # beside the plate
