@@ -68,13 +68,26 @@ class Coaxial:
 
 def part_axis(part) -> tuple[np.ndarray, np.ndarray] | None:
     """The part's axis in its own frame, (a point [units], the unit direction): its declared
-    symmetry axis, else the axis of its largest cylinder (a collar's bore, a cover's hole:
-    `geometry.cylinders`; a set screw spoils the symmetry, not the axis it goes on by), else None."""
-    if part.symmetry.kind != "none":
-        a = np.asarray(part.symmetry.axis, float)
-        return np.asarray(part.symmetry.origin, float), a / np.linalg.norm(a)
+    symmetry axis (round, or n-fold with n >= 3), else the axis of its largest cylinder, through
+    the largest hole in line with it (a collar's bore, a cover's hole: `geometry.cylinders`; a
+    set screw spoils the symmetry, not the axis it goes on by), else a 2-fold axis, else None.
+    A half turn maps any box-like shape onto itself, about axes that need not be the one it goes
+    on by: a collar with a set screw has one along the screw."""
+    sym = part.symmetry
+    if sym.kind == "continuous" or (sym.kind != "none" and sym.n >= 3):
+        a = np.asarray(sym.axis, float)
+        return np.asarray(sym.origin, float), a / np.linalg.norm(a)
     cylinders = part_cylinders(part)
-    return (cylinders[0].point, cylinders[0].axis) if cylinders else None
+    if cylinders:
+        # The largest hole in line with the largest cylinder is where the part goes on: a
+        # collar's outside is fitted off-centre by its set-screw boss, its bore is not.
+        c0 = cylinders[0]
+        bore = next((c for c in cylinders if c.hole and _on_line(c, c0.point, c0.axis, 0.1 * c0.radius)), c0)
+        return bore.point, bore.axis
+    if sym.kind != "none":
+        a = np.asarray(sym.axis, float)
+        return np.asarray(sym.origin, float), a / np.linalg.norm(a)
+    return None
 
 
 def axis_line(part, T_world_part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -115,7 +128,9 @@ def _on_line(c, o: np.ndarray, a: np.ndarray, tolerance: float) -> bool:
 def _own_cylinders(part) -> list[tuple[float, bool]]:
     """(radius [units], hole) of the part's cylinders on its own axis (`part_axis`)."""
     o, a = part_axis(part)
-    return [(c.radius, c.hole) for c in part_cylinders(part) if _on_line(c, o, a, max(0.01 * part.size, 0.1 * c.radius))]
+    cylinders = part_cylinders(part)
+    r0 = max((c.radius for c in cylinders), default=0.0)
+    return [(c.radius, c.hole) for c in cylinders if _on_line(c, o, a, max(0.01 * part.size, 0.1 * r0))]
 
 
 def _fits(own: list[tuple[float, bool]], theirs: tuple) -> bool:
@@ -152,6 +167,23 @@ def coaxial_depths(part, T: np.ndarray, placed: list, v: np.ndarray, tolerance: 
     for c in out:
         best.setdefault(c.partner, c)  # a partner's axes on other lines (its pins) give one depth each; its first
     return sorted(best.values(), key=lambda c: (not c.fits, c.miss))
+
+
+def on_fitting_axis(part, T: np.ndarray, placed: list, tolerance: float, angle_deg: float) -> bool:
+    """Whether the part's axis at T lies on a placed part's axis that it fits (`Coaxial.fits`):
+    parallel within angle_deg [deg], each line within `tolerance` [units] of the other at the
+    part's axis point. A collar on its shaft: its turn about that axis is free."""
+    if part_axis(part) is None:
+        return False
+    o_m, a_m = axis_line(part, T)
+    own = _own_cylinders(part)
+    for _, o_q, a_q, theirs in placed_axes(placed):
+        if abs(float(a_m @ a_q)) < np.cos(np.radians(angle_deg)) or not _fits(own, theirs):
+            continue
+        w = o_m - o_q
+        if float(np.linalg.norm(w - (w @ a_q) * a_q)) <= tolerance:
+            return True
+    return False
 
 
 CROSSING_DEG = (3.0, 30.0)  # a part's axis this far off a placed one's [deg] is tilted, not parallel

@@ -18,6 +18,7 @@ from sketch2pose.geometry.camera import CameraSpec
 from sketch2pose.geometry.poses import shifted
 from sketch2pose.solver.config import SolverConfig
 from sketch2pose.solver.contact import depth_candidates
+from sketch2pose.solver.hover import on_fitting_axis, part_axis
 from sketch2pose.solver.scoring import Scorer
 
 TIE = 0.01  # line-type mismatches this close draw the hidden lines alike (settle_depth's tie)
@@ -49,15 +50,20 @@ class DepthInterval:
         return self.hi - self.lo
 
 
-def off_square_deg(T: np.ndarray, part, aligned: np.ndarray) -> float:
+def off_square_deg(T: np.ndarray, part, aligned: np.ndarray, spin_free: bool = False) -> float:
     """The angle [deg] from T's rotation to the nearest of the `aligned` orientations (square to
-    the placed parts' principal axes), up to the part's symmetry (for a round part, the angle
-    between where its axis points); inf where there are none."""
+    the placed parts' principal axes), up to the part's symmetry (for a round part, or with
+    `spin_free` for a part on a shaft it fits, `hover.on_fitting_axis`: the angle between where
+    its axis points); inf where there are none."""
     if aligned is None or not len(aligned):
         return float("inf")
-    if part.symmetry.kind == "continuous":
-        # Round about its axis: only where the axis points counts (a sampled spin would leave up to half a step).
-        a = np.asarray(part.symmetry.axis, float) / np.linalg.norm(part.symmetry.axis)
+    axis = part.symmetry.axis if part.symmetry.kind == "continuous" else None
+    if spin_free and axis is None:
+        axis = part_axis(part)[1]
+    if axis is not None:
+        # Round about its axis, or free to turn about it: only where the axis points counts (a
+        # sampled spin would leave up to half a step; a collar is clamped at any turn).
+        a = np.asarray(axis, float) / np.linalg.norm(axis)
         cos = np.abs(np.asarray(aligned) @ a @ (T[:3, :3] @ a))
         return float(np.degrees(np.arccos(np.clip(cos.max(), -1.0, 1.0))))
     S = part.symmetry.transforms()[:, :3, :3]
@@ -92,4 +98,5 @@ def depth_interval(
     tied = ts[scores <= s0 + TIE]
     best = int(np.argmin(scores))
     better = float(ts[best]) if scores[best] < s0 - TIE else None
-    return DepthInterval(float(tied.min()), float(tied.max()), better, off_square_deg(T, part, aligned))
+    spin_free = on_fitting_axis(part, T, placed, max(clearance, 0.02 * part.size), OFF_SQUARE_DEG)
+    return DepthInterval(float(tied.min()), float(tied.max()), better, off_square_deg(T, part, aligned, spin_free))

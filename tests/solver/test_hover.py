@@ -8,7 +8,16 @@ from sketch2pose.cad.hard import HARD_DIR
 from sketch2pose.cad.library import load_assembly, load_assembly_file
 from sketch2pose.geometry.camera import ISO_VIEW_DIR
 from sketch2pose.problem import load_problem
-from sketch2pose.solver.hover import axis_line, axis_starts, coaxial_depths, crossing_depths, hover_seat, part_axis
+from sketch2pose.solver.hover import (
+    axis_line,
+    axis_starts,
+    coaxial_depths,
+    crossing_depths,
+    hover_seat,
+    on_fitting_axis,
+    part_axis,
+)
+from sketch2pose.solver.mates import part_cylinders
 
 
 def _peg_out_of_its_hole(out: float, depth: float):
@@ -146,3 +155,24 @@ def test_a_shaft_tilted_over_its_bore_has_its_axis_through_the_bores():
     assert c.fits and c.partner == "base" and abs(c.t - (-20.0)) < 1e-6
     square = _freecad_shaft("shaft_exploded_near", 20.0)[1]
     assert crossing_depths(shaft, square, placed, v) == []  # parallel axes never cross: coaxial_depths' case
+
+
+def _freecad_collar(goal: str):
+    folder = Path(__file__).parents[1] / "data" / "freecad_pairs" / "base_shaft_collar" / "problems"
+    problem = load_problem(folder / "collar_seated_224_hidden_stl.json", check_sketches=False)
+    T = np.array(json.loads((folder / f"{goal}.truth.json").read_text())["poses"]["collar"])
+    return problem.part("collar"), T, [(problem.part(n), T_q) for n, T_q in problem.known.items()]
+
+
+def test_a_collar_goes_on_by_its_bore_and_is_free_to_turn_on_the_shaft_it_fits():
+    """The FreeCAD collar's outside is fitted 1 mm off its bore (the set-screw boss); its axis is
+    the bore's, and its 2-fold symmetry (about the screw) is not its axis. Seated or lifted on the
+    shaft it lies on an axis it fits; drawn off that axis (the off_axis goal), on none."""
+    collar, T, placed = _freecad_collar("collar_seated")
+    o, a = part_axis(collar)
+    assert collar.symmetry.kind == "nfold" and abs(a @ np.asarray(collar.symmetry.axis, float)) < 1e-3
+    bore = next(c for c in part_cylinders(collar) if c.hole)
+    assert np.linalg.norm(o - bore.point) < 1e-9 and abs(bore.radius - 8.0) < 0.1
+    for goal, on in (("collar_seated", True), ("collar_lifted", True), ("collar_off_axis", False)):
+        _, T, _ = _freecad_collar(goal)
+        assert on_fitting_axis(collar, T, placed, 0.02 * collar.size, 5.0) is on, goal
