@@ -66,19 +66,24 @@ class Coaxial:
     fits: bool = False
 
 
+ROUND_RADIUS = 0.15  # a part whose largest cylinder is this wide [part sizes, radius] is round about it
+
+
 def part_axis(part) -> tuple[np.ndarray, np.ndarray] | None:
     """The part's axis in its own frame, (a point [units], the unit direction): its declared
     symmetry axis (round, or n-fold with n >= 3), else the axis of its largest cylinder, through
     the largest hole in line with it (a collar's bore, a cover's hole: `geometry.cylinders`; a
     set screw spoils the symmetry, not the axis it goes on by), else a 2-fold axis, else None.
     A half turn maps any box-like shape onto itself, about axes that need not be the one it goes
-    on by: a collar with a set screw has one along the screw."""
+    on by: a collar with a set screw has one along the screw. So a part with a 2-fold axis takes a
+    cylinder's only where it is round (its largest cylinder's radius at least ROUND_RADIUS of its
+    size: the collar 0.34, a saddle with bolt holes 0.04)."""
     sym = part.symmetry
     if sym.kind == "continuous" or (sym.kind != "none" and sym.n >= 3):
         a = np.asarray(sym.axis, float)
         return np.asarray(sym.origin, float), a / np.linalg.norm(a)
     cylinders = part_cylinders(part)
-    if cylinders:
+    if cylinders and (sym.kind == "none" or cylinders[0].radius >= ROUND_RADIUS * part.size):
         # The largest hole in line with the largest cylinder is where the part goes on: a
         # collar's outside is fitted off-centre by its set-screw boss, its bore is not.
         c0 = cylinders[0]

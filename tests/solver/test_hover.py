@@ -9,6 +9,7 @@ from sketch2pose.cad.library import load_assembly, load_assembly_file
 from sketch2pose.geometry.camera import ISO_VIEW_DIR
 from sketch2pose.problem import load_problem
 from sketch2pose.solver.hover import (
+    ROUND_RADIUS,
     axis_line,
     axis_starts,
     coaxial_depths,
@@ -176,3 +177,14 @@ def test_a_collar_goes_on_by_its_bore_and_is_free_to_turn_on_the_shaft_it_fits()
     for goal, on in (("collar_seated", True), ("collar_lifted", True), ("collar_off_axis", False)):
         _, T, _ = _freecad_collar(goal)
         assert on_fitting_axis(collar, T, placed, 0.02 * collar.size, 5.0) is on, goal
+
+
+def test_a_square_part_with_bolt_holes_keeps_its_two_fold_axis():
+    """The FreeCAD saddle (2-fold, four 2.5 mm bolt holes) is not round about a hole: its axis is
+    its symmetry's, not a bolt hole's that an exploded view then lines up with the rail's holes."""
+    folder = Path(__file__).parents[1] / "data" / "freecad_pairs" / "rail_saddle" / "problems"
+    saddle = load_problem(folder / "seated_224_hidden_stl.json", check_sketches=False).part("saddle")
+    assert saddle.symmetry.kind == "nfold" and saddle.symmetry.n == 2
+    assert part_cylinders(saddle)[0].radius < ROUND_RADIUS * saddle.size
+    o, a = part_axis(saddle)
+    assert np.allclose(o, saddle.symmetry.origin) and abs(a @ np.asarray(saddle.symmetry.axis, float)) > 1 - 1e-9
