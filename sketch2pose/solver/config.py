@@ -142,6 +142,7 @@ class StepResult:
     depth_candidates: int = 0
     depth_uncertainty: float = 0.0
     undetermined: str = ""  # why the drawing does not fix the pose ("": it does)
+    depth_from: str = ""  # the placed part whose axis set its depth (an exploded view's rules; "": none)
     evidence: object = None  # solver.evidence.Evidence of the final drawing
     depth_interval: list[float] | None = None  # depths [units, offsets along view_dir] the hidden lines allow (solver.occlusion)
     decisions: list[dict] = field(default_factory=list)  # each rule that ran: solver.decisions.Decision

@@ -38,6 +38,7 @@ class Depth:
         text: the rule and every later note, as a person reads it.
         candidates: the depths the rule chose among.
         spread: the spread of the depths the hidden lines could not tell apart [units] (inf: the first part).
+        partner: the placed part whose axis set the depth (the exploded-view rules; "": none named).
     """
 
     T: np.ndarray
@@ -45,6 +46,7 @@ class Depth:
     text: str
     candidates: int = 1
     spread: float = 0.0
+    partner: str = ""
 
     def __post_init__(self) -> None:
         if self.kind not in DEPTH_KINDS:

@@ -132,7 +132,7 @@ def settle_depth(
             T_c = shifted(T, c.t * v)
             if scorer.line_type_mismatch(T_c) <= scores.min() + 0.01:
                 rule = f"coaxial with {c.partner} (axes {c.miss:.2f} {part.units} apart: an exploded view)"
-                return Depth(T_c, "coaxial", rule, 1, coaxial_doubt(c, part, T, placed, v, cands, cam, spread))
+                return Depth(T_c, "coaxial", rule, 1, coaxial_doubt(c, part, T, placed, v, cands, cam, spread), c.partner)
     if hover and not clean and (open_depth or kind == "loose seat") and part_axis(part) is not None:
         # Drawn tilted over a hole it fits: on its way in, its axis through the hole's (a seat
         # with overlap left, as a tilted part finds on any rim, is no better a reading).
@@ -146,7 +146,7 @@ def settle_depth(
             T_c = shifted(T, c.t * v)
             if scorer.line_type_mismatch(T_c) <= taken + 0.01:
                 rule = f"tilted over {c.partner}, its axis through the axis it fits (an exploded view)"
-                return Depth(T_c, "crossing", rule, 1, max(spread, abs(c.t - float(ts[best]))))
+                return Depth(T_c, "crossing", rule, 1, max(spread, abs(c.t - float(ts[best]))), c.partner)
     if open_depth and not found and cfg.max_hover > 0:
         # The drawing leaves the depth open and the part fits nowhere along the view: an exploded
         # view may draw it off its seat along its axis.

@@ -243,7 +243,7 @@ class RestInterval(Rule):
         )
         note += f", draw best at {iv.better:+.1f}" if iv.better is not None else ""
         spread = max(depth.spread, iv.width, abs(iv.better or 0.0))
-        return Depth(depth.T, depth.kind, depth.text + note, depth.candidates, spread)
+        return Depth(depth.T, depth.kind, depth.text + note, depth.candidates, spread, depth.partner)
 
 
 class DrawingFirst(Rule):

@@ -180,6 +180,17 @@ def solve(problem: Problem, cfg: SolverConfig | None = None, progress: bool = Tr
     return result
 
 
+def inherit_open_depth(sr: StepResult, before: list[StepResult]) -> None:
+    """A part put on the axis of a part whose own depth its step left open (`undetermined`) is no
+    better placed along the view: the step says so. A collar slid onto an exploded shaft follows
+    the shaft wherever the exploded-view rule put it."""
+    if sr.undetermined or not sr.depth_from:
+        return
+    k = next((s.index for s in reversed(before) if s.part == sr.depth_from and s.undetermined), None)
+    if k is not None:
+        sr.undetermined = f"depth from {sr.depth_from}'s axis, whose own depth step {k} left open"
+
+
 def solve_steps(problem: Problem, cfg: SolverConfig | None = None, progress: bool = True) -> SolveResult:
     """Solve the problem's steps in order (no sub-assemblies)."""
     cfg = cfg or SolverConfig()
@@ -222,6 +233,7 @@ def solve_steps(problem: Problem, cfg: SolverConfig | None = None, progress: boo
                 result.notes.append(f"step {k} ({step.adds}) failed: {exc}; the steps before it are kept")
                 break
             sr.seconds = time.perf_counter() - t0
+            inherit_open_depth(sr, result.steps)
             result.steps.append(sr)
             if sr.undetermined:
                 result.notes.append(f"step {k} ({step.adds}) is not determined by its drawing: {sr.undetermined}")

@@ -119,6 +119,7 @@ def solve_step(
     sr.depth_rule, sr.depth_candidates, sr.depth_uncertainty = depth.text, depth.candidates, depth.spread
     sr.decisions = [d.to_json() for d in decisions]
     sr.undetermined = undetermined(depth.spread, part.size, part.units, depth)
+    sr.depth_from = depth.partner
     if not sr.undetermined and sr.evidence.on_placed >= ON_PLACED_MAX:
         sr.undetermined = (
             f"{100 * sr.evidence.on_placed:.0f} % of its lines lie on the placed parts' lines: the drawing does not show "

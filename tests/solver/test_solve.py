@@ -11,7 +11,7 @@ from sketch2pose.drawing.resample import resample_lines
 from sketch2pose.errors import Sketch2PoseError
 from sketch2pose.geometry.poses import pose_errors
 from sketch2pose.problem import load_poses, load_problem
-from sketch2pose.solver.solve import SolverConfig, solve
+from sketch2pose.solver.solve import SolverConfig, StepResult, inherit_open_depth, solve
 from tests.datasets import FREECAD
 
 
@@ -240,3 +240,19 @@ def test_cli_ladder_takes_its_rungs_and_refuses_unknown_ones(tmp_path, capsys):
     assert main(["solve", str(path), "--out", str(tmp_path / "r2.json"), "--ladder", "wider"]) == 2
     err = capsys.readouterr().err.strip()
     assert "valid choices: 'wide', 'agent'" in err and len(err.splitlines()) == 1
+
+
+def test_a_part_on_the_axis_of_a_part_its_step_left_open_is_open_too():
+    """A collar slid onto an exploded shaft follows the shaft wherever the exploded-view rule put
+    it (the FreeCAD triple, its sketch with 2-px gaps: the shaft 0.42 d off and flagged, the
+    collar 2.4 d off on its axis and `ok` before)."""
+    shaft = StepResult(index=0, part="shaft", undetermined="depth along the view: poses 69.5 mm apart ...")
+    collar = StepResult(index=1, part="collar", depth_from="shaft")
+    inherit_open_depth(collar, [shaft])
+    assert collar.undetermined == "depth from shaft's axis, whose own depth step 0 left open"
+    on_base = StepResult(index=1, part="collar", depth_from="base")
+    inherit_open_depth(on_base, [shaft])  # the base was given: its depth is the problem's
+    assert on_base.undetermined == ""
+    settled = StepResult(index=0, part="shaft")
+    inherit_open_depth(collar := StepResult(index=1, part="collar", depth_from="shaft"), [settled])
+    assert collar.undetermined == ""
