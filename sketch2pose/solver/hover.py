@@ -87,7 +87,7 @@ def part_axis(part) -> tuple[np.ndarray, np.ndarray] | None:
         # The largest hole in line with the largest cylinder is where the part goes on: a
         # collar's outside is fitted off-centre by its set-screw boss, its bore is not.
         c0 = cylinders[0]
-        bore = next((c for c in cylinders if c.hole and _on_line(c, c0.point, c0.axis, 0.1 * c0.radius)), c0)
+        bore = next((c for c in cylinders if c.hole and _on_line(c.point, c.axis, c0.point, c0.axis, 0.1 * c0.radius)), c0)
         return bore.point, bore.axis
     if sym.kind != "none":
         a = np.asarray(sym.axis, float)
@@ -112,10 +112,9 @@ def placed_axes(placed: list) -> list[tuple[str, np.ndarray, np.ndarray, tuple]]
         lines = [axis_line(q, T_q)] if q.symmetry.kind != "none" else []
         lines += [(c.point, c.axis) for c in cylinders]
         for o, a in lines:
-            on = [(c.radius, c.hole) for c in cylinders if _on_line(c, o, a, max(0.01 * q.size, 0.1 * c.radius))]
+            on = [(c.radius, c.hole) for c in cylinders if _on_line(c.point, c.axis, o, a, max(0.01 * q.size, 0.1 * c.radius))]
             for _, o2, a2, on2 in out:
-                w = o - o2
-                if abs(a @ a2) > np.cos(np.radians(2.0)) and np.linalg.norm(w - (w @ a2) * a2) < 0.01 * q.size:
+                if _on_line(o, a, o2, a2, 0.01 * q.size):
                     on2.extend(on)  # one line: the first part named on it, every part's cylinders
                     break
             else:
@@ -123,10 +122,12 @@ def placed_axes(placed: list) -> list[tuple[str, np.ndarray, np.ndarray, tuple]]
     return [(name, o, a, tuple(on)) for name, o, a, on in out]
 
 
-def _on_line(c, o: np.ndarray, a: np.ndarray, tolerance: float) -> bool:
-    if abs(float(c.axis @ a)) < np.cos(np.radians(2.0)):
+def _on_line(p: np.ndarray, d: np.ndarray, o: np.ndarray, a: np.ndarray, tolerance: float, angle_deg: float = 2.0) -> bool:
+    """Whether the line through p along d lies on the line (o, a) (unit directions): parallel
+    within angle_deg [deg], p within `tolerance` [units] of the line."""
+    if abs(float(d @ a)) < np.cos(np.radians(angle_deg)):
         return False
-    w = c.point - o
+    w = p - o
     return float(np.linalg.norm(w - (w @ a) * a)) <= tolerance
 
 
@@ -135,7 +136,7 @@ def _own_cylinders(part) -> list[tuple[float, bool]]:
     o, a = part_axis(part)
     cylinders = part_cylinders(part)
     r0 = max((c.radius for c in cylinders), default=0.0)
-    return [(c.radius, c.hole) for c in cylinders if _on_line(c, o, a, max(0.01 * part.size, 0.1 * r0))]
+    return [(c.radius, c.hole) for c in cylinders if _on_line(c.point, c.axis, o, a, max(0.01 * part.size, 0.1 * r0))]
 
 
 def _fits(own: list[tuple[float, bool]], theirs: tuple) -> bool:
@@ -182,13 +183,9 @@ def on_fitting_axis(part, T: np.ndarray, placed: list, tolerance: float, angle_d
         return False
     o_m, a_m = axis_line(part, T)
     own = _own_cylinders(part)
-    for _, o_q, a_q, theirs in placed_axes(placed):
-        if abs(float(a_m @ a_q)) < np.cos(np.radians(angle_deg)) or not _fits(own, theirs):
-            continue
-        w = o_m - o_q
-        if float(np.linalg.norm(w - (w @ a_q) * a_q)) <= tolerance:
-            return True
-    return False
+    return any(
+        _fits(own, theirs) and _on_line(o_m, a_m, o_q, a_q, tolerance, angle_deg) for _, o_q, a_q, theirs in placed_axes(placed)
+    )
 
 
 CROSSING_DEG = (3.0, 30.0)  # a part's axis this far off a placed one's [deg] is tilted, not parallel
