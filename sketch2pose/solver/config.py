@@ -50,6 +50,9 @@ class SolverConfig:
         max_hover: how far along its symmetry axis a part that seats nowhere along the view is
             searched for a seat it hovers off (an exploded view, `solver.hover`) [part sizes];
             0: not searched. A scan that finds nothing costs about 1 s a part size.
+        mate_reach: how far past both cylinders' lengths a mate start slides its part off the
+            seat along the axis [part sizes]; shorter than `max_hover`, as a start slid far out
+            wins over the drawn pose on outlines that are heavy or gapped (docs/experiments.md).
         max_hover_square: the same along each of the product's axes for a square part resting on
             a contact that is no seat (`rules.ExplodedSeat`) [part sizes]; shorter, as every axis
             is scanned; 0: not searched.
@@ -84,6 +87,7 @@ class SolverConfig:
     seat_margin_px: float = 0.2
     max_hover: float = 1.5
     max_hover_square: float = 0.5
+    mate_reach: float = 0.5
     coaxial: bool = True
     mates: int = 2
     ladder: tuple[str, ...] = ("wide", "agent")
@@ -119,7 +123,7 @@ class SolverConfig:
             raise Sketch2PoseError(f"SolverConfig.ladder_seconds must be >= 0 (0: no limit), got {self.ladder_seconds}")
         if self.wide_grid < 1:
             raise Sketch2PoseError(f"SolverConfig.wide_grid must be >= 1, got {self.wide_grid}")
-        for name in ("twin_margin", "seat_margin_px", "clearance_px", "max_hover", "max_hover_square"):
+        for name in ("twin_margin", "seat_margin_px", "clearance_px", "max_hover", "max_hover_square", "mate_reach"):
             if getattr(self, name) < 0:
                 raise Sketch2PoseError(f"SolverConfig.{name} must be >= 0, got {getattr(self, name)}")
 

@@ -72,7 +72,7 @@ def solve_step(
     placed_parts = [(problem.part(n), poses[n]) for n in placed]
     mates = []
     if cfg.mates and placed:
-        mates = mate_starts(scorer, scorer.shift_search, part, cam, placed_parts, cfg.max_hover * part.size, cfg.mates)
+        mates = mate_starts(scorer, scorer.shift_search, part, cam, placed_parts, cfg.mate_reach * part.size, cfg.mates)
         log.info("mate starts: %s", [round(d, 3) for d, _ in mates])
     starts += mates
     task_placed = tuple(problem.part(n) for n in placed)

@@ -157,6 +157,8 @@ def test_negative_solver_margin_is_refused():
 
     with pytest.raises(Sketch2PoseError, match="seat_margin_px must be >= 0"):
         SolverConfig(seat_margin_px=-0.1)
+    with pytest.raises(Sketch2PoseError, match="mate_reach must be >= 0"):
+        SolverConfig(mate_reach=-0.5)
 
 
 def test_coarse_start_finds_a_shaft_hidden_in_its_bore(tmp_path):
