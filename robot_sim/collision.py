@@ -15,7 +15,8 @@ on the bore's radius:
    no point of a box lies nearer the axis than R, so a peg of radius r < R passes and one of
    r > R does not (tests/robot_sim/test_collision.py: 0.2 mm either way).
 4. The rest of the part is split by the prisms' side planes; a piece whose hull reaches more
-   than CONCAVITY outside it is cut, recursively, by the plane of its largest flat face that
+   than CONCAVITY outside it (measured at seeded points of the hull, its vertices and its
+   facets' centres) is cut, recursively, by the plane of its largest flat face that
    passes through it (a pocket's wall or floor, a slot's side: exact for flat-faced concavities);
    a piece with none such (a curved concavity) is halved across its longest extent, down to
    MAX_CUT_DEPTH cuts, and hulled.
@@ -44,7 +45,7 @@ from manifold3d import Manifold, Mesh, OpType
 from sketch2pose.geometry.cylinders import find_cylinders
 from sketch2pose.geometry.repair import close_cracks
 
-VERSION = 18  # bump when the decomposition changes: old cache files are then ignored
+VERSION = 19  # bump when the decomposition changes: old cache files are then ignored
 BORE_COVERAGE = 0.9  # a hole cylinder covering this much of a turn is a bore [-]
 SECTORS = 8  # pieces round a bore (a hull fills (R + wall)(1 - cos(pi/8)) = 0.076 (R + wall) of it, < wall)
 RING_BOXES = 16  # boxes in a bore's ring
@@ -318,13 +319,16 @@ def _face_planes(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, float]]:
 
 def concavity(mesh: trimesh.Trimesh, ignore: tuple | None = None) -> float:
     """How far the mesh's convex hull reaches outside the mesh [units]: the largest distance from
-    CONCAVITY_SAMPLES points of the hull's surface (seeded) to the mesh; points within the
-    cylinder `ignore` = (point, unit axis, radius) do not count."""
+    CONCAVITY_SAMPLES points of the hull's surface (seeded), its vertices and its facets'
+    centres to the mesh; points within the cylinder `ignore` = (point, unit axis, radius) do
+    not count."""
     hull = mesh.convex_hull
     if hull.volume <= mesh.volume * (1.0 + 1e-6):
         return 0.0  # convex (to rounding): no hull point lies off the mesh
     pts, _ = trimesh.sample.sample_surface_even(hull, CONCAVITY_SAMPLES, seed=0)
-    pts = np.vstack([pts, hull.vertices])
+    # A small hull facet across a narrow concavity (a chamfered pocket's corner) may get no
+    # sample: its centre is measured too.
+    pts = np.vstack([pts, hull.vertices, hull.triangles_center])
     if ignore is not None:
         c, a, r = ignore
         w = pts - c

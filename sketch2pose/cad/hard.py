@@ -19,10 +19,11 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from sketch2pose.cad.shapes import box, chamfered_box, cylinder, difference, revolve, to_trimesh, union
+from sketch2pose.cad.shapes import box, chamfered_box, cylinder, difference, lead_in, revolve, to_trimesh, union
 
 HARD_DIR = Path(__file__).resolve().parents[2] / "assets" / "hard"
 NIST_DIR = HARD_DIR / "nist"
+POCKET_LEAD_IN = 0.8  # [mm] the peg board's pocket chamfer
 
 
 def pose(t: tuple[float, float, float] = (0, 0, 0), rotvec_deg: tuple[float, float, float] = (0, 0, 0)) -> np.ndarray:
@@ -95,8 +96,10 @@ def spins(rng: np.random.Generator, k: int, period: float = 90.0, margin: float 
 
 # -- peg board: NIST pegs in NIST hole blocks in pockets of a thick board ------------------------
 def peg_board(rng: np.random.Generator) -> HardDesign:
-    """A 36 mm board with four pockets at seeded angles; a NIST hole block in each; a NIST peg
-    through each block into a blind bore of the board (37 of its 50 mm hidden)."""
+    """A 36 mm board with four pockets at seeded angles, their mouths chamfered 0.8 mm at 45 deg
+    (the lead-in a machined fixture has: a 25.0 mm square foot in a 25.3 mm pocket must
+    otherwise come in turned less than 0.7 deg); a NIST hole block in each; a NIST peg through
+    each block into a blind bore of the board (37 of its 50 mm hidden)."""
     kinds = [
         ("round_hole_8mm", "round_peg_8mm_loose", sym("nfold", 4), sym("continuous"), (4.5, 0)),
         ("round_hole_12mm", "round_peg_12mm_loose", sym("nfold", 4), sym("continuous"), (6.5, 0)),
@@ -110,7 +113,7 @@ def peg_board(rng: np.random.Generator) -> HardDesign:
     meshes, holes, pegs = {}, [], []
     for (hole, peg, hole_sym, peg_sym, bore), (x, y), a in zip(kinds, centres, angles):
         place = pose((x, y, 30.0), (0, 0, a))
-        pocket = box((25.3, 25.3, 6.5), (0, 0, 3.25 + 30.0))
+        pocket = union(box((25.3, 25.3, 6.5), (0, 0, 3.25 + 30.0)), lead_in((25.3, 25.3), POCKET_LEAD_IN, 36.0))
         slot = cylinder(bore[0], 40, (0, 0, 2.0)) if bore[1] == 0 else box((2 * bore[0], 2 * bore[1], 40), (0, 0, 22.0))
         cuts += [pocket.rotate([0, 0, a]).translate([x, y, 0]), slot.rotate([0, 0, a]).translate([x, y, 0])]
         meshes[hole] = nist_mesh(f"insertion/{hole}.obj")

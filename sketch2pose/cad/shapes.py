@@ -32,6 +32,17 @@ def chamfered_box(size: Sequence[float], chamfer: float, centre: Sequence[float]
     return Manifold.batch_hull(parts).translate(list(map(float, centre)))
 
 
+def lead_in(size: Sequence[float], chamfer: float, top: float) -> Manifold:
+    """A cut that chamfers the mouth of a rectangular pocket `size` (x, y) whose rim lies at
+    height `top`: its walls widen at 45 deg by `chamfer` on every side from `chamfer` below the
+    rim up to it (and on above it, so the cut clears the face)."""
+    sx, sy = map(float, size)
+    c, e = float(chamfer), 0.5
+    bottom = box((sx, sy, 1e-3), (0, 0, top - c))
+    mouth = box((sx + 2 * (c + e), sy + 2 * (c + e), 1e-3), (0, 0, top + e))
+    return Manifold.batch_hull([bottom, mouth])
+
+
 def _orient(solid: Manifold, axis: str) -> Manifold:
     """Turn a solid built along +z to lie along `axis` ("x", "y" or "z")."""
     if axis == "z":

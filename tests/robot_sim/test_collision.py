@@ -135,5 +135,9 @@ def test_a_vendor_blocks_pieces_stay_inside_it(part):
 
 @pytest.mark.slow
 def test_the_task_boards_pieces_stay_inside_it():
-    # Cuts along its angled pockets left spikes of no volume whose hulls reached 1.6 mm out.
-    assert _outside("board") < 2e-5
+    # Cuts along its angled pockets left spikes of no volume whose hulls reached 1.6 mm out; the
+    # chamfers at the pockets' mouths left corners that no sample of a hull's surface fell into
+    # (0.46 mm filled). Measured: 0.077 mm, within the concavity a piece may keep.
+    from robot_sim.collision import CONCAVITY
+
+    assert _outside("board") < CONCAVITY
