@@ -53,7 +53,11 @@ def test_gripper_constants_match_the_mjcf():
     assert np.isclose(finger_z + pad.pos[2], tcp_z)  # tcp mid-pad
     assert np.isclose(pad.size[2], assets.PAD_HALF_HEIGHT)
     assert np.isclose(finger_z + pad.pos[2] + pad.size[2] - tcp_z, assets.TCP_TO_FINGERTIP)
-    assert np.isclose(2 * finger.size[1], assets.FINGER_THICKNESS) and np.isclose(finger.size[0], assets.FINGER_HALF_WIDTH)
+    assert np.isclose(2 * pad.size[1], assets.FINGER_THICKNESS) and np.isclose(finger.size[0], assets.FINGER_HALF_WIDTH)
+    assert np.isclose(finger.pos[1] + finger.size[1], pad.pos[1] + pad.size[1])  # one outer face
+    # The pads stand 1 mm proud: a flush finger touched a part's face above them through a soft
+    # contact (2.7 mm deep) and tipped the gearbox's housing out of the grasp.
+    assert np.isclose(finger.pos[1] - finger.size[1], 0.001)
     assert np.isclose(tcp_z - (palm.pos[2] + palm.size[2]), assets.PALM_ABOVE_TCP)
     np.testing.assert_allclose(palm.size[:2], assets.PALM_HALF)
     # Inner faces at |y| = joint position: fully open, the pads are FINGER_OPENING_MAX apart.

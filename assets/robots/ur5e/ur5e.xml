@@ -109,14 +109,14 @@
                     <body name="left_finger" pos="0 0 0.06" gravcomp="1">
                       <inertial pos="0 0.006 0.03" mass="0.05" diaginertia="0.00002 0.00002 0.000004"/>
                       <joint name="left_finger_joint" class="finger" axis="0 1 0" range="0 0.05"/>
-                      <geom name="left_finger_geom" class="finger" type="box" pos="0 0.006 0.024" size="0.011 0.006 0.024"/>
+                      <geom name="left_finger_geom" class="finger" type="box" pos="0 0.0065 0.024" size="0.011 0.0055 0.024"/>
                       <geom name="left_pad_geom" class="finger" type="box" pos="0 0.006 0.054" size="0.011 0.006 0.006" material="pad"
                             condim="4" priority="1" friction="1.2 0.01 0.0001" solref="0.002 1" solimp="0.998 0.999 0.001 0.5 2"/>
                     </body>
                     <body name="right_finger" pos="0 0 0.06" gravcomp="1">
                       <inertial pos="0 -0.006 0.03" mass="0.05" diaginertia="0.00002 0.00002 0.000004"/>
                       <joint name="right_finger_joint" class="finger" axis="0 -1 0" range="0 0.05"/>
-                      <geom name="right_finger_geom" class="finger" type="box" pos="0 -0.006 0.024" size="0.011 0.006 0.024"/>
+                      <geom name="right_finger_geom" class="finger" type="box" pos="0 -0.0065 0.024" size="0.011 0.0055 0.024"/>
                       <geom name="right_pad_geom" class="finger" type="box" pos="0 -0.006 0.054" size="0.011 0.006 0.006" material="pad"
                             condim="4" priority="1" friction="1.2 0.01 0.0001" solref="0.002 1" solimp="0.998 0.999 0.001 0.5 2"/>
                     </body>
