@@ -32,6 +32,12 @@ ASSEMBLIES = ("table", "plate_peg", "flange_shaft", "housing_bushing", "gearbox"
 SETTINGS = {"noise_0.3_0.5": (0.3, 0.5, 0.0), "noise_0.9_1.5": (0.9, 1.5, 0.0), "offset_3": (0.0, 0.0, 3.0)}
 
 
+def _shown(path: Path) -> str:
+    """The path as the summary names it: relative to the repository where it lies inside it."""
+    path = path.resolve()
+    return str(path.relative_to(ROOT) if path.is_relative_to(ROOT) else path)
+
+
 def one(job: tuple[str, str, int, str]) -> dict:
     from robot_sim.trials import TrialSettings, run_trials
     from sketch2pose.cad.library import load_assembly
@@ -43,7 +49,7 @@ def one(job: tuple[str, str, int, str]) -> dict:
     t0 = time.perf_counter()
     r = run_trials(a, TrialSettings(trials, mm, deg, offset, seed=0), path)
     r = {k: v for k, v in r.items() if k != "trials_detail"}
-    r["setting"], r["file"], r["wall_s"] = setting, str(path.relative_to(ROOT)), time.perf_counter() - t0
+    r["setting"], r["file"], r["wall_s"] = setting, _shown(path), time.perf_counter() - t0
     print(
         f"{a.name:<16} {setting:<14} {r['assembled']}/{r['attempted']} ({r['success_rate']:.1%})  {r['wall_s']:.0f} s", flush=True
     )
@@ -73,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         setting = next((k for k, v in SETTINGS.items() if r["settings"]["noise_mm"] == v[0] and r["settings"]["noise_deg"] == v[1]
                         and r["settings"]["offset_mm"] == v[2]), "custom")  # fmt: skip
         r = {k: v for k, v in r.items() if k != "trials_detail"}
-        rows.append({**r, "setting": setting, "file": str(f.relative_to(ROOT))})
+        rows.append({**r, "setting": setting, "file": _shown(f)})
     out = {
         "command": "python benchmarks/assembly_trials.py " + " ".join(argv if argv is not None else sys.argv[1:]),
         "cpu_count": os.cpu_count(),
