@@ -10,6 +10,8 @@ writes its trials to results/assembly_trials/<assembly>_<setting>.json (resumed 
 the summary (--out) holds per assembly and setting the success rate, the parts' reasons, the
 median peak insertion force and time to seat, the real-time factor and the welds left on.
 Runs `--jobs` processes (both cores by default; say when the machine was loaded).
+`--summary-only` runs nothing and rewrites the summary from the trial files as they stand (a run
+stopped part way reports the trials it finished: `trials` in each row).
 """
 
 from __future__ import annotations
@@ -63,6 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=20, help="trials per assembly and setting")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "assembly_trials.json")
+    ap.add_argument("--summary-only", action="store_true", help="run no trial: summarise the trial files as they stand")
     progress.add_arguments(ap)
     args = ap.parse_args(argv)
     progress.start("benchmarks/assembly_trials.py", args, argv, at_exit=True)
@@ -70,8 +73,9 @@ def main(argv: list[str] | None = None) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     jobs = [(a, s, args.trials, str(folder)) for a in args.assemblies for s in args.settings]
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        list(pool.map(one, jobs))
+    if not args.summary_only:
+        with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            list(pool.map(one, jobs))
     # The summary covers every run in the folder, so runs of several invocations add up.
     rows = []
     for f in sorted(folder.glob("*.json")):

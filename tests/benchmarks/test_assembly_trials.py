@@ -34,3 +34,7 @@ def test_a_summary_outside_the_repository(bench, tmp_path):
     written = trial.stat().st_mtime_ns
     assert bench.main(argv) == 0  # resumed: the trial is not run again
     assert trial.stat().st_mtime_ns == written
+    out.unlink()
+    summary = ["--assemblies", "plate_peg", "--settings", "offset_3", "--trials", "5", "--summary-only", "--out", str(out), "-q"]
+    assert bench.main(summary) == 0  # runs nothing, though 5 trials are asked for
+    assert json.loads(out.read_text())["rows"][0]["trials"] == 1 and trial.stat().st_mtime_ns == written
