@@ -153,8 +153,10 @@ def test_parts_with_no_way_in_from_above_are_named_not_jammed():
     a = load_assembly("gearbox")  # the shaft and gear go in along y after the housing along z
     r = assemble(list(a.parts), a.assembled, progress=False)
     by = {p.name: p for p in r.parts}
-    for name in ("shaft", "gear"):
-        p = by[name]
-        assert p.status == "not attempted" and p.failure_waypoint == "pre_insert"
-        assert p.failure_reason.startswith("no way in from above")
-    assert r.success_rate <= 1 / 3  # the blocked parts count against it
+    shaft = by["shaft"]
+    assert shaft.status == "not attempted" and shaft.failure_waypoint == "pre_insert"
+    assert shaft.failure_reason.startswith("no way in from above")
+    # The gear's target passes through the base plate (the model's teeth reach below its top face).
+    assert by["gear"].status == "infeasible" and "overlaps base" in by["gear"].failure_reason
+    assert by["housing"].status == "assembled"
+    assert r.success_rate == pytest.approx(1 / 3)  # the blocked parts count against it
