@@ -68,6 +68,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--summary-only", action="store_true", help="run no trial: summarise the trial files as they stand")
     progress.add_arguments(ap)
     args = ap.parse_args(argv)
+    if args.trials < 1 or args.jobs < 1:
+        ap.error(f"--trials and --jobs must be >= 1, got {args.trials} and {args.jobs}")
+    from sketch2pose.cad.library import load_assembly
+    from sketch2pose.errors import Sketch2PoseError
+
+    for name in args.assemblies:  # checked here: in a worker it would end in a traceback
+        try:
+            load_assembly(name)
+        except Sketch2PoseError as exc:
+            ap.error(str(exc))
     progress.start("benchmarks/assembly_trials.py", args, argv, at_exit=True)
     folder = args.out.parent / "assembly_trials"
     folder.mkdir(parents=True, exist_ok=True)

@@ -38,3 +38,13 @@ def test_a_summary_outside_the_repository(bench, tmp_path):
     summary = ["--assemblies", "plate_peg", "--settings", "offset_3", "--trials", "5", "--summary-only", "--out", str(out), "-q"]
     assert bench.main(summary) == 0  # runs nothing, though 5 trials are asked for
     assert json.loads(out.read_text())["rows"][0]["trials"] == 1 and trial.stat().st_mtime_ns == written
+
+
+def test_bad_arguments_are_one_line_errors(bench, capsys):
+    with pytest.raises(SystemExit) as e:
+        bench.main(["--assemblies", "tabel", "--out", "unused.json"])
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert e.value.code == 2 and "tabel" in err and "table" in err  # the valid choices listed
+    with pytest.raises(SystemExit) as e:
+        bench.main(["--trials", "0"])
+    assert e.value.code == 2 and "--trials and --jobs must be >= 1" in capsys.readouterr().err
