@@ -11,7 +11,9 @@ position and velocity errors.
 Nothing is welded but declared fastenings. The base is loaded into the vise
 (robot_sim.fixture) at its target; every other part is picked by a friction grasp (the fingers
 close under their force limit), carried, pushed home under force control (robot_sim.insertion)
-and released, then rests by contact. The place moves are planned after the grasp from the
+and released, then rests by contact. A part that cannot be lowered into place (the gearbox's
+shaft along its housing's bore) is lowered beside its target and pushed in sideways
+(robot_sim.ways_in); one with no way in at all is reported so, not attempted. The place moves are planned after the grasp from the
 measured tcp-to-part pose, so small shifts of the part while it is picked do not reach the
 placement. A part named in `fastened` (a nut, a bolt: threads are not simulated) is welded to
 the base once seated; `active_welds` lists what is welded at the end. Before the arm starts,
@@ -45,7 +47,7 @@ from robot_sim.feasibility import overlaps
 from robot_sim.fixture import Vise
 from robot_sim.insertion import InsertionConfig, insert
 from robot_sim.kinematics import ArmKinematics
-from robot_sim.layout import BLOCKED_MAX, SIDE_SLACK, blocked_depths, choose_assembly_frame, start_poses, transform, world_mesh
+from robot_sim.layout import choose_assembly_frame, start_poses, transform, world_mesh
 from robot_sim.outcome import disturbance, is_infeasible, judged, why_not
 from robot_sim.planner import (
     PlannerConfig,
@@ -59,6 +61,7 @@ from robot_sim.reports import Contact, ExecutionReport, PartReport
 from robot_sim.runner import Runner
 from robot_sim.sequence import plan_all, plan_place
 from robot_sim.video import Video
+from robot_sim.ways_in import ways_in
 from sketch2pose.cad.parts import Part
 from sketch2pose.geometry.poses import as_pose
 from sketch2pose.progress import Bar
@@ -152,9 +155,10 @@ def assemble(
     T_wt = {n: T_wa @ T for n, T in T_ap.items()}
     T_wc = {n: T_wa @ T for n, T in T_chk.items()}
     # A part that cannot be lowered into place from above in the chosen build (the gearbox's shaft
-    # goes in along y after its housing along z) is reported so at once, not jammed after minutes.
-    world = [world_mesh(p.mesh, T_wc[p.name]) for p in mparts]
-    no_way_in = {p.name: d for p, d in zip(mparts[1:], blocked_depths(world, slack=SIDE_SLACK)) if d > BLOCKED_MAX}
+    # goes in along y after its housing along z) is pushed in sideways; one that has no way in at
+    # all is reported so at once, not jammed after minutes.
+    ways = dict(zip(names[1:], ways_in([world_mesh(p.mesh, T_wc[p.name]) for p in mparts])))
+    no_way_in = {n: w.blocked for n, w in ways.items() if not w.possible}
     rng = np.random.default_rng(seed)
     base = mparts[0]
     T_start = {base.name: T_wc[base.name]} | start_poses({p.name: p.mesh for p in mparts[1:]}, T_wt, rng)
@@ -181,7 +185,7 @@ def assemble(
         cell.clamp()
         runner.hold(cfg.settle_start, q_home, 0.1)
         t0 = time.perf_counter()
-        dry = plan_all(kin, cell, mparts, T_wt, q_home, pcfg, seed)
+        dry = plan_all(kin, cell, mparts, T_wt, q_home, pcfg, seed, ways)
         plan_time += time.perf_counter() - t0
         # {total} without a format spec: tqdm sets total to None once n passes it.
         bar.set_total(
@@ -195,13 +199,14 @@ def assemble(
             if p.name in no_way_in:
                 reports[p.name] = not_placed(
                     p, "pre_insert",
-                    f"no way in from above: lowered into place it would pass {1e3 * no_way_in[p.name]:.1f} mm through the "
-                    "parts before it in every build direction (the arm inserts from above only)",
+                    f"no way in: lowered into place it would pass {1e3 * no_way_in[p.name]:.1f} mm through the parts "
+                    "before it, and no stroke along the table's axes from beside its target is free (the arm's tool points down)",
                 )  # fmt: skip
                 continue
             if err is not None:
                 reports[p.name] = not_placed(p, err.waypoint, err.reason)
                 continue
+            way = ways[p.name]
             bar.note(p.name)
             t_part, w_part = cell.data.time, time.perf_counter()
             t0 = time.perf_counter()
@@ -220,7 +225,7 @@ def assemble(
             t0 = time.perf_counter()
             try:
                 others = [world_mesh(m.mesh, cell.part_pose(m.name)) for m in mparts if m.name != p.name]
-                traj2 = plan_place(kin, p, measured, traj, T_wt[p.name], placed_meshes, others, cell.data.time, pcfg, seed)
+                traj2 = plan_place(kin, p, measured, traj, T_wt[p.name], placed_meshes, others, cell.data.time, pcfg, seed, way)
             except PlanningError as exc:
                 cell.holding(False)
                 runner.hold(cfg.settle_after, q_cmd, grasp.open_width, "release")
@@ -234,6 +239,9 @@ def assemble(
             if grasp.stage > 0.0:
                 top = float(transform(T_wt[p.name], p.mesh.vertices)[:, 2].max())
                 ins, q_cmd = push_home(cell, kin, runner, T_goal, q_cmd, measured, p.name, top, cfg.insertion, pcfg, seed)
+            elif way.sideways:  # nothing may stop the part at its target: not pushed past it
+                icfg = replace(cfg.insertion, overtravel=0.0)
+                ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, icfg, axis=way.axis)
             else:
                 ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, cfg.insertion)
             if ins.seated and p.name in fastened:

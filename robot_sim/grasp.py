@@ -5,6 +5,7 @@ Units: [m], [rad]; poses are 4x4 (T_world_part, T_world_tcp).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -136,16 +137,19 @@ def _obstacle_top(obstacles: Sequence[trimesh.Trimesh], xy: np.ndarray) -> float
     return float(np.nanmax(np.r_[z, TABLE_Z]))
 
 
-def _gripper_floor(obstacles: Sequence[trimesh.Trimesh], T_tcp: np.ndarray, width: float, open_width: float, h: float) -> float:
+def _gripper_floor(
+    obstacles: Sequence[trimesh.Trimesh], T_tcp: np.ndarray, width: float, open_width: float, h: float, side_margin: float = 0.0
+) -> float:
     """Lowest tcp height above the part's underside (placed at T_tcp's part) for which fingers and
-    palm clear the obstacles, given the tcp's height over the underside is h now [m]."""
+    palm clear the obstacles, given the tcp's height over the underside is h now [m]; the
+    fingers taken `side_margin` wider across the closing axis [m]."""
     p, u, n = T_tcp[:3, 3], T_tcp[:3, 1], T_tcp[:3, 0]
     bottom = p[2] - h  # the part's underside
     # MuJoCo collides the arm with each placed part's convex hull, not with its mesh.
     obstacles = [o.convex_hull for o in obstacles]
     need = 0.0
     for side in (1.0, -1.0):
-        xy = _box_points(p, side * u, n, (0.5 * width, 0.5 * open_width + FINGER_THICKNESS), FINGER_HALF_WIDTH)
+        xy = _box_points(p, side * u, n, (0.5 * width, 0.5 * open_width + FINGER_THICKNESS), FINGER_HALF_WIDTH + side_margin)
         need = max(need, _obstacle_top(obstacles, xy) - bottom + TCP_TO_FINGERTIP)
     xy = _box_points(p, u, n, (-PALM_HALF[1], PALM_HALF[1]), PALM_HALF[0])
     need = max(need, _obstacle_top(obstacles, xy) - bottom - PALM_ABOVE_TCP)
@@ -161,15 +165,23 @@ def plan_grasp(
     closing_ref: Sequence[float] = (-1.0, 0.0, 0.0),
     config: PlannerConfig | None = None,
     name: str = "part",
+    search: bool = False,
+    stroke: Sequence[float] | None = None,
 ) -> Grasp:
     """A top-down grasp of a part (mesh in its file frame [m]) at T_world_start that also fits
     at T_world_place among the placed parts (world meshes).
 
-    The fingers close along the horizontal direction in which the part is narrowest; the tcp
-    goes as low as it can (grasp_low; else grasp_depth below the part's top) unless the fingers
-    or palm would then touch the table
-    at the start or a placed part at the place pose. Of the two opposite closing directions the
-    one nearer `closing_ref` (the tcp's y axis at home) is taken, so the wrist stays near home.
+    The fingers close along the horizontal direction in which the part is narrowest, across its
+    middle; the tcp goes as low as it can (grasp_low; else grasp_depth below the part's top)
+    unless the fingers or palm would then touch the table at the start or a placed part at the
+    place pose. Of the two opposite closing directions the one nearer `closing_ref` (the tcp's y
+    axis at home) is taken, so the wrist stays near home.
+
+    search: also try the other horizontal axis of the part and places off its middle along the
+    pads, and take the one whose pads reach furthest over it (then the nearest the middle): a
+    part pushed in sideways (robot_sim.ways_in) is held where it stays clear of its mate, e.g.
+    a shaft by its end behind its collar. stroke: the part's last move into its place [m, world
+    vector]: fingers and palm clear the placed parts all along it too.
     """
     cfg = config or PlannerConfig()
     closing_ref = np.asarray(closing_ref, float)
@@ -188,50 +200,33 @@ def plan_grasp(
             f"part '{name}' is {widths[best] * 1e3:.1f} mm wide in its narrowest horizontal direction; "
             f"the gripper takes parts up to {limit * 1e3:.0f} mm (opening {FINGER_OPENING_MAX * 1e3:.0f} mm less margins)"
         )
-    d = np.array([*cands[best], 0.0])
-    n = np.array([-d[1], d[0], 0.0])
-    full_width = float(widths[best])
-    open_width = min(FINGER_OPENING_MAX, full_width + 2 * cfg.open_margin)
-    a, b = V[:, :2] @ d[:2], V[:, :2] @ n[:2]
-    centre_xy = 0.5 * (a.min() + a.max()) * d[:2] + 0.5 * (b.min() + b.max()) * n[:2]
-    R_move = T_world_place[:3, :3] @ T_world_start[:3, :3].T  # start -> place (a yaw)
-
     world_part = trimesh.Trimesh(V, mesh.faces, process=False)
-
-    def pad_width(h: float, closing: np.ndarray) -> float:
-        """Pad-to-pad width when closed at tcp height h: the part's section across the pads'
-        middle; the full width when the pads are above the part (they close on nothing)."""
-        lo, hi = max(0.0, h - PAD_HALF_HEIGHT), min(H, h + PAD_HALF_HEIGHT)
-        if hi - lo <= 0.0:
-            return full_width
-        section = world_part.section(plane_origin=[0, 0, z_b + 0.5 * (lo + hi)], plane_normal=[0, 0, 1])
-        if section is None or len(section.vertices) == 0:
-            return full_width
-        return min(full_width, float(np.ptp(section.vertices[:, :2] @ closing[:2])))
-
+    R_move = T_world_place[:3, :3] @ T_world_start[:3, :3].T  # start -> place (a yaw)
+    M = [T_world_place @ np.linalg.inv(T_world_start)]
+    if stroke is not None:
+        for f in (0.25, 0.5, 0.75, 1.0):
+            back = np.eye(4)
+            back[:3, 3] = -f * np.asarray(stroke, float)
+            M.append(back @ M[0])
+    directions = [np.array([*cands[best], 0.0])]
+    if search:
+        across = np.array([-cands[best][1], cands[best][0], 0.0])
+        if np.ptp(V[:, :2] @ across[:2]) <= limit:
+            directions.append(across)
     options = []
-    for sign in (1.0, -1.0):
-        closing = sign * d
-        h = min(PAD_HALF_HEIGHT, 0.5 * H) if cfg.grasp_low else H - min(cfg.grasp_depth, 0.5 * H)
-        width = full_width
-        # Raise the tcp until fingers (closed to the width at their height) and palm clear the
-        # table at the start and the placed parts at the place pose; the width changes with the
-        # height, so a few rounds.
-        for _ in range(4):
-            T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
-            T_place = T_world_place @ np.linalg.inv(T_world_start) @ T_grasp
-            floor_start = _gripper_floor((), T_grasp, width, open_width, h)
-            floor_place = _gripper_floor(placed, T_place, width, open_width, h)
-            h_new = max(h, floor_start + cfg.finger_clearance, floor_place + cfg.finger_clearance)
-            width_new = pad_width(h_new, closing)
-            if h_new == h and width_new >= width - 1e-9:
-                break
-            h, width = h_new, min(width, width_new)
-        T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
-        cost = max(abs(_wrap(_yaw(closing) - _yaw(closing_ref))), abs(_wrap(_yaw(R_move @ closing) - _yaw(closing_ref))))
-        options.append((cost, h, width, T_grasp))
-    _, h, width, T_grasp = min(options, key=lambda o: o[0])
-    overlap = min(H, h + PAD_HALF_HEIGHT) - max(0.0, h - PAD_HALF_HEIGHT)
+    for d in directions:
+        n = np.array([-d[1], d[0], 0.0])
+        a, b = V[:, :2] @ d[:2], V[:, :2] @ n[:2]
+        mid = 0.5 * (a.min() + a.max()) * d[:2] + 0.5 * (b.min() + b.max()) * n[:2]
+        reach = 0.5 * np.ptp(b) if search else 0.0  # the pads' middle anywhere over the part
+        for off in np.linspace(-reach, reach, 9) if reach > 0.0 else [0.0]:
+            for sign in (1.0, -1.0):
+                g = _grasp_at(world_part, placed, M, mid + off * n[:2], sign * d, float(off) if search else None, H, z_b, cfg)
+                closing = sign * d
+                cost = max(abs(_wrap(_yaw(closing) - _yaw(closing_ref))), abs(_wrap(_yaw(R_move @ closing) - _yaw(closing_ref))))
+                grip = round(min(g[3], 2 * PAD_HALF_HEIGHT, H) * 2e3) / 2e3  # [m], to 0.5 mm
+                options.append(((-grip, round(abs(off) * 1e3), cost) if search else (cost,), g))
+    _, (h, width, T_grasp, overlap, open_width) = min(options, key=lambda o: o[0])
     return Grasp(
         T_part_tcp=np.linalg.inv(T_world_start) @ T_grasp,
         width=max(0.0, width - cfg.squeeze),
@@ -239,6 +234,73 @@ def plan_grasp(
         height=h,
         overlap=float(overlap),
     )
+
+
+def _grasp_at(
+    part: trimesh.Trimesh,
+    placed: Sequence[trimesh.Trimesh],
+    T_moves: Sequence[np.ndarray],
+    centre_xy: np.ndarray,
+    closing: np.ndarray,
+    off: float | None,
+    H: float,
+    z_b: float,
+    cfg: PlannerConfig,
+) -> tuple[float, float, np.ndarray, float, float]:
+    """(tcp height over the part's underside, closed width, T_world_tcp, pad overlap, open width) of
+    the grasp centred at centre_xy closing along `closing`, raised until it clears the table (part
+    at its start, world mesh `part`) and the placed parts (at the place and along its stroke:
+    T_moves from the start). off: None for the part's whole section across the pads; else the
+    pads' offset along the part [m], and only the section under them."""
+    V = part.vertices
+    full_width = float(np.ptp(V[:, :2] @ closing[:2]))
+    open_width = min(FINGER_OPENING_MAX, full_width + 2 * cfg.open_margin)
+    n = np.array([-closing[1], closing[0]])
+
+    def pad_width(h: float) -> float:
+        """Pad-to-pad width when closed at tcp height h: the part's section across the pads'
+        middle; the full width when the pads are above the part (they close on nothing)."""
+        lo, hi = max(0.0, h - PAD_HALF_HEIGHT), min(H, h + PAD_HALF_HEIGHT)
+        if hi - lo <= 0.0:
+            return full_width
+        section = part.section(plane_origin=[0, 0, z_b + 0.5 * (lo + hi)], plane_normal=[0, 0, 1])
+        if section is None or len(section.vertices) == 0:
+            return full_width
+        if off is None:
+            return min(full_width, float(np.ptp(section.vertices[:, :2] @ closing[:2])))
+        pts = np.concatenate([_densify(line[:, :2], 5e-4) for line in section.discrete])
+        under = np.abs((pts - centre_xy) @ n) <= FINGER_HALF_WIDTH
+        return min(full_width, float(np.ptp(pts[under] @ closing[:2]))) if under.any() else full_width
+
+    h = min(PAD_HALF_HEIGHT, 0.5 * H) if cfg.grasp_low else H - min(cfg.grasp_depth, 0.5 * H)
+    width = full_width if off is None else pad_width(h)
+    # Raise the tcp until fingers (closed to the width at their height) and palm clear the
+    # table at the start and the placed parts at the place pose; the width changes with the
+    # height, so a few rounds.
+    for _ in range(4):
+        T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
+        floor_start = _gripper_floor((), T_grasp, width, open_width, h)
+        # Off the middle (a part pushed in sideways), the fingers also keep finger_clearance from
+        # the placed parts beside them: they end their stroke next to the part's mate.
+        margin = 0.0 if off is None else cfg.finger_clearance
+        floor_place = max(_gripper_floor(placed, T @ T_grasp, width, open_width, h, margin) for T in T_moves)
+        h_new = max(h, floor_start + cfg.finger_clearance, floor_place + cfg.finger_clearance)
+        width_new = pad_width(h_new)
+        if h_new == h and width_new >= width - 1e-9:
+            break
+        h, width = h_new, min(width, width_new)
+    T_grasp = _tool_down(np.array([centre_xy[0], centre_xy[1], z_b + h]), closing)
+    overlap = min(H, h + PAD_HALF_HEIGHT) - max(0.0, h - PAD_HALF_HEIGHT)
+    return h, width, T_grasp, float(overlap), open_width
+
+
+def _densify(line: np.ndarray, step: float) -> np.ndarray:
+    """Points every `step` [m] along a polyline (N,2), its vertices included."""
+    out = [line[:1]]
+    for p, q in itertools.pairwise(line):
+        k = max(1, int(np.ceil(np.linalg.norm(q - p) / step)))
+        out.append(p + (q - p) * (np.arange(1, k + 1) / k)[:, None])
+    return np.concatenate(out)
 
 
 # -- waypoints ------------------------------------------------------------------------------

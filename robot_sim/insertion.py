@@ -139,16 +139,32 @@ def insert(
     opening: float,
     part: str,
     config: InsertionConfig | None = None,
+    axis: np.ndarray | None = None,
 ) -> tuple[InsertionResult, np.ndarray]:
     """Push the held part from the tcp's pose now down to T_goal (the tcp pose at the part's
-    target [world, m]) under force control. Returns the result and the last joint command [rad]."""
+    target [world, m]) under force control. Returns the result and the last joint command [rad].
+
+    axis: the direction of the stroke, a unit world vector (default the tool axis, down; a part
+    that goes in sideways, robot_sim.ways_in, is pushed along a horizontal one). "Height" and
+    "down" in this module are then measured along it."""
     cfg = config or InsertionConfig()
+    # No noslip iterations while pressing: a part landing flat on its mate (the gearbox's housing
+    # on its base) with them on was spun out of the pads (23 rad/s within 3 ms) in 2 of 10
+    # placements; the creep they stop is too slow to matter over an insertion's second or two.
+    noslip, cell.model.opt.noslip_iterations = cell.model.opt.noslip_iterations, 0
+    try:
+        return _insert(cell, kin, runner, T_goal, q_start, opening, part, cfg, axis)
+    finally:
+        cell.model.opt.noslip_iterations = noslip
+
+
+def _insert(cell, kin, runner, T_goal, q_start, opening, part, cfg: InsertionConfig, axis) -> tuple[InsertionResult, np.ndarray]:
     ik_cfg = IKConfig(restarts=0)
     n_sub = max(1, round(cfg.control_dt / cell.model.opt.timestep))
     dt = n_sub * cell.model.opt.timestep
     alpha = dt / (cfg.filter_tau + dt)
     tare = cell.wrist_wrench()
-    a = T_goal[:3, 2]  # the tool axis (down)
+    a = T_goal[:3, 2] if axis is None else np.asarray(axis, float)  # the stroke (the tool axis: down)
     z_goal = float(-a @ T_goal[:3, 3])  # "height" along -a
     start = cell.tcp_pose()
     height = float(-a @ start[:3, 3]) - z_goal  # command: height of the tcp above the target

@@ -9,8 +9,8 @@ every part after the base can be lowered onto the parts placed before it straigh
 A table's legs, for instance, go into sockets on the underside of its top, so the table is built
 upside down, as people build it; a bushing that slides into a housing along the housing's y axis
 is built with y up. Where no direction lets every part in (the gearbox: housing along z, shaft
-and gear along y), the build stays upright and the executor reports the blocked parts as having
-no way in from above. The assembly is then lifted so its lowest point is ASSEMBLY_GAP above the
+and gear along y), the build stays upright and the blocked parts go in sideways
+(robot_sim.ways_in). The assembly is then lifted so its lowest point is ASSEMBLY_GAP above the
 table (the vise of robot_sim.fixture holds the base at that height).
 
 The parts start lying in rows on the table in front of the robot, each in its target

@@ -3,7 +3,8 @@
 A pick and place is: pre_grasp (above the part) -> grasp (straight down; the fingers close under
 their force limit) -> lift (straight up to the carry height) -> carry (straight across to above
 the target) -> turn (to the target orientation) -> pre_place -> pre_insert (straight down to
-where the part is about to meet its mate) -> [robot_sim.insertion: force-controlled, not planned
+where the part is about to meet its mate; for a part that goes in sideways, robot_sim.ways_in,
+down to its target's height beside it) -> [robot_sim.insertion: force-controlled, not planned
 here] -> release (fingers open) -> retreat (straight up). The tool always points down: parts start in their
 target orientation up to a yaw (robot_sim.layout), so a vertical grasp stays vertical at the
 place pose.
@@ -31,6 +32,7 @@ from robot_sim.errors import PlanningError
 from robot_sim.grasp import TABLE_Z, Grasp, PlannerConfig, plan_grasp
 from robot_sim.kinematics import ArmKinematics
 from robot_sim.layout import footprint_grid, heights, transform
+from robot_sim.ways_in import WayIn
 
 __all__ = [
     "Grasp",
@@ -167,15 +169,20 @@ def place_waypoints(
     z_top: float,
     part_mesh: trimesh.Trimesh,
     config: PlannerConfig | None = None,
+    way: WayIn | None = None,
 ) -> list[Waypoint]:
     """lift, carry, turn, pre_place and pre_insert: the moves up to where the insertion starts.
 
     T_world_grasp: the tcp pose the part was grasped at [m]; T_world_place: the part's target
     [m]; placed: the placed parts (world meshes); z_top: the highest point of everything on the
     table [m]; part_mesh: the carried part in its file frame [m]. pre_insert holds the part
-    insert_height() above its target.
+    insert_height() above its target; for a way in sideways (robot_sim.ways_in), at the target's
+    height `way.backoff` back from it along the way in, reached straight down.
     """
     cfg = config or PlannerConfig()
+    if way is not None and way.sideways:
+        T_world_place = T_world_place.copy()
+        T_world_place[:3, 3] -= way.axis * way.backoff
     P = T_world_place @ grasp.T_part_tcp
     V = transform(T_world_place, part_mesh.vertices)
     bottom = float(V[:, 2].min())
@@ -194,7 +201,8 @@ def place_waypoints(
     ]
     if carry_z - pre_place_z > 1e-3:
         wps.append(Waypoint("pre_place", _at(P, P, pre_place_z), w_closed, "transit"))
-    wps.append(Waypoint("pre_insert", _up(P, insert_height(V, under)), w_closed, "approach", cfg.settle))
+    rise = 0.0 if way is not None and way.sideways else insert_height(V, under)
+    wps.append(Waypoint("pre_insert", _up(P, rise), w_closed, "approach", cfg.settle))
     return wps
 
 

@@ -149,14 +149,10 @@ def test_a_part_wider_than_the_gripper_is_reported_not_raised(plate_peg):
 
 
 @pytest.mark.slow
-def test_parts_with_no_way_in_from_above_are_named_not_jammed():
-    a = load_assembly("gearbox")  # the shaft and gear go in along y after the housing along z
+def test_the_gearbox_shaft_and_gear_go_in_sideways():
+    a = load_assembly("gearbox")  # the housing along z; the shaft and gear along y, after it
     r = assemble(list(a.parts), a.assembled, progress=False)
     by = {p.name: p for p in r.parts}
-    shaft = by["shaft"]
-    assert shaft.status == "not attempted" and shaft.failure_waypoint == "pre_insert"
-    assert shaft.failure_reason.startswith("no way in from above")
-    # The gear's target passes through the base plate (the model's teeth reach below its top face).
-    assert by["gear"].status == "infeasible" and "overlaps base" in by["gear"].failure_reason
-    assert by["housing"].status == "assembled"
-    assert r.success_rate == pytest.approx(1 / 3)  # the blocked parts count against it
+    assert [by[n].status for n in ("housing", "shaft", "gear")] == ["assembled"] * 3
+    assert by["shaft"].insertion.seated and by["gear"].insertion.seated
+    assert r.success_rate == 1.0 and r.active_welds == ()
