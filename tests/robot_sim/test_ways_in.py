@@ -30,7 +30,7 @@ def gearbox():
 
 
 def test_the_gearbox_shaft_slides_in_along_y_and_its_gear_onto_its_end(gearbox):
-    parts, _, world = gearbox
+    _, _, world = gearbox
     housing, shaft, gear = ways_in(world)
     assert housing == WayIn() and not housing.sideways
     # The shaft's leading end (y = +30 mm) must clear the housing's far face (y = -12 mm)
@@ -40,7 +40,7 @@ def test_the_gearbox_shaft_slides_in_along_y_and_its_gear_onto_its_end(gearbox):
     assert shaft.blocked > 0.02 and gear.blocked > 0.02  # straight down they pass through housing and shaft
 
 
-def test_a_part_that_goes_in_from_above_needs_no_side(gearbox):
+def test_a_part_that_goes_in_from_above_needs_no_side():
     _, _, world = _world("table")
     assert all(w.direction == DOWN and w.backoff == 0.0 for w in ways_in(world))
 
@@ -53,7 +53,7 @@ def test_no_sideways_stroke_through_a_wall(gearbox):
     assert sideways_way(shaft, [base, housing], (0.0, -1.0, 0.0)) is None  # its collar leads: stopped at the face
 
 
-def test_a_boxed_in_part_has_no_way_in(gearbox):
+def test_a_boxed_in_part_has_no_way_in():
     import trimesh
 
     box = trimesh.creation.box((0.1, 0.1, 0.1))
