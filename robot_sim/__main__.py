@@ -94,7 +94,9 @@ def _run(args) -> int:
         if args.out is not None:
             print(f"wrote {args.out}")
         return 0
-    report = assemble(list(a.parts), a.assembled, seed=args.seed, video_path=args.video, progress=True, config=cfg)
+    report = assemble(
+        list(a.parts), a.assembled, seed=args.seed, fastened=a.fastened, video_path=args.video, progress=True, config=cfg
+    )
     print(report.summary())
     if report.video_path is not None:
         print(f"video: {report.video_path}")

@@ -124,7 +124,7 @@ def run_trials(
         t0 = time.perf_counter()
         r = assemble(
             list(assembly.parts), targets, T_check=assembly.assembled, seed=settings.seed * 1000 + k,
-            grasp_noise=grasp_noise, progress=False, config=config,
+            grasp_noise=grasp_noise, fastened=assembly.fastened, progress=False, config=config,
         )  # fmt: skip
         row = {
             "trial": k,

@@ -45,6 +45,8 @@ def write_design(name: str, out_root: Path) -> Path:
         "generator": "scripts/make_assets.py (sketch2pose.cad.designs)",
         "parts": parts,
     }
+    if design.fastened:
+        doc["fastened"] = list(design.fastened)
     (folder / "assembly.yaml").write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
     return folder
 

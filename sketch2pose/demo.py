@@ -65,7 +65,8 @@ def run_demo(assembly: str = "table", out: str | Path = "out/demo", video: bool 
         poses = {**problem.known, **result.poses}
         placed = [p for p in asm.parts if p.name in poses]
         poses = {p.name: nearest_equivalent_pose(poses[p.name], p.symmetry) for p in placed}
-        report = assemble(placed, poses, video_path=out / "assembly.mp4", progress=True)
+        fastened = [n for n in asm.fastened if n in poses]
+        report = assemble(placed, poses, fastened=fastened, video_path=out / "assembly.mp4", progress=True)
         arm = {r.name: r for r in report.parts}
         for row in rows:
             r = arm.get(row["part"])

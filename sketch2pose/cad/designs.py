@@ -51,6 +51,7 @@ class AssemblyDesign:
     split: str  # "seen" (training), "unseen" (never trained on) or "multi" (Algorithm 1 demos)
     description: str
     parts: tuple[PartDesign, ...]  # in step order; the first is the base
+    fastened: tuple[str, ...] = ()  # held to the base by fasteners the model leaves out
 
 
 def _cont(axis=(0, 0, 1), origin=(0, 0, 0)) -> dict:
@@ -261,9 +262,9 @@ def table() -> AssemblyDesign:
 def gearbox() -> AssemblyDesign:
     base = difference(box((110, 60, 8), (0, 0, 4)), *[cylinder(4, 12, (x, y, -2)) for x in (-45, 45) for y in (-20, 20)])
     housing = _housing(y_len=24.0, bore=16.0, centre_z=24.0, z0=8.0)
-    # The shaft slides in along +y (its leading end chamfered) until its collar meets the housing;
+    # The shaft slides in along +y (its leading end chamfered 1 mm) until its collar meets the housing;
     # its drive end sticks out behind the collar, where a coupling (or the gripper) takes it.
-    shaft = revolve([(0, -20), (7.4, -20), (7.9, -19.5), (7.9, 29.5), (7.4, 30), (0, 30)], (0, 0, 32), "y")
+    shaft = revolve([(0, -20), (7.4, -20), (7.9, -19.5), (7.9, 29), (6.9, 30), (0, 30)], (0, 0, 32), "y")
     shaft = union(shaft, cylinder(10, 4, (0, -24, 32), "y"), cylinder(6, 20, (0, -44, 32), "y"))
     # Module 2: the tips (radius 22) clear the base's top by 2 mm; the bore has the housing's play.
     gear = _gear(20, 2.0, 10.0, 16.0, 0.0, keyway=False).rotate([-90, 0, 0]).translate([0, 18, 32])
@@ -277,6 +278,7 @@ def gearbox() -> AssemblyDesign:
             PartDesign("shaft", shaft, _cont((0, 1, 0), (0, 0, 32))),
             PartDesign("gear", gear, _nfold(20, (0, 1, 0), (0, 0, 32))),
         ),
+        fastened=("housing",),  # bolted down through its two holes before the shaft goes in
     )
 
 

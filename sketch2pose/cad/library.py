@@ -32,6 +32,8 @@ class Assembly:
         parts: the parts, in step order (parts[0] is the base).
         assembled: name -> T_world_part at the assembled position [units].
         root: folder of the assembly file.
+        fastened: parts fixed to the base once seated by fasteners the model leaves out (the
+            gearbox's housing is bolted down); the arm (robot_sim) welds them there.
     """
 
     name: str
@@ -41,6 +43,7 @@ class Assembly:
     parts: tuple[Part, ...]
     assembled: dict[str, np.ndarray]
     root: Path | None = None
+    fastened: tuple[str, ...] = ()
 
     @property
     def steps(self) -> list[str]:
@@ -72,12 +75,13 @@ class Assembly:
         return CameraSpec.fit(self.assembled_points(), image_size, margin=0.05, pad=motion_range * self.size)
 
 
-ASSEMBLY_KEYS = ("units", "parts", "name", "split", "description", "generator")
+ASSEMBLY_KEYS = ("units", "parts", "name", "split", "description", "generator", "fastened")
 ASSEMBLY_PART_KEYS = ("name", "mesh", "pose", "symmetry", "solid", "tolerance")
 
 
 def load_assembly_file(path: str | Path) -> Assembly:
-    """Read an assembly file (YAML: units, parts[name, mesh, symmetry, pose]; name, split, description, generator)."""
+    """Read an assembly file (YAML: units, parts[name, mesh, symmetry, pose]; name, split, description,
+    generator, fastened: names of parts after the base that fasteners not in the model hold to it)."""
     path = Path(path)
     data = schema.read_mapping(path, "assembly file", ProblemError)
     data = schema.mapping(data, str(path), ProblemError, required=ASSEMBLY_KEYS[:2], optional=ASSEMBLY_KEYS[2:])
@@ -102,7 +106,13 @@ def load_assembly_file(path: str | Path) -> Assembly:
         assembled[name] = np.eye(4) if pose is None else as_pose(pose, f"pose of part '{name}' in {path}")
     name = schema.string(data.get("name", path.parent.name), f"{path}: name", ProblemError, max_len=200)
     description = str(data.get("description") or "")
-    return Assembly(name, split, description, units, tuple(parts), assembled, path.parent)
+    listed = schema.sequence(data.get("fastened", []), f"{path}: fastened", ProblemError, what="part names", min_len=0)
+    fastened = tuple(schema.string(f, f"{path}: fastened[{i}]", ProblemError, max_len=200) for i, f in enumerate(listed))
+    later = [p.name for p in parts[1:]]
+    for f in fastened:
+        if f not in later:
+            raise ProblemError(f"{path}: fastened names '{f}', not a part after the base; the parts after it are {later}")
+    return Assembly(name, split, description, units, tuple(parts), assembled, path.parent, fastened)
 
 
 def list_assemblies(split: str | None = None) -> list[str]:
