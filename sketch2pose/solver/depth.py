@@ -80,7 +80,7 @@ def settle_depth(
     reach = part.size + max(p.size for p, _ in placed)
     clearance = cfg.clearance_px * cam.units_per_px
     cands = depth_candidates(part, T, placed, v, reach, samples=cfg.depth_samples, clearance=clearance, seed=cfg.seed)
-    found = seats(cands, 0.05 * part.size)
+    found = [st for st in seats(cands, 0.05 * part.size) if st.overlap <= LOOSE_SEAT_MAX * part.size]
     clean = [st.t for st in found if st.clean]
     loose = [st.t for st in found if not st.clean]
     contacts = [float(t) for t in cands.contacts]
@@ -180,6 +180,11 @@ def settle_depth(
     return Depth(T_out, kind, rule, len(ts), spread)
 
 
+# A loose seat is a pose a fraction of a degree off in a tight fit: every one in the benchmarks
+# leaves a mean penetration under 0.002 part sizes (0.15 mm on an 81 mm shaft). A V in the overlap
+# profile with more left is two parts passing through each other where their faces line up (the
+# gearbox's housing sunk into its base plate, its foot level with the plate: 0.005-0.006), no seat.
+LOOSE_SEAT_MAX = 0.004  # [part sizes]
 THICK = 2.0  # a sketch whose lines are this many times our width or more is drawn thick
 THICK_REFUTE = 0.05  # how much better a contact's line types must be to refute a seat in a thick sketch
 GENERIC_PX = 1.5  # a part's axis drawn this close [px] to a placed part's lies on it, where no other axis is drawn there

@@ -127,3 +127,23 @@ def test_a_shaft_drawn_tilted_over_its_bore_is_put_over_it_and_the_convention_na
     e = pose_errors(step.pose, truth, part.mesh.vertices, symmetry=part.symmetry, surface=part.mesh)
     assert e.within(0.02), e
     assert step.status == "ok" and "its axis through the hole it fits" in step.undetermined
+
+
+def test_a_part_sunk_level_into_a_plate_is_no_seat():
+    """The gearbox's housing slid 14 mm along an isometric view into its base, its foot level with
+    the plate: the overlap profile dips there (a V where the faces line up), but with a mean
+    penetration of 0.005 part sizes left, above any pose a fraction of a degree off in a tight fit
+    (LOOSE_SEAT_MAX); the contact on the plate's top is what remains."""
+    from sketch2pose.solver.contact import depth_candidates, seats
+    from sketch2pose.solver.depth import LOOSE_SEAT_MAX
+
+    a = load_assembly("gearbox")
+    base, housing = a.part("base"), a.part("housing")
+    v = np.ones(3) / np.sqrt(3.0)
+    T = a.assembled["housing"].copy()
+    T[:3, 3] -= 8.0 * np.sqrt(3.0) * v  # the underside at the plate's bottom face
+    cands = depth_candidates(housing, T, [(base, a.assembled["base"])], v, 40.0, seed=0)
+    found = seats(cands, 0.05 * housing.size)
+    sunk = [st for st in found if abs(st.t) < 1.0]
+    assert sunk and all(st.overlap > 1.25 * LOOSE_SEAT_MAX * housing.size for st in sunk)
+    assert any(abs(t - 8.0 * np.sqrt(3.0)) < 0.5 for t in cands.contacts)  # resting on the plate
