@@ -278,7 +278,10 @@ def gearbox() -> AssemblyDesign:
             PartDesign("shaft", shaft, _cont((0, 1, 0), (0, 0, 32))),
             PartDesign("gear", gear, _nfold(20, (0, 1, 0), (0, 0, 32))),
         ),
-        fastened=("housing",),  # bolted down through its two holes before the shaft goes in
+        # The housing is bolted down through its two holes, the shaft held in its bore by a
+        # retaining ring; neither fastener is modelled (unheld, the shaft's push slid the housing
+        # along the base, and the gear's dragged the shaft back out of its bore).
+        fastened=("housing", "shaft"),
     )
 
 

@@ -51,4 +51,4 @@ parts:
   - [0.0, 1.0, 0.0, 23.0]
   - [0.0, 0.0, 1.0, 32.0]
   - [0.0, 0.0, 0.0, 1.0]
-fastened: [housing]
+fastened: [housing, shaft]
