@@ -266,8 +266,10 @@ def gearbox() -> AssemblyDesign:
     # its drive end sticks out behind the collar, where a coupling (or the gripper) takes it.
     shaft = revolve([(0, -20), (7.4, -20), (7.9, -19.5), (7.9, 29), (6.9, 30), (0, 30)], (0, 0, 32), "y")
     shaft = union(shaft, cylinder(10, 4, (0, -24, 32), "y"), cylinder(6, 20, (0, -44, 32), "y"))
-    # Module 2: the tips (radius 22) clear the base's top by 2 mm; the bore has the housing's play.
-    gear = _gear(20, 2.0, 10.0, 16.0, 0.0, keyway=False).rotate([-90, 0, 0]).translate([0, 18, 32])
+    # Module 2: the tips (radius 22) clear the base's top by 2 mm. The bore has 0.4 mm of play
+    # (the table's legs'): at the shaft's 0.2 mm, the 10 mm gear, turned a degree in the hand,
+    # wedged on the shaft's end in 5 of 20 trials at 0.3 mm / 0.5 deg (0 of those 5 at 0.4 mm).
+    gear = _gear(20, 2.0, 10.0, 16.2, 0.0, keyway=False).rotate([-90, 0, 0]).translate([0, 18, 32])
     return AssemblyDesign(
         "gearbox",
         "multi",
