@@ -37,12 +37,12 @@ def test_fastened_parts_are_read_and_checked(tmp_path):
 
     from sketch2pose.cad.library import load_assembly_file
 
-    assert load_assembly("gearbox").fastened == ("housing",)  # bolted down; the bolts are not modelled
+    assert load_assembly("gearbox").fastened == ("housing", "shaft")  # bolted down, ring-held: not modelled
     assert load_assembly("table").fastened == ()
     src = load_assembly("gearbox").root
     shutil.copytree(src, tmp_path / "g")
     path = tmp_path / "g" / "assembly.yaml"
     for bad, what in (("[base]", "not a part after the base"), ("[lid]", "not a part after the base"), ("housing", "a list")):
-        path.write_text((src / "assembly.yaml").read_text().replace("fastened: [housing]", f"fastened: {bad}"))
+        path.write_text((src / "assembly.yaml").read_text().replace("fastened: [housing, shaft]", f"fastened: {bad}"))
         with pytest.raises(ProblemError, match=what):
             load_assembly_file(path)
