@@ -3,22 +3,15 @@
 import numpy as np
 import pytest
 
-from robot_sim.arm import metric_part
 from robot_sim.grasp import plan_grasp
 from robot_sim.layout import choose_assembly_frame, rot_z, transform, world_mesh
 from robot_sim.planner import place_waypoints
 from robot_sim.ways_in import DOWN, WayIn, sideways_way, ways_in
-from sketch2pose.cad.library import load_assembly
+from tests.robot_sim.test_arm import _metric
 
 
 def _world(name):
-    a = load_assembly(name)
-    parts = [metric_part(p) for p in a.parts]
-    T_ap = {}
-    for p in parts:
-        T = a.assembled[p.name].copy()
-        T[:3, 3] *= p.to_m
-        T_ap[p.name] = T
+    parts, T_ap = _metric(name)
     f = choose_assembly_frame([p.mesh for p in parts], [T_ap[p.name] for p in parts])
     T_wt = {n: f.T_world_assembly @ T for n, T in T_ap.items()}
     return parts, T_wt, [world_mesh(p.mesh, T_wt[p.name]) for p in parts]
