@@ -66,6 +66,9 @@ class InsertionConfig:
         control_dt: control period [s].
         filter_tau: time constant of the force filter [s].
         timeout: give up after this long [s].
+        noslip_zone: within this of the target the solver's noslip iterations are off [m]; above
+            it they stay on, so the part does not creep in the pads while it is pressed and
+            searched for.
     """
 
     speed: float = 0.006
@@ -93,6 +96,7 @@ class InsertionConfig:
     control_dt: float = 0.004
     filter_tau: float = 0.008
     timeout: float = 10.0
+    noslip_zone: float = 0.006
 
 
 @dataclass(frozen=True)
@@ -148,17 +152,20 @@ def insert(
     that goes in sideways, robot_sim.ways_in, is pushed along a horizontal one). "Height" and
     "down" in this module are then measured along it."""
     cfg = config or InsertionConfig()
-    # No noslip iterations while pressing: a part landing flat on its mate (the gearbox's housing
+    # Noslip iterations off near the seat: a part landing flat on its mate (the gearbox's housing
     # on its base) with them on was spun out of the pads (23 rad/s within 3 ms) in 2 of 10
-    # placements; the creep they stop is too slow to matter over an insertion's second or two.
-    noslip, cell.model.opt.noslip_iterations = cell.model.opt.noslip_iterations, 0
+    # placements. Off for the whole stroke instead let a bushing creep in the pads while it was
+    # searched for (housing_bushing 18 -> 15 of 20 trials); on above `noslip_zone` gave both back.
+    noslip = cell.model.opt.noslip_iterations
     try:
-        return _insert(cell, kin, runner, T_goal, q_start, opening, part, cfg, axis)
+        return _insert(cell, kin, runner, T_goal, q_start, opening, part, cfg, axis, noslip)
     finally:
         cell.model.opt.noslip_iterations = noslip
 
 
-def _insert(cell, kin, runner, T_goal, q_start, opening, part, cfg: InsertionConfig, axis) -> tuple[InsertionResult, np.ndarray]:
+def _insert(
+    cell, kin, runner, T_goal, q_start, opening, part, cfg: InsertionConfig, axis, noslip: int
+) -> tuple[InsertionResult, np.ndarray]:
     ik_cfg = IKConfig(restarts=0)
     n_sub = max(1, round(cfg.control_dt / cell.model.opt.timestep))
     dt = n_sub * cell.model.opt.timestep
@@ -188,6 +195,8 @@ def _insert(cell, kin, runner, T_goal, q_start, opening, part, cfg: InsertionCon
         if res.success or res.error_pos < 1e-4:
             q = res.q
         cell.command(q, opening)
+        near = float(-a @ cell.tcp_pose()[:3, 3]) - z_goal < cfg.noslip_zone
+        cell.model.opt.noslip_iterations = 0 if near else noslip
         for _ in range(n_sub):
             runner.tick("insert", part)
         w = cell.wrist_wrench() - tare
