@@ -268,6 +268,17 @@ class Cell:
             out[label] = max(out.get(label, 0.0), max(0.0, -float(c.dist)))
         return out
 
+    def gap(self, name: str, other: str, distmax: float) -> float:
+        """The least distance between the collision geoms of parts `name` and `other` [m]
+        (negative: they overlap), or `distmax` when they lie farther apart than that."""
+        i, j = self.part_names.index(self._check(name)), self.part_names.index(self._check(other))
+        mine, theirs = np.flatnonzero(self.geom_part == i), np.flatnonzero(self.geom_part == j)
+        best = distmax
+        for g1 in mine:
+            for g2 in theirs:
+                best = min(best, mujoco.mj_geomDistance(self.model, self.data, int(g1), int(g2), distmax, None))
+        return float(best)
+
     def body_label(self, geom: int) -> str:
         """A geom's owner: a part's name, `arm`, `fixture`, or the geom's own name (table, floor)."""
         p = self.geom_part[geom]

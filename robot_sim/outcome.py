@@ -14,6 +14,9 @@ from robot_sim.runner import pose_error
 from sketch2pose.geometry.symmetry import nearest_equivalent_pose
 
 SLIP_LIMIT = 0.001  # the part moving this far in the hand between grasp and insertion is a slip [m]
+# A part this close to its mate touches it: a leg resting in its socket on contacts at zero depth
+# drops out of the contact list for a step now and then (3 of 20 table trials were judged at one).
+TOUCH_TOL = 1e-4  # [m]
 
 
 def disturbance(rng: np.random.Generator, sigma_pos: float, sigma_rot: float) -> np.ndarray:
@@ -39,6 +42,8 @@ def judged(cell: Cell, p, T_wa, T_chk, cfg, mates: list[str], fixtured: bool = F
     T_units[:3, 3] /= p.to_m
     touching = cell.touching(p.name)
     mate = next((m for m in mates if m in touching), None)
+    if mate is None:
+        mate = next((m for m in mates if cell.gap(p.name, m, TOUCH_TOL) < TOUCH_TOL), None)
     if mate is None and mates and cell.is_fastened(p.name):
         mate = cell.part_names[0]  # a fastener is held to the base by its (unsimulated) thread
     ok = dp <= cfg.tol_pos and dr <= cfg.tol_rot_deg and (fixtured or mate is not None)

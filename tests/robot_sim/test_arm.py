@@ -252,3 +252,22 @@ def test_cell_errors_name_what_is_missing(plate_peg):
     with pytest.raises(RobotError, match="do not fit"):
         many = {f"p{i}": parts[0].mesh for i in range(30)}
         start_poses(many, {k: np.eye(4) for k in many}, np.random.default_rng(0))
+
+
+def test_gap_measures_how_far_a_part_hovers_over_another(plate_peg):
+    _, T_wt, _, cell = plate_peg
+    cell.reset()
+    plate = cell.world_vertices("plate")
+    lo, hi = plate.min(axis=0), plate.max(axis=0)
+    T = T_wt["peg"].copy()
+    cell.set_part_pose("peg", T)
+    peg = cell.world_vertices("peg")
+    # Upright over the plate's solid corner (off its hole), its foot `lift` above the plate's top.
+    for lift, expected in ((5e-5, 5e-5), (2e-3, 1e-4)):
+        T2 = T.copy()
+        T2[:2, 3] += lo[:2] + 0.15 * (hi[:2] - lo[:2]) - peg[:, :2].mean(axis=0)
+        T2[2, 3] += hi[2] + lift - peg[:, 2].min()
+        cell.set_part_pose("peg", T2)
+        assert abs(cell.gap("peg", "plate", 1e-4) - expected) < 1e-5
+    assert cell.gap("peg", "plate", 1.0) == pytest.approx(2e-3, abs=1e-5)
+    cell.reset()
