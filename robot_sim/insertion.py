@@ -13,9 +13,9 @@ control period the wrist force is read (tared at the start), and the commanded t
 Contact within `seat_window` of the target is a seat. Contact higher up is a jam. Before the
 part has entered its hole, keeping `press_force`, the tcp walks an Archimedean spiral (pitch
 `spiral_pitch`, out to `spiral_radius`) about where it jammed, pausing `sink_time` where the part
-sinks part way; when the part drops by `drop` it has entered and the descent goes on from there. A jam after it entered is a wedge: the lateral
-admittance is given `wedge_time` to centre it; then the part is lifted by `lift` and pressed
-again. A spiral or a wedge that does not give counts against `retries` (a failed spiral also
+sinks part way; when the part drops by `drop` it has entered and the descent goes on from there.
+A jam after it entered is a wedge: the lateral admittance is given `wedge_time` to centre it;
+then the part is lifted by `lift` and pressed again. A spiral or a wedge that does not give counts against `retries` (a failed spiral also
 returns to the nominal line); when they are spent the insertion has failed: jammed at a depth
 with a force.
 
