@@ -12,10 +12,10 @@ control period the wrist force is read (tared at the start), and the commanded t
 
 Contact within `seat_window` of the target is a seat. Contact higher up is a jam. Before the
 part has entered its hole, keeping `press_force`, the tcp walks an Archimedean spiral (pitch
-`spiral_pitch`, out to `spiral_radius`) about where it jammed, pausing `sink_time` where the part
-sinks part way; when the part drops by `drop` it has entered and the descent goes on from there.
-A jam after it entered is a wedge: the lateral admittance is given `wedge_time` to centre it;
-then the part is lifted by `lift` and pressed again. A spiral or a wedge that does not give counts against `retries` (a failed spiral also
+`spiral_pitch`, out to `spiral_radius`) about where it jammed; when the part drops by `drop` it
+has entered and the descent goes on from there. A jam after it entered is a wedge: the lateral
+admittance is given `wedge_time` to centre it; then the part is lifted by `lift` and pressed
+again. A spiral or a wedge that does not give counts against `retries` (a failed spiral also
 returns to the nominal line); when they are spent the insertion has failed: jammed at a depth
 with a force.
 
@@ -58,7 +58,6 @@ class InsertionConfig:
         spiral_radius: the search's reach about the jam point [m].
         spiral_speed: tcp speed along the spiral [m/s].
         drop: sinking this far below the jam depth during the search means the part found its way [m].
-        sink_time: sinking half of `drop` holds the spiral where it is this long [s].
         lift: how far a failed search lifts the part before it retries [m].
         wedge_time: time given to the lateral admittance to free a wedged part [s].
         retries: searches after the first.
@@ -89,7 +88,6 @@ class InsertionConfig:
     spiral_radius: float = 0.0016
     spiral_speed: float = 0.012
     drop: float = 0.0005
-    sink_time: float = 0.3
     lift: float = 0.001
     wedge_time: float = 0.4
     retries: int = 2
@@ -185,7 +183,7 @@ def _insert(
     f_filt = np.zeros(6)
     t0 = cell.data.time
     state, jam_height, theta, centre, searches, peak = "descend", np.inf, 0.0, np.zeros(3), 0, 0.0
-    entered, t_jam, t_free, t_sink = False, 0.0, 0.0, None
+    entered, t_jam, t_free = False, 0.0, 0.0
     times, forces, depths, wrenches, offsets, slips, commands = [], [], [], [], [], [], []
     T_tcp_part0 = np.linalg.inv(start) @ cell.part_pose(part)
     reason = None
@@ -251,14 +249,8 @@ def _insert(
                 if not entered:
                     offset = np.zeros(3)
             else:
-                # Sinking part way (the tip in the bore's lead-in) holds the spiral for `sink_time`:
-                # passing at full speed, a shaft sank 0.4 of the 0.5 mm `drop` over its hole three
-                # turns running and was carried on each time.
-                sunk = state == "search" and depth < jam_height - 0.5 * cfg.drop
-                t_sink = (t_sink if t_sink is not None else t) if sunk else None
-                if t_sink is None or t - t_sink >= cfg.sink_time:
-                    theta += cfg.spiral_speed * dt / max(r, cfg.spiral_pitch)
-                    offset = centre + lateral_axes @ (r * np.array([np.cos(theta), np.sin(theta)]))
+                theta += cfg.spiral_speed * dt / max(r, cfg.spiral_pitch)
+                offset = centre + lateral_axes @ (r * np.array([np.cos(theta), np.sin(theta)]))
         if state in ("search", "wedge", "seat"):
             # hold press_force: sink while below it, back off above it
             height += (cfg.backoff_gain * (push - cfg.press_force)) * dt if push > cfg.contact_force else -cfg.speed * dt
