@@ -5,7 +5,8 @@ jaw against one side and a moving jaw on a slide joint, driven by a force-limite
 (VISE_FORCE), against the other, as in a machinist's vise. The base is held by friction, not
 welded: a part pushed into it moves it only if the push beats the grip (two jaws pressing
 with equal servo forces would let it float along the clamping direction). Each jaw stands on a
-pedestal from the table (drawn, not colliding). The base is loaded into the vise at its target
+pedestal from the table (drawn, not colliding), and a parallel under the base's edge beside it
+carries the base from below (colliding), so a push near one end does not turn it about the jaws. The base is loaded into the vise at its target
 pose before the arm starts (robot_sim.executor), as an operator or a feeder loads a jig.
 
 Units: [m], [N].
@@ -25,6 +26,7 @@ JAW_OPEN = 0.0  # start gap between each jaw and the base: none, so the base can
 JAW_TRAVEL = 0.006  # how far past the base's side a jaw is commanded (the servo saturates at VISE_FORCE) [m]
 VISE_CONTYPE, VISE_CONAFFINITY = 8, 2  # the jaws touch parts (bit 2) only
 JAW_FRICTION = (1.0, 0.01, 0.0001)
+PARALLEL_WIDTH = 0.006  # the parallels under the base's edges, along the clamping direction [m]
 
 
 @dataclass(frozen=True)
@@ -99,6 +101,15 @@ class Vise:
                 act.set_to_position(kp=20000.0, kv=200.0)
                 act.forcelimited = True
                 act.forcerange = [-VISE_FORCE, VISE_FORCE]
+            # A parallel under the base's edge beside the jaw, as a machinist's vise holds a plate:
+            # clamped by its sides alone, a plate pressed near one end turned about the jaws.
+            par_h = 0.5 * max(self.centre[2] - self.half_height, 1e-4)
+            inner = self.centre + sign * d * (self.half_width - 0.5 * PARALLEL_WIDTH)
+            spec.worldbody.add_geom(
+                name=f"vise_parallel_{name}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[0.5 * PARALLEL_WIDTH, self.half_length, par_h], pos=[inner[0], inner[1], par_h], quat=quat,
+                **contact,
+            )  # fmt: skip
             ped_h = 0.5 * max(self.centre[2] - self.half_height, 1e-4)
             spec.worldbody.add_geom(
                 name=f"vise_pedestal_{name}",
