@@ -6,8 +6,9 @@ jaw against one side and a moving jaw on a slide joint, driven by a force-limite
 welded: a part pushed into it moves it only if the push beats the grip (two jaws pressing
 with equal servo forces would let it float along the clamping direction). Each jaw stands on a
 pedestal from the table (drawn, not colliding), and a parallel under the base's edge beside it
-carries the base from below (colliding), so a push near one end does not turn it about the jaws. The base is loaded into the vise at its target
-pose before the arm starts (robot_sim.executor), as an operator or a feeder loads a jig.
+carries the base from below (colliding), so a push near one end does not turn it about the
+jaws. The base is loaded into the vise at its target pose before the arm starts
+(robot_sim.executor), as an operator or a feeder loads a jig.
 
 Units: [m], [N].
 """
