@@ -110,7 +110,9 @@ class InsertionResult:
         peak_force: largest axial force [N].
         duration: time from the start to the seat or the failure [s].
         searches: spirals walked.
-        found: the lateral offset the part went in at [m] (xy, world).
+        found: the lateral command offset at the end [m] (xy, world): a failed spiral returns to the
+            nominal line, and the servos' compliance takes up part of the way, so it is no measure
+            of where the hole lay.
         times: [s], forces: axial force [N], depths: depth_left [m]: the trace, one row per control period.
         wrench: the wrist wrench trace (N,6), [N], [N m].
         offsets: the lateral command offset trace (N,2) [m].
