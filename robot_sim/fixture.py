@@ -104,14 +104,13 @@ class Vise:
                 act.forcerange = [-VISE_FORCE, VISE_FORCE]
             # A parallel under the base's edge beside the jaw, as a machinist's vise holds a plate:
             # clamped by its sides alone, a plate pressed near one end turned about the jaws.
-            par_h = 0.5 * max(self.centre[2] - self.half_height, 1e-4)
+            ped_h = 0.5 * max(self.centre[2] - self.half_height, 1e-4)  # up to the base's underside
             inner = self.centre + sign * d * (self.half_width - 0.5 * PARALLEL_WIDTH)
             spec.worldbody.add_geom(
                 name=f"vise_parallel_{name}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[0.5 * PARALLEL_WIDTH, self.half_length, par_h], pos=[inner[0], inner[1], par_h], quat=quat,
+                size=[0.5 * PARALLEL_WIDTH, self.half_length, ped_h], pos=[inner[0], inner[1], ped_h], quat=quat,
                 **contact,
             )  # fmt: skip
-            ped_h = 0.5 * max(self.centre[2] - self.half_height, 1e-4)
             spec.worldbody.add_geom(
                 name=f"vise_pedestal_{name}",
                 type=mujoco.mjtGeom.mjGEOM_BOX,

@@ -9,7 +9,7 @@ from sketch2pose.cad.library import load_assembly
 
 
 @pytest.fixture(scope="module")
-def peg_1mm_off():
+def peg_beside_its_hole():
     a = load_assembly("plate_peg")
     targets = dict(a.assembled)
     T = targets["peg"].copy()
@@ -18,8 +18,8 @@ def peg_1mm_off():
     return assemble(list(a.parts), targets, T_check=a.assembled, progress=False)
 
 
-def test_the_spiral_finds_a_hole_1_mm_beside_the_target(peg_1mm_off):
-    peg = peg_1mm_off.parts[1]
+def test_the_spiral_finds_a_hole_0_6_mm_beside_the_target(peg_beside_its_hole):
+    peg = peg_beside_its_hole.parts[1]
     ins = peg.insertion
     assert peg.status == "assembled", peg.failure_reason
     assert ins.seated and ins.searches >= 1
@@ -27,8 +27,8 @@ def test_the_spiral_finds_a_hole_1_mm_beside_the_target(peg_1mm_off):
     assert peg.error_pos < 0.0003 and np.linalg.norm(ins.found) <= InsertionConfig().spiral_radius
 
 
-def test_the_trace_has_a_row_per_control_period(peg_1mm_off):
-    ins = peg_1mm_off.parts[1].insertion
+def test_the_trace_has_a_row_per_control_period(peg_beside_its_hole):
+    ins = peg_beside_its_hole.parts[1].insertion
     n = len(ins.times)
     assert n > 10 and ins.wrench.shape == (n, 6) and ins.offsets.shape == (n, 2)
     assert len(ins.slip) == len(ins.commands) == len(ins.depths) == n
