@@ -1,9 +1,11 @@
-"""Compliant insertion: the spiral search finds a hole beside its target, the trace is recorded."""
+"""Compliant insertion: the spiral search finds a hole beside its target, the twist turns a
+square foot true in its pocket, the trace is recorded."""
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
-from robot_sim.executor import assemble
+from robot_sim.executor import ExecutorConfig, assemble
 from robot_sim.insertion import InsertionConfig
 from sketch2pose.cad.library import load_assembly
 
@@ -38,3 +40,20 @@ def test_the_trace_has_a_row_per_control_period(peg_beside_its_hole):
     # home below it, it may (the fingers run on past the seat by the overtravel).
     above = ins.depths > InsertionConfig().noslip_zone
     assert above.any() and ins.slip[above].max() < 0.0002  # measured 0.04 mm (2.9 mm below it)
+
+
+def test_a_square_foot_turned_past_its_fit_goes_into_its_pocket():
+    """A 25.0 mm foot fits its 25.3 mm pocket turned less than 0.7 deg: turned 1.2 deg it meets
+    the chamfer on all four sides and must be turned true (by the pads and the twist) on the way."""
+    a = load_assembly("assets/hard/peg_board")
+    board, block = a.part("board"), a.part("rectangular_hole_12mm")
+    T = a.assembled[block.name].copy()
+    R = Rotation.from_rotvec(np.radians(1.2) * np.array([0.0, 0.0, 1.0])).as_matrix()  # the pocket's axis
+    centre = T[:3, :3] @ np.asarray(block.symmetry.origin) + T[:3, 3]  # on the block's axis [mm]
+    T[:3, :3], T[:3, 3] = R @ T[:3, :3], R @ (T[:3, 3] - centre) + centre
+    r = assemble([board, block], {board.name: a.assembled[board.name], block.name: T}, T_check=a.assembled,
+                 progress=False, config=ExecutorConfig(return_home=False))  # fmt: skip
+    placed = r.parts[1]
+    assert placed.status == "assembled", placed.failure_reason
+    assert placed.pushed_from > 0.0  # staged: its 3 mm above the board are too little to hold it by at the seat
+    assert placed.error_pos < 0.0003  # measured 0.06 mm
