@@ -28,7 +28,6 @@ from robot_sim.runner import Runner
 MIN_OVERLAP = 0.006  # a grasp whose pads cover less of the part at its target than this is staged [m]
 PUSH_LIFT = 0.012  # the open hand lifts this far above the released part before closing [m]
 PUSH_CLEARANCE = 0.003  # the closed fingertips start this far above the part's top [m]
-STAGE_WINDOW = 0.0001  # in the hand, a contact more than this above the stage is a jam, not a seat [m]
 
 
 def stage_for(overlap: float) -> float:
@@ -62,10 +61,7 @@ def push_home(
     first's start) and the last joint command [rad]; never raises for a push with no path (the
     result is then not seated, with the reason)."""
     t0 = cell.data.time
-    # The stage is no seat: a part stopped short of it sits on the rim of its pocket or bore
-    # (a block turned on a chamfer), and let go there it tips over; it is searched for as a jam.
-    staged = replace(config, seat_window=min(config.seat_window, STAGE_WINDOW))
-    first, q = insert(cell, kin, runner, _raised(T_goal, grasp.stage), q, grasp.width, part, staged)
+    first, q = insert(cell, kin, runner, _raised(T_goal, grasp.stage), q, grasp.width, part, config)
     if not first.seated:
         return first, q
     cell.holding(False)
