@@ -236,17 +236,14 @@ def assemble(
             slip = float(np.linalg.norm((np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(p.name))[:3, 3] - T_tcp_part[:3, 3]))
             collided = runner.take_part_contacts()
             T_goal = T_wt[p.name] @ measured.T_part_tcp
-            icfg = cfg.insertion
-            if p.symmetry.kind == "continuous":  # round about its axis: a twist frees nothing, the search's drag turns it
-                icfg = replace(icfg, twist_gain=0.0)
             if grasp.stage > 0.0:
                 top = float(transform(T_wt[p.name], p.mesh.vertices)[:, 2].max())
-                ins, q_cmd = push_home(cell, kin, runner, T_goal, q_cmd, measured, p.name, top, icfg, pcfg, seed)
+                ins, q_cmd = push_home(cell, kin, runner, T_goal, q_cmd, measured, p.name, top, cfg.insertion, pcfg, seed)
             elif way.sideways:  # nothing may stop the part at its target: not pushed past it
-                icfg = replace(icfg, overtravel=0.0)
+                icfg = replace(cfg.insertion, overtravel=0.0)
                 ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, icfg, axis=way.axis)
             else:
-                ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, icfg)
+                ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, cfg.insertion)
             if ins.seated and p.name in fastened:
                 cell.fasten(p.name)
             t_release = cell.data.time
