@@ -71,9 +71,6 @@ log = logging.getLogger(__name__)
 INFEASIBLE_DEPTH = 0.0005  # a target overlapping a placed part by more than this is infeasible [m]
 
 
-AXIS_TOL_DEG, AXIS_TOL_M = 2.0, 0.001  # two symmetry axes this near are one [deg], [m]
-
-
 @dataclass(frozen=True)
 class ExecutorConfig:
     """How an assembly is executed and filmed.
@@ -104,27 +101,6 @@ class ExecutorConfig:
     return_home: bool = True
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     insertion: InsertionConfig = field(default_factory=InsertionConfig)
-
-
-def round_fit(part, T_world_part: np.ndarray, placed: Sequence[tuple[object, np.ndarray]]) -> bool:
-    """Whether the part fits round about its axis at its target: it is round (continuous
-    symmetry), or a placed round part is coaxial with it there (a 20-fold gear on its shaft), within
-    AXIS_TOL_DEG and AXIS_TOL_M. Such a part is not twisted about the stroke (robot_sim.insertion)."""
-    if part.symmetry.kind == "continuous":
-        return True
-    if part.symmetry.kind != "nfold":
-        return False
-    a = T_world_part[:3, :3] @ np.asarray(part.symmetry.axis, float)
-    o = transform(T_world_part, np.asarray(part.symmetry.origin, float)[None])[0]
-    for other, T in placed:
-        if other.symmetry.kind != "continuous":
-            continue
-        b = T[:3, :3] @ np.asarray(other.symmetry.axis, float)
-        q = transform(T, np.asarray(other.symmetry.origin, float)[None])[0]
-        off = (o - q) - ((o - q) @ b) * b
-        if abs(float(a @ b)) > np.cos(np.radians(AXIS_TOL_DEG)) and float(np.linalg.norm(off)) < AXIS_TOL_M:
-            return True
-    return False
 
 
 def assemble(
@@ -260,17 +236,14 @@ def assemble(
             slip = float(np.linalg.norm((np.linalg.inv(cell.tcp_pose()) @ cell.part_pose(p.name))[:3, 3] - T_tcp_part[:3, 3]))
             collided = runner.take_part_contacts()
             T_goal = T_wt[p.name] @ measured.T_part_tcp
-            icfg = cfg.insertion
-            if round_fit(p, T_wt[p.name], [(m, T_wt[m.name]) for m in mparts if m.name in placed_names]):
-                icfg = replace(icfg, twist_gain=0.0)  # a twist frees nothing there; the search's drag turns it
             if grasp.stage > 0.0:
                 top = float(transform(T_wt[p.name], p.mesh.vertices)[:, 2].max())
-                ins, q_cmd = push_home(cell, kin, runner, T_goal, q_cmd, measured, p.name, top, icfg, pcfg, seed)
+                ins, q_cmd = push_home(cell, kin, runner, T_goal, q_cmd, measured, p.name, top, cfg.insertion, pcfg, seed)
             elif way.sideways:  # nothing may stop the part at its target: not pushed past it
-                icfg = replace(icfg, overtravel=0.0)
+                icfg = replace(cfg.insertion, overtravel=0.0)
                 ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, icfg, axis=way.axis)
             else:
-                ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, icfg)
+                ins, q_cmd = insert(cell, kin, runner, T_goal, q_cmd, grasp.width, p.name, cfg.insertion)
             if ins.seated and p.name in fastened:
                 cell.fasten(p.name)
             t_release = cell.data.time

@@ -8,10 +8,7 @@ control period the wrist force is read (tared at the start), and the commanded t
   `force_limit`: the descent stops);
 - sideways along the lateral force (`lateral_gain`), so a chamfer or a bore's edge steers it;
 - turned about the tcp along the contact moment (`tilt_gain`, at most `tilt_max_deg`), so a
-  part tilted in its bore (a wedge: two-point contact) straightens;
-- twisted about the stroke along the contact moment about it (`twist_gain`, at most
-  `twist_max_deg`) while it pushes, so a square foot turned in its square pocket meets the
-  chamfer on all four sides and turns true instead of sitting on it.
+  part tilted in its bore (a wedge: two-point contact) straightens.
 
 Contact within `seat_window` of the target is a seat. Contact higher up is a jam. Before the
 part has entered its hole, keeping `press_force`, the tcp walks an Archimedean spiral (pitch
@@ -56,10 +53,6 @@ class InsertionConfig:
         tilt_max_deg: the command turns at most this far from the target's orientation [deg].
         tilt_before_entry: comply in rotation before the part has entered its hole too (else only
             after: the moments at a rim and of the search's drag then turn nothing).
-        twist_gain: rotational admittance about the stroke, while the part pushes more than
-            contact_force [rad/s per N m] (robot_sim.executor sets it 0 for a part round about
-            its axis: the moment about it is then only the search's drag).
-        twist_max_deg: the twist turns at most this far from the target's orientation [deg].
         backoff_gain: axial admittance above press_force [m/s per N].
         spiral_pitch: distance between the spiral's turns [m].
         spiral_radius: the search's reach about the jam point [m].
@@ -90,8 +83,6 @@ class InsertionConfig:
     tilt_gain: float = 2.0
     tilt_max_deg: float = 2.0
     tilt_before_entry: bool = False
-    twist_gain: float = 4.0
-    twist_max_deg: float = 2.0
     backoff_gain: float = 1.5e-3
     spiral_pitch: float = 0.0003
     spiral_radius: float = 0.0016
@@ -189,7 +180,6 @@ def _insert(
     stroke = height
     offset = np.zeros(3)  # lateral command offset [m]
     tilt = np.zeros(3)  # rotation of the command about the tcp [rad, as a rotation vector]
-    twist = 0.0  # rotation of the command about the stroke [rad]
     lateral_axes = np.linalg.svd(np.eye(3) - np.outer(a, a))[0][:, :2]
     q = np.asarray(q_start, float).copy()
     f_filt = np.zeros(6)
@@ -201,7 +191,7 @@ def _insert(
     reason = None
     while True:
         T_cmd = T_goal.copy()
-        T_cmd[:3, :3] = Rotation.from_rotvec(tilt + twist * a).as_matrix() @ T_goal[:3, :3]
+        T_cmd[:3, :3] = Rotation.from_rotvec(tilt).as_matrix() @ T_goal[:3, :3]
         T_cmd[:3, 3] = T_goal[:3, 3] - a * height + offset
         res = kin.ik(T_cmd, q, config=ik_cfg)
         if res.success or res.error_pos < 1e-4:
@@ -222,8 +212,7 @@ def _insert(
         T_tcp = cell.tcp_pose()
         r_tcp = T_tcp[:3, 3] - cell.data.site_xpos[cell.ft_site]
         moment = -(f_filt[3:] - np.cross(r_tcp, f_filt[:3]))
-        moment_a = float(moment @ a)
-        moment -= moment_a * a
+        moment -= (moment @ a) * a
         depth = float(-a @ T_tcp[:3, 3]) - z_goal
         t = cell.data.time - t0
         peak = max(peak, push)
@@ -278,9 +267,6 @@ def _insert(
         angle = float(np.linalg.norm(tilt))
         if angle > np.radians(cfg.tilt_max_deg):
             tilt *= np.radians(cfg.tilt_max_deg) / angle
-        if push > cfg.contact_force:
-            limit = np.radians(cfg.twist_max_deg)
-            twist = float(np.clip(twist + cfg.twist_gain * moment_a * dt, -limit, limit))
         if state == "seat" and t - t_seat >= cfg.seat_hold:
             break
         if t > cfg.timeout:

@@ -6,13 +6,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from robot_sim.arm import metric_part
 from robot_sim.errors import GraspError, RobotError
-from robot_sim.executor import ExecutorConfig, assemble, round_fit
+from robot_sim.executor import ExecutorConfig, assemble
 from robot_sim.planner import plan_grasp
 from robot_sim.trials import TrialSettings, disturbed_targets, run_trials
 from sketch2pose.cad.library import load_assembly
-from sketch2pose.cad.parts import make_part, unit_scale
+from sketch2pose.cad.parts import make_part
 
 
 @pytest.fixture(scope="module")
@@ -157,24 +156,3 @@ def test_the_gearbox_shaft_and_gear_go_in_sideways():
     assert [by[n].status for n in ("housing", "shaft", "gear")] == ["assembled"] * 3
     assert by["shaft"].insertion.seated and by["gear"].insertion.seated
     assert r.success_rate == 1.0 and r.active_welds == ()
-
-
-@pytest.mark.parametrize(
-    ("assembly", "expected"),
-    [
-        ("gearbox", {"housing": False, "shaft": True, "gear": True}),
-        ("assets/hard/peg_board", {"round_hole_8mm": False, "round_peg_8mm": True, "rectangular_peg_12mm": False}),
-    ],
-)  # fmt: skip
-def test_a_part_fits_round_when_it_or_a_placed_part_coaxial_with_it_is_round(assembly, expected):
-    # The 20-fold gear fits round on its shaft; a hole block fits by its square foot, though
-    # it has a bore; the rectangular peg in its rectangular hole does not fit round.
-    a = load_assembly(assembly)
-    parts = [metric_part(p) for p in a.parts]
-    T = {}
-    for p in a.parts:
-        T[p.name] = np.asarray(a.assembled[p.name], float).copy()
-        T[p.name][:3, 3] *= unit_scale(p.units, "m")
-    for i, p in enumerate(parts):
-        if p.name in expected:
-            assert round_fit(p, T[p.name], [(q, T[q.name]) for q in parts[:i]]) is expected[p.name], p.name

@@ -44,8 +44,8 @@ def test_the_trace_has_a_row_per_control_period(peg_beside_its_hole):
 
 def test_a_square_foot_turned_past_its_fit_goes_into_its_pocket():
     """A 25.0 mm foot fits its 25.3 mm pocket turned less than 0.7 deg: turned 1.2 deg it meets
-    the chamfer on all four sides and must turn true on the way, in the pads and by the twist
-    (measured: up to 2.5 deg with or without the twist; 3 deg jams)."""
+    the chamfer on all four sides and must turn true in the pads on the way (measured: it does up
+    to 2.5 deg, and jams at 3)."""
     a = load_assembly("assets/hard/peg_board")
     board, block = a.part("board"), a.part("rectangular_hole_12mm")
     T = a.assembled[block.name].copy()
