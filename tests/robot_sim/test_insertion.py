@@ -58,3 +58,5 @@ def test_a_square_foot_turned_past_its_fit_goes_into_its_pocket():
     assert placed.status == "assembled", placed.failure_reason
     assert placed.pushed_from > 0.0  # staged: its 3 mm above the board are too little to hold it by at the seat
     assert placed.error_pos < 0.0003  # measured 0.06 mm
+    # turned true, not left 1.2 deg off (which the 2 deg judge would pass): measured 0.26 deg
+    assert placed.error_rot_deg < 0.6
